@@ -1,0 +1,40 @@
+// Firmware translation unit: instantiates the control-path code in float with
+// -fno-exceptions -fno-rtti. check_symbols.cmake fails if its object references the heap or
+// exception throwing. Each floor adds the entry points a firmware port would call.
+#include "aeromanip/aeromanip.hpp"
+
+namespace fw {
+
+using namespace aeromanip;
+
+// Extern "C" entry points keep the instantiations in the object file.
+extern "C" float fw_geometry(const float* in, float* out) {
+  const Vector3<float> w(in[0], in[1], in[2]);
+  const Matrix3<float> R = so3_exp(w);
+  const Vector3<float> back = so3_log(R);
+  const Vector3<float> rpy = euler_zyx_from_rotation(R);
+  const Matrix3<float> R2 = rotation_from_euler_zyx(rpy);
+  const auto n = normalize_quaternion(Quaternion<float>(in[3], in[4], in[5], in[6]));
+  const Vector6<float> r6 = rotation_to_6d(R2);
+  const SE3<float> T(R, w);
+  const Vector6<float> xi = (T * T.inverse()).log();
+  for (int i = 0; i < 6; ++i) out[i] = r6(i) + xi(i);
+  const auto rates = body_rates_to_euler_rates(rpy, w);
+  return back.sum() + geodesic_angle(n.q, Quaternion<float>(R)) + rates.rpy_dot.sum() +
+         so3_left_jacobian_inverse(w).sum() + so3_right_jacobian(w).sum();
+}
+
+extern "C" float fw_kinematics(const float* in, float* out) {
+  static const ArmModel<float, 3> arm = default_arm<float>();
+  const SE3<float> T_WB(Quaternion<float>(in[0], in[1], in[2], in[3]).normalized(),
+                        Vector3<float>(in[4], in[5], in[6]));
+  const Eigen::Vector3f q(in[7], in[8], in[9]);
+  const auto f = forward_kinematics(arm, T_WB, q);
+  const auto J = end_effector_jacobians(f);
+  const auto tw = end_effector_twist(f, Vector3<float>(in[10], in[11], in[12]),
+                                     Vector3<float>(in[13], in[14], in[15]), q);
+  for (int i = 0; i < 3; ++i) out[i] = f.T_WE.translation()(i) + tw.v_WE(i);
+  return J.J_E_q.sum() + J.J_E_base.sum();
+}
+
+}  // namespace fw

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.16)
+project(aeromanip_find_package_consumer LANGUAGES CXX)
+find_package(aeromanip 0.1 REQUIRED)
+add_executable(consumer ../consumer.cpp)
+target_link_libraries(consumer PRIVATE aeromanip::aeromanip)
