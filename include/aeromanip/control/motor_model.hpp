@@ -1,0 +1,128 @@
+#pragma once
+// First-order rotor/motor model, shared by the simulation (sim/) and by INDI (control/indi.hpp).
+//
+// Model choice: a first-order lag on THRUST, T_dot = (sat(T_cmd) - T) / tau, with tau = tau_up_s
+// while the thrust rises and tau = tau_down_s while it falls (a propeller spins down more slowly
+// than an ESC can spin it up). A lag on rotor SPEED (w_dot = (w_cmd - w)/tau, T = kT w^2) is the
+// more physical choice; around a hover operating point the two agree to first order with
+// tau_T = tau_w / 2 ... but only for small steps. We use the thrust lag because (i) it is what INDI
+// needs to predict the applied torque (the torque is linear in thrust, so the same filter applied
+// to the command predicts the applied torque exactly), (ii) the time constants in PlatformParams
+// were identified as thrust step responses (docs/platform.md), (iii) it is linear, so the exact
+// zero-order-hold discretisation is one exponential per step. The cost: large thrust steps are
+// modelled slightly too fast at low speed and too slow at high speed compared to a speed lag.
+//
+// Discretisation (exact for a command held constant over dt, i.e. zero-order hold):
+//   T[k+1] = T[k] + (1 - exp(-dt/tau)) (sat(T_cmd) - T[k]),
+// so the step is unconditionally stable for any dt > 0 and never overshoots the command.
+// sat() clamps to [thrust_min_N, thrust_max_N] (idle thrust while armed, full throttle).
+//
+// Bad input: a non-finite command on a rotor holds that rotor's thrust and sets
+// last_step_valid() = false; dt_s <= 0 or non-finite holds all rotors (same flag). The state is
+// therefore always finite and inside the limits. No heap, no exceptions.
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "aeromanip/core/config.hpp"
+#include "aeromanip/kinematics/platform.hpp"
+
+namespace aeromanip {
+
+/// Time constants and limits of one rotor's thrust response (all rotors identical).
+template <typename Scalar>
+struct MotorModelParams {
+  Scalar tau_up_s = Scalar(0.035);    ///< time constant while thrust rises [s]
+  Scalar tau_down_s = Scalar(0.050);  ///< time constant while thrust falls [s]
+  Scalar thrust_min_N = Scalar(0.5);  ///< idle thrust (armed) [N]
+  Scalar thrust_max_N = Scalar(16);   ///< full throttle [N]
+
+  /// Positive finite time constants, 0 <= thrust_min < thrust_max, all finite.
+  bool valid() const {
+    return is_finite(tau_up_s) && tau_up_s > Scalar(0) && is_finite(tau_down_s) &&
+           tau_down_s > Scalar(0) && is_finite(thrust_min_N) && is_finite(thrust_max_N) &&
+           thrust_min_N >= Scalar(0) && thrust_min_N < thrust_max_N;
+  }
+};
+
+/// Motor parameters from the platform description (written once in kinematics/platform.hpp).
+template <typename Scalar, int N>
+inline MotorModelParams<Scalar> motor_params_from_platform(const PlatformParams<Scalar, N>& p) {
+  MotorModelParams<Scalar> m;
+  m.tau_up_s = p.rotor.tau_up_s;
+  m.tau_down_s = p.rotor.tau_down_s;
+  m.thrust_min_N = p.rotor.thrust_min_N;
+  m.thrust_max_N = p.rotor.thrust_max_N;
+  return m;
+}
+
+/// ZOH gain of a first-order lag: 1 - exp(-dt/tau), accurate for dt << tau (expm1).
+template <typename Scalar>
+inline Scalar first_order_zoh_gain(Scalar dt_s, Scalar tau_s) noexcept {
+  using std::expm1;
+  return -expm1(-dt_s / tau_s);
+}
+
+/// M identical rotors with a first-order thrust lag (asymmetric up/down time constants).
+template <typename Scalar, int M = 4>
+class FirstOrderMotors {
+ public:
+  using Vector = Eigen::Matrix<Scalar, M, 1>;
+
+  /// Params must be valid() (checked by AEROMANIP_ASSERT); the state starts at thrust_min.
+  explicit FirstOrderMotors(const MotorModelParams<Scalar>& p) : p_(p) {
+    AEROMANIP_ASSERT(p.valid());
+    thrust_N_.setConstant(p_.thrust_min_N);
+  }
+
+  /// Set the state (clamped into [thrust_min, thrust_max]; NaN -> thrust_min). Clears the flag.
+  void reset(const Vector& thrust_N) noexcept {
+    for (int i = 0; i < M; ++i)
+      thrust_N_(i) = clamp_finite(thrust_N(i), p_.thrust_min_N, p_.thrust_max_N);
+    last_valid_ = true;
+  }
+
+  /// Back to the freshly constructed state (all rotors at thrust_min).
+  void reset() noexcept {
+    thrust_N_.setConstant(p_.thrust_min_N);
+    last_valid_ = true;
+  }
+
+  /// Advance by dt_s with the command held constant (exact ZOH). Returns the new thrusts.
+  const Vector& step(const Vector& thrust_cmd_N, Scalar dt_s) noexcept {
+    last_valid_ = true;
+    if (!is_finite(dt_s) || !(dt_s > Scalar(0))) {
+      last_valid_ = false;
+      return thrust_N_;
+    }
+    const Scalar a_up = first_order_zoh_gain(dt_s, p_.tau_up_s);
+    const Scalar a_down = first_order_zoh_gain(dt_s, p_.tau_down_s);
+    for (int i = 0; i < M; ++i) {
+      const Scalar c = thrust_cmd_N(i);
+      if (!is_finite(c)) {
+        last_valid_ = false;  // hold this rotor
+        continue;
+      }
+      const Scalar target = clamp_finite(c, p_.thrust_min_N, p_.thrust_max_N);
+      const Scalar a = target >= thrust_N_(i) ? a_up : a_down;
+      thrust_N_(i) += a * (target - thrust_N_(i));
+    }
+    return thrust_N_;
+  }
+
+  const Vector& thrust_N() const noexcept { return thrust_N_; }
+  const MotorModelParams<Scalar>& params() const noexcept { return p_; }
+  /// False when the last step() met a non-finite command or a bad dt (state held).
+  bool last_step_valid() const noexcept { return last_valid_; }
+
+ private:
+  MotorModelParams<Scalar> p_;
+  Vector thrust_N_;
+  bool last_valid_ = true;
+};
+
+using FirstOrderMotorsf = FirstOrderMotors<float, 4>;
+using FirstOrderMotorsd = FirstOrderMotors<double, 4>;
+
+}  // namespace aeromanip

@@ -1,0 +1,1 @@
+aeromanip_add_test(test_control test_motor_model.cpp LABELS control)
