@@ -45,8 +45,8 @@ inline NormalizedQuaternion<Scalar> normalize_quaternion(const Quaternion<Scalar
 /// Geodesic angle between two unit quaternions, 2 acos(|q1 . q2|) in [0, pi] (the paper's
 /// orientation error). Evaluated as 2 atan2(|vec(q1^* q2)|, |w(q1^* q2)|), which equals the
 /// acos form but keeps full relative accuracy for tiny angles where acos(1 - x) loses half the
-/// digits. Inputs need not be normalised (the ratio is scale-invariant); a zero or non-finite
-/// input gives NaN.
+/// digits. Inputs need not be normalised (the ratio is scale-invariant). A non-finite input gives
+/// NaN; a zero quaternion gives 0 (atan2(0, 0)): validate inputs with normalize_quaternion().
 template <typename Scalar>
 inline Scalar geodesic_angle(const Quaternion<Scalar>& q1, const Quaternion<Scalar>& q2) {
   using std::abs;

@@ -54,9 +54,11 @@ struct RodriguesCoeffs {
   Scalar a, b, c;
 };
 
-// Squared angle below which the 3-term Taylor series replace the closed forms. It balances the
-// series truncation error (t^6 / 5040) against the cancellation error of the closed forms
-// (eps / t^2): t^8 = 5040 eps, i.e. t^2 = (5040 eps)^(1/2) ~ 1e-3 in double and ~0.16 in float.
+// Squared angle below which Taylor series replace the closed forms: t^2 = (5040 eps)^(1/4), about
+// 1e-3 in double and 0.16 in float. The series keep four terms, so their truncation error
+// (t^8 / 362880 for a, smaller for b and c) is below epsilon there; above it, a and b have no
+// cancellation (b = 2 sin^2(t/2) / t^2) and c's cancellation error eps / t^2 is multiplied by
+// |W^2| = t^2 wherever c is used, i.e. stays at round-off.
 template <typename Scalar>
 inline Scalar series_threshold_sq() {
   using std::sqrt;
@@ -65,19 +67,19 @@ inline Scalar series_threshold_sq() {
 
 template <typename Scalar>
 inline RodriguesCoeffs<Scalar> rodrigues_coeffs(Scalar theta_sq) {
-  using std::cos;
   using std::sin;
   using std::sqrt;
   const Scalar t2 = theta_sq;
   if (t2 < series_threshold_sq<Scalar>()) {
-    return {Scalar(1) - t2 / Scalar(6) + t2 * t2 / Scalar(120),
-            Scalar(0.5) - t2 / Scalar(24) + t2 * t2 / Scalar(720),
-            Scalar(1) / Scalar(6) - t2 / Scalar(120) + t2 * t2 / Scalar(5040)};
+    const Scalar t4 = t2 * t2, t6 = t4 * t2;
+    return {Scalar(1) - t2 / Scalar(6) + t4 / Scalar(120) - t6 / Scalar(5040),
+            Scalar(0.5) - t2 / Scalar(24) + t4 / Scalar(720) - t6 / Scalar(40320),
+            Scalar(1) / Scalar(6) - t2 / Scalar(120) + t4 / Scalar(5040) - t6 / Scalar(362880)};
   }
   const Scalar t = sqrt(t2);
   const Scalar s = sin(t);
-  const Scalar co = cos(t);
-  return {s / t, (Scalar(1) - co) / t2, (t - s) / (t2 * t)};
+  const Scalar sh = sin(Scalar(0.5) * t) / (Scalar(0.5) * t);
+  return {s / t, Scalar(0.5) * sh * sh, (t - s) / (t2 * t)};
 }
 }  // namespace detail
 

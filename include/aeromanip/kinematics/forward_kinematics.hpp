@@ -36,6 +36,12 @@ struct ArmFrames {
 };
 
 namespace detail {
+// Keeps a parameter out of template deduction so Eigen expressions convert implicitly.
+template <typename T>
+struct NonDeduced {
+  using type = T;
+};
+
 template <typename Derived, int N>
 constexpr void check_joint_vector_size() {
   static_assert(Derived::RowsAtCompileTime == Eigen::Dynamic || Derived::RowsAtCompileTime == N,
@@ -111,8 +117,8 @@ struct EndEffectorTwist {
 /// End-effector velocity from the base twist (v_WB in {W}, omega_B in {B}) and joint rates.
 template <typename Scalar, int N, typename Derived>
 inline EndEffectorTwist<Scalar> end_effector_twist(const ArmFrames<Scalar, N>& f,
-                                                   const Vector3<Scalar>& v_WB,
-                                                   const Vector3<Scalar>& omega_B,
+                                                   const typename detail::NonDeduced<Vector3<Scalar>>::type& v_WB,
+                                                   const typename detail::NonDeduced<Vector3<Scalar>>::type& omega_B,
                                                    const Eigen::MatrixBase<Derived>& q_dot) {
   detail::check_joint_vector_size<Derived, N>();
   EndEffectorTwist<Scalar> t;

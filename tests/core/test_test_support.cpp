@@ -1,0 +1,42 @@
+// The allocation guard is the evidence behind every "allocation-free" claim, so it is tested
+// itself: it must see operator new, std containers and Eigen's dynamic allocations.
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <catch2/catch.hpp>
+
+#include "support/alloc_counter.hpp"
+
+TEST_CASE("AllocationGuard counts every kind of heap allocation", "[core][support]") {
+  if (!aeromanip_test::allocation_counting_enabled()) {
+    WARN("allocation counting is off in sanitizer builds");
+    return;
+  }
+  {
+    aeromanip_test::AllocationGuard g;
+    auto p = std::make_unique<int>(3);
+    CHECK(g.count() >= 1);
+    CHECK(*p == 3);
+  }
+  {
+    aeromanip_test::AllocationGuard g;
+    std::vector<double> v(100, 1.0);
+    CHECK(g.count() >= 1);
+    CHECK(v.size() == 100);
+  }
+  {
+    aeromanip_test::AllocationGuard g;
+    Eigen::MatrixXd m(20, 20);
+    m.setOnes();
+    CHECK(g.count() >= 1);
+    CHECK(m.sum() == 400.0);
+  }
+  {
+    aeromanip_test::AllocationGuard g;
+    Eigen::Matrix<double, 6, 6> m = Eigen::Matrix<double, 6, 6>::Identity();
+    const double s = (m * m).trace();
+    CHECK(g.count() == 0);
+    CHECK(s == 6.0);
+  }
+}
