@@ -1,0 +1,193 @@
+#pragma once
+// Policy action A(t) (the paper's eq. actions): decoding the network output into physical
+// commands for the Mellinger decomposition and the inner loop.
+//
+// Stable API (the MLP evaluator, its weight format, the pipeline and the trainers rely on these):
+//   ActionLayout<N>                  offsets (kSize = 7 + N, 10 for N = 3)
+//   ActionParams<Scalar, N>          per-element physical range [low, high] + NaN substitute
+//   default_action_params(arm)       the documented defaults below, joints = the arm's limits
+//   decode_action(params, raw)       clip to [-1, 1] and rescale -> Action {.., clipped, valid}
+//   encode_action(params, physical)  the inverse map (physical -> normalised), for tests/trainers
+//
+// Element order (network output and decoded action alike):
+//   index        block        meaning                                               unit
+//   0 .. 2       a_d          desired base acceleration in {W}, gravity EXCLUDED     m/s^2
+//                             (hover: a_d = 0; Mellinger adds g e3 for the thrust)
+//   3 .. 5       omega_d      desired body rates in {B} (feed-forward)               rad/s
+//   6            psi_d        desired yaw                                            rad
+//   7 .. 6+N     theta_d      desired joint angles                                   rad
+//
+// Decoding, per element i (the rl_games convention, so a policy trained there decodes the same):
+//   n_i = clip(raw_i, -1, 1)                                        (NaN -> nan_substitute)
+//   x_i = n_i * (high_i - low_i) / 2 + (high_i + low_i) / 2
+// so -1 -> low, +1 -> high, 0 -> mid-range. Defaults (default_action_params; the paper gives no
+// ranges, these are our engineering choices, docs/policy.md):
+//   |a_d| <= 4 m/s^2 per axis   worst case |a_d + g| = 14.9 m/s^2, i.e. 51 N for 3.4 kg, inside
+//                               the 64 N of four 16 N rotors; tilt <= 44 deg
+//   |omega_d| <= (3, 3, 2) rad/s roll/pitch/yaw rate feed-forward
+//   psi_d in [-pi, pi]
+//   theta_d in [lower_i, upper_i] of the ArmModel's joint limits (optionally shrunk by a margin)
+//
+// Status: `clipped` is true when any raw element lay outside [-1, 1] (or was +-Inf); `valid` is
+// false when any raw element was non-finite (NaN -> nan_substitute, default 0 = mid-range;
+// +-Inf -> +-1). The result is always finite and inside [low, high]. Nothing allocates or throws.
+
+#include <Eigen/Core>
+
+#include "aeromanip/core/config.hpp"
+#include "aeromanip/geometry/so3.hpp"
+#include "aeromanip/kinematics/arm_model.hpp"
+
+namespace aeromanip {
+
+/// Index table of the action vector, see the header comment.
+template <int N>
+struct ActionLayout {
+  static_assert(N >= 1, "an arm has at least one joint");
+  static constexpr int kAccel = 0;     ///< 3: a_d in {W}
+  static constexpr int kBodyRate = 3;  ///< 3: omega_d in {B}
+  static constexpr int kYaw = 6;       ///< 1: psi_d
+  static constexpr int kJoints = 7;    ///< N: theta_d
+  static constexpr int kSize = 7 + N;  ///< 10 for the paper's 3-DoF arm
+};
+
+/// Physical range of every action element: raw -1 maps to low, +1 to high.
+template <typename Scalar, int N>
+struct ActionParams {
+  using Vector = Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>;
+  Vector low = -Vector::Ones();
+  Vector high = Vector::Ones();
+  Scalar nan_substitute = Scalar(0);  ///< normalised value used for a NaN raw element
+
+  /// Every bound finite, low < high, nan_substitute finite and in [-1, 1].
+  bool valid() const noexcept {
+    if (!low.allFinite() || !high.allFinite()) return false;
+    for (int i = 0; i < ActionLayout<N>::kSize; ++i)
+      if (!(low(i) < high(i))) return false;
+    return is_finite(nan_substitute) && nan_substitute >= Scalar(-1) &&
+           nan_substitute <= Scalar(1);
+  }
+
+  /// valid() and the joint ranges inside the arm's joint limits.
+  bool valid_for(const ArmModel<Scalar, N>& arm) const noexcept {
+    if (!valid()) return false;
+    for (int i = 0; i < N; ++i) {
+      const auto& j = arm.joints[static_cast<std::size_t>(i)];
+      if (low(ActionLayout<N>::kJoints + i) < j.lower_rad ||
+          high(ActionLayout<N>::kJoints + i) > j.upper_rad)
+        return false;
+    }
+    return true;
+  }
+};
+
+/// The documented defaults (header comment); joint ranges are the arm's limits shrunk by
+/// joint_margin_rad on each side (0 by default; a margin larger than half the range is capped
+/// so the range keeps 1e-3 of its width).
+template <typename Scalar, int N>
+inline ActionParams<Scalar, N> default_action_params(const ArmModel<Scalar, N>& arm,
+                                                     Scalar joint_margin_rad = Scalar(0)) noexcept {
+  using L = ActionLayout<N>;
+  ActionParams<Scalar, N> p;
+  const Scalar a_max = Scalar(4);
+  const Vector3<Scalar> rate_max(Scalar(3), Scalar(3), Scalar(2));
+  for (int i = 0; i < 3; ++i) {
+    p.low(L::kAccel + i) = -a_max;
+    p.high(L::kAccel + i) = a_max;
+    p.low(L::kBodyRate + i) = -rate_max(i);
+    p.high(L::kBodyRate + i) = rate_max(i);
+  }
+  p.low(L::kYaw) = -kPi<Scalar>;
+  p.high(L::kYaw) = kPi<Scalar>;
+  for (int i = 0; i < N; ++i) {
+    const auto& j = arm.joints[static_cast<std::size_t>(i)];
+    const Scalar half = Scalar(0.5) * (j.upper_rad - j.lower_rad);
+    Scalar m = joint_margin_rad;
+    if (!(m >= Scalar(0))) m = Scalar(0);
+    if (m > Scalar(0.999) * half) m = Scalar(0.999) * half;
+    p.low(L::kJoints + i) = j.lower_rad + m;
+    p.high(L::kJoints + i) = j.upper_rad - m;
+  }
+  return p;
+}
+
+/// Decoded action in physical units.
+template <typename Scalar, int N>
+struct Action {
+  using Vector = Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>;
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;
+  Vector3<Scalar> a_d_W_m_s2 = Vector3<Scalar>::Zero();       ///< desired acceleration, {W}
+  Vector3<Scalar> omega_d_B_rad_s = Vector3<Scalar>::Zero();  ///< desired body rates, {B}
+  Scalar psi_d_rad = Scalar(0);                               ///< desired yaw
+  JointVector theta_d_rad = JointVector::Zero();              ///< desired joint angles
+  Vector normalized = Vector::Zero();  ///< the clipped network output in [-1, 1]
+  Vector physical = Vector::Zero();    ///< [a_d, omega_d, psi_d, theta_d] as one vector
+  bool clipped = false;                ///< some raw element was outside [-1, 1]
+  bool valid = true;                   ///< false: some raw element was non-finite (substituted)
+};
+
+/// Clip the network output to [-1, 1] and rescale it to the physical ranges of `params`.
+/// `params` must satisfy valid() (checked at configuration time, asserted in debug builds).
+template <typename Scalar, int N, typename Derived>
+inline Action<Scalar, N> decode_action(const ActionParams<Scalar, N>& params,
+                                       const Eigen::MatrixBase<Derived>& raw) noexcept {
+  using L = ActionLayout<N>;
+  static_assert(Derived::RowsAtCompileTime == L::kSize && Derived::ColsAtCompileTime == 1,
+                "the raw action must be a fixed-size column vector of ActionLayout<N>::kSize");
+  AEROMANIP_ASSERT(params.valid());
+  Action<Scalar, N> a;
+  for (int i = 0; i < L::kSize; ++i) {
+    using std::isnan;
+    const Scalar r = Scalar(raw(i));
+    Scalar n;
+    if (isnan(r)) {
+      n = params.nan_substitute;
+      a.valid = false;
+    } else if (r > Scalar(1)) {
+      n = Scalar(1);
+      a.clipped = true;
+      if (!is_finite(r)) a.valid = false;
+    } else if (r < Scalar(-1)) {
+      n = Scalar(-1);
+      a.clipped = true;
+      if (!is_finite(r)) a.valid = false;
+    } else {
+      n = r;
+    }
+    a.normalized(i) = n;
+    const Scalar d = Scalar(0.5) * (params.high(i) - params.low(i));
+    const Scalar m = Scalar(0.5) * (params.high(i) + params.low(i));
+    Scalar x = n * d + m;
+    // Round-off in n * d + m may step past a bound by one ulp; keep the result inside.
+    if (x < params.low(i)) x = params.low(i);
+    if (x > params.high(i)) x = params.high(i);
+    a.physical(i) = x;
+  }
+  a.a_d_W_m_s2 = a.physical.template segment<3>(L::kAccel);
+  a.omega_d_B_rad_s = a.physical.template segment<3>(L::kBodyRate);
+  a.psi_d_rad = a.physical(L::kYaw);
+  a.theta_d_rad = a.physical.template segment<N>(L::kJoints);
+  return a;
+}
+
+/// Inverse map: physical values [a_d, omega_d, psi_d, theta_d] to normalised [-1, 1] (values
+/// outside [low, high] are clipped; NaN maps to nan_substitute). decode(encode(x)) = x inside
+/// the ranges, to round-off.
+template <typename Scalar, int N, typename Derived>
+inline Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1> encode_action(
+    const ActionParams<Scalar, N>& params, const Eigen::MatrixBase<Derived>& physical) noexcept {
+  using L = ActionLayout<N>;
+  static_assert(Derived::RowsAtCompileTime == L::kSize && Derived::ColsAtCompileTime == 1,
+                "the physical action must be a fixed-size column vector of ActionLayout<N>::kSize");
+  Eigen::Matrix<Scalar, L::kSize, 1> n;
+  for (int i = 0; i < L::kSize; ++i) {
+    using std::isnan;
+    const Scalar x = Scalar(physical(i));
+    const Scalar d = Scalar(0.5) * (params.high(i) - params.low(i));
+    const Scalar m = Scalar(0.5) * (params.high(i) + params.low(i));
+    n(i) = isnan(x) ? params.nan_substitute : clamp_finite((x - m) / d, Scalar(-1), Scalar(1));
+  }
+  return n;
+}
+
+}  // namespace aeromanip
