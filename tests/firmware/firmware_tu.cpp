@@ -38,3 +38,37 @@ extern "C" float fw_kinematics(const float* in, float* out) {
 }
 
 }  // namespace fw
+
+// Policy floor: observation o(t) and action decoding (policy/observation.hpp, policy/action.hpp).
+#include "aeromanip/policy/action.hpp"
+#include "aeromanip/policy/observation.hpp"
+
+namespace fw {
+
+using namespace aeromanip;
+
+// in: q_WB (w, x, y, z) [0..3], p_WB [4..6], v_WB [7..9], omega_B [10..12], theta [13..15],
+// theta_dot [16..18], goal p [19..21], goal rpy [22..24], raw network output [25..34].
+// out: o(t) [0..32], decoded physical action [33..42]. Returns valid/clipped bits.
+extern "C" int fw_policy_io(const float* in, float* out) {
+  static const ArmModel<float, 3> arm = default_arm<float>();
+  static const ActionParams<float, 3> action_params = default_action_params(arm);
+  PolicyState<float, 3> s;
+  s.T_WB = SE3<float>(Quaternion<float>(in[0], in[1], in[2], in[3]).normalized(),
+                      Vector3<float>(in[4], in[5], in[6]));
+  s.v_WB = Vector3<float>(in[7], in[8], in[9]);
+  s.omega_B = Vector3<float>(in[10], in[11], in[12]);
+  s.theta_rad = Vector3<float>(in[13], in[14], in[15]);
+  s.theta_dot_rad_s = Vector3<float>(in[16], in[17], in[18]);
+  const SE3<float> T_WG = goal_from_position_rpy(Vector3<float>(in[19], in[20], in[21]),
+                                                 Vector3<float>(in[22], in[23], in[24]));
+  const Observation<float, 3> ob = build_observation(arm, s, T_WG);
+  for (int i = 0; i < ObservationLayout<3>::kSize; ++i) out[i] = ob.o(i);
+  const Eigen::Matrix<float, ActionLayout<3>::kSize, 1> raw =
+      Eigen::Map<const Eigen::Matrix<float, ActionLayout<3>::kSize, 1>>(in + 25);
+  const Action<float, 3> a = decode_action(action_params, raw);
+  for (int i = 0; i < ActionLayout<3>::kSize; ++i) out[ObservationLayout<3>::kSize + i] = a.physical(i);
+  return (ob.valid ? 1 : 0) | (a.valid ? 2 : 0) | (a.clipped ? 4 : 0);
+}
+
+}  // namespace fw
