@@ -1,0 +1,185 @@
+#pragma once
+// Quad-X control allocation: wrench [T, tau_x, tau_y, tau_z] (collective thrust [N], body
+// torques [N m] in {B}, FLU) <-> four rotor thrusts [N], with saturation priorities.
+//
+// Effectiveness (rotor i at r_i = (x_i, y_i, z_i) in {B}, thrust T_i e_z, yaw sign s_i):
+//   T = sum T_i,  tau_x = sum y_i T_i,  tau_y = -sum x_i T_i,  tau_z = sum s_i kappa T_i,
+// i.e. w = B t with B 4x4 built from PlatformParams (PX4 numbering 0 FR, 1 RL, 2 FL, 3 RR;
+// kinematics/platform.hpp). The mixer uses the exact inverse of B (computed once, at
+// construction; B must be invertible: valid()). wrench_from_thrusts() is the forward map.
+//
+// Saturation (thrusts limited to [thrust_min_N, thrust_max_N] per rotor), in priority order:
+//   1. roll/pitch torque: if their rotor spread alone exceeds the thrust range, both are scaled
+//      by the same factor (direction of the tilt torque kept; rp_reduced);
+//   2. collective: kept when roll/pitch fit around it, otherwise shifted by the smallest amount
+//      that makes them fit (collective_shifted) - attitude authority before altitude, as PX4;
+//   3. yaw: the largest fraction in [0, 1] of the yaw torque that fits is applied (yaw_reduced).
+// So whenever [T, tau_x, tau_y] alone is feasible it is reproduced exactly and only yaw gives.
+// Bad input (non-finite wrench): the last good thrusts are held and valid = false.
+// No heap, no exceptions.
+
+#include <array>
+#include <cmath>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include "aeromanip/core/config.hpp"
+#include "aeromanip/kinematics/platform.hpp"
+
+namespace aeromanip {
+
+template <typename Scalar>
+struct QuadXAllocatorParams {
+  std::array<Vector3<Scalar>, 4> rotor_position_B;
+  std::array<Scalar, 4> rotor_yaw_sign;
+  Scalar kappa_m = Scalar(0.018);
+  Scalar thrust_min_N = Scalar(0.5);
+  Scalar thrust_max_N = Scalar(16);
+
+  bool valid() const {
+    if (!is_finite(kappa_m) || !(kappa_m > Scalar(0))) return false;
+    if (!is_finite(thrust_min_N) || !is_finite(thrust_max_N) || !(thrust_min_N >= Scalar(0)) ||
+        !(thrust_max_N > thrust_min_N))
+      return false;
+    for (std::size_t i = 0; i < 4; ++i) {
+      if (!rotor_position_B[i].allFinite()) return false;
+      if (!(rotor_yaw_sign[i] == Scalar(1) || rotor_yaw_sign[i] == Scalar(-1))) return false;
+    }
+    return true;
+  }
+};
+
+template <typename Scalar, int N>
+inline QuadXAllocatorParams<Scalar> allocator_params_from_platform(
+    const PlatformParams<Scalar, N>& p) {
+  QuadXAllocatorParams<Scalar> a;
+  a.rotor_position_B = p.rotor_position_B;
+  a.rotor_yaw_sign = p.rotor_yaw_sign;
+  a.kappa_m = p.rotor.kappa_m;
+  a.thrust_min_N = p.rotor.thrust_min_N;
+  a.thrust_max_N = p.rotor.thrust_max_N;
+  return a;
+}
+
+template <typename Scalar>
+struct AllocationResult {
+  Eigen::Matrix<Scalar, 4, 1> thrust_N = Eigen::Matrix<Scalar, 4, 1>::Zero();
+  Eigen::Matrix<Scalar, 4, 1> wrench_achieved = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< B t
+  bool valid = true;
+  bool saturated = false;          ///< any of the three below
+  bool rp_reduced = false;
+  bool collective_shifted = false;
+  bool yaw_reduced = false;
+};
+
+template <typename Scalar>
+class QuadXAllocator {
+ public:
+  using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+  using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
+
+  explicit QuadXAllocator(const QuadXAllocatorParams<Scalar>& p) : p_(p) {
+    AEROMANIP_ASSERT(p.valid());
+    for (int i = 0; i < 4; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      B_(0, i) = Scalar(1);
+      B_(1, i) = p.rotor_position_B[k].y();
+      B_(2, i) = -p.rotor_position_B[k].x();
+      B_(3, i) = p.rotor_yaw_sign[k] * p.kappa_m;
+    }
+    Eigen::FullPivLU<Matrix4> lu(B_);
+    invertible_ = lu.isInvertible();
+    B_inv_ = invertible_ ? Matrix4(lu.inverse()) : Matrix4::Zero();
+    reset();
+  }
+
+  /// Params valid and the effectiveness matrix invertible.
+  bool valid() const noexcept { return invertible_; }
+  const Matrix4& effectiveness() const noexcept { return B_; }
+  const Matrix4& effectiveness_inverse() const noexcept { return B_inv_; }
+
+  /// Forget the held output (all rotors at thrust_min).
+  void reset() noexcept {
+    last_.thrust_N.setConstant(p_.thrust_min_N);
+    last_.wrench_achieved = B_ * last_.thrust_N;
+    last_.valid = true;
+    last_.saturated = last_.rp_reduced = last_.collective_shifted = last_.yaw_reduced = false;
+  }
+
+  /// Forward map (the mixer's inverse): w = B t.
+  Vector4 wrench_from_thrusts(const Vector4& thrust_N) const noexcept { return B_ * thrust_N; }
+
+  /// Unsaturated inverse t = B^-1 w.
+  Vector4 thrusts_from_wrench(const Vector4& wrench) const noexcept { return B_inv_ * wrench; }
+
+  /// Saturating mixer with priorities (see header). wrench = [T_N, tau_x, tau_y, tau_z].
+  const AllocationResult<Scalar>& allocate(const Vector4& wrench) noexcept {
+    using std::max;
+    using std::min;
+    if (!wrench.allFinite() || !invertible_) {
+      last_.valid = false;
+      return last_;
+    }
+    const Scalar lo = p_.thrust_min_N, hi = p_.thrust_max_N, range = hi - lo;
+    AllocationResult<Scalar> r;
+    const Vector4 t_T = B_inv_.col(0) * wrench(0);
+    Vector4 t_rp = B_inv_.col(1) * wrench(1) + B_inv_.col(2) * wrench(2);
+    const Vector4 t_y = B_inv_.col(3) * wrench(3);
+    // 1. roll/pitch spread.
+    const Scalar spread = t_rp.maxCoeff() - t_rp.minCoeff();
+    if (spread > range) {
+      t_rp *= range / spread;
+      r.rp_reduced = true;
+    }
+    // 2. collective: the feasible shift interval of the uniform direction B^-1 e_0.
+    //    For a symmetric quad B^-1 e_0 = 1/4 (1,1,1,1); in general use its components.
+    Vector4 t = t_T + t_rp;
+    const Vector4 u = B_inv_.col(0);  // thrust change per newton of collective
+    Scalar c_lo = -std::numeric_limits<Scalar>::infinity();
+    Scalar c_hi = std::numeric_limits<Scalar>::infinity();
+    for (int i = 0; i < 4; ++i) {
+      if (u(i) > Scalar(0)) {
+        c_lo = max(c_lo, (lo - t(i)) / u(i));
+        c_hi = min(c_hi, (hi - t(i)) / u(i));
+      } else if (u(i) < Scalar(0)) {
+        c_lo = max(c_lo, (hi - t(i)) / u(i));
+        c_hi = min(c_hi, (lo - t(i)) / u(i));
+      }
+    }
+    Scalar shift = Scalar(0);
+    if (c_lo > Scalar(0)) shift = c_lo;
+    else if (c_hi < Scalar(0)) shift = c_hi;
+    if (c_lo > c_hi) shift = Scalar(0.5) * (c_lo + c_hi);  // round-off guard only
+    if (shift != Scalar(0)) {
+      t += shift * u;
+      r.collective_shifted = true;
+    }
+    // 3. yaw: largest k in [0, 1] with lo <= t + k t_y <= hi.
+    Scalar k = Scalar(1);
+    for (int i = 0; i < 4; ++i) {
+      if (t_y(i) > Scalar(0) && t(i) + t_y(i) > hi) k = min(k, max(Scalar(0), (hi - t(i)) / t_y(i)));
+      if (t_y(i) < Scalar(0) && t(i) + t_y(i) < lo) k = min(k, max(Scalar(0), (lo - t(i)) / t_y(i)));
+    }
+    if (k < Scalar(1)) r.yaw_reduced = true;
+    t += k * t_y;
+    for (int i = 0; i < 4; ++i) t(i) = clamp_finite(t(i), lo, hi);  // round-off only
+    r.thrust_N = t;
+    r.wrench_achieved = B_ * t;
+    r.saturated = r.rp_reduced || r.collective_shifted || r.yaw_reduced;
+    r.valid = true;
+    last_ = r;
+    return last_;
+  }
+
+  const QuadXAllocatorParams<Scalar>& params() const noexcept { return p_; }
+
+ private:
+  QuadXAllocatorParams<Scalar> p_;
+  Matrix4 B_ = Matrix4::Zero();
+  Matrix4 B_inv_ = Matrix4::Zero();
+  bool invertible_ = false;
+  AllocationResult<Scalar> last_;
+};
+
+}  // namespace aeromanip

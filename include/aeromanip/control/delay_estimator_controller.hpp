@@ -1,0 +1,338 @@
+#pragma once
+// The paper's inner loop: time-delay estimation of the lumped uncertainty in Euler-Lagrange
+// coordinates eta = [roll, pitch, yaw, theta_1..theta_N] (Section "Inner-Loop Controller"):
+//   tau_eta = Mbar (eta_dd_d - Kp e - Kd e_dot) + Hhat                         (eq. ctrl_law)
+//   Hhat(t) = tau_eta(t - L) - Mbar eta_dd(t - L)                                  (eq. hhat)
+// with e = eta - eta_d (angles wrapped to (-pi, pi]), Mbar constant diagonal, L = delay_steps
+// inner-loop periods (1 by default: the smallest interval with past data, as the paper says).
+//
+// Implementation choices (docs/inner_loop.md derives and discusses each):
+//  - eta_dot = [E(rpy)^-1 omega_B, theta_dot]; eta_dd is the backward difference of eta_dot over
+//    the last period, i.e. the mean acceleration the torque applied over that period produced
+//    (a ZOH plant makes this pairing exact). The pair (applied tau_eta, eta_dd) of one period
+//    goes through the SAME low-pass (Smeur et al. 2016) and into a delay line; Hhat uses the pair
+//    of the period that ended L - 1 periods ago. Nothing non-finite is ever stored.
+//  - the applied torque is the saturated command of the previous step (optionally through a
+//    first-order actuator model, base and joints separately), or the measured/achieved torque
+//    when InnerLoopMeasurement::applied_valid is set. Body torques enter as tau_eta = E^T tau_B
+//    with E of the step that computed them.
+//  - references: eta_d = [Euler(R_WB_d), theta_d]; eta_dot_d = [E(rpy_d)^-1 omega_B_d (the
+//    policy's rate feedforward), d/dt theta_d]; eta_dd_d = d/dt eta_dot_d; the differenced
+//    references pass through a low-pass (reference_cutoff_Hz) since they arrive at 100 Hz.
+//  - output tau_B = E(rpy)^-T tau_eta (clamped near gimbal lock: degenerate), joint torques as
+//    is, both saturated per channel to the configured limits; the saturated value is what the
+//    estimator sees next step.
+//  - first steps after reset(): no pair in the delay line yet, Hhat = 0 (status kStarting);
+//    dt_s <= 0 or non-finite, or non-finite inputs: the last command is held, valid = false,
+//    and the history restarts when data is sane (the held Hhat is used until the delay line
+//    refills); dt_s > max_dt_s: history restarts, Hhat held (status kTimeJump).
+// Stability of the estimate (no filter, L = 1): the acceleration error obeys
+// a[k+1] - a_d = (I - M^-1 Mbar)(a[k] - a_d) + ..., so ||I - M^-1 Mbar|| < 1 is needed, i.e.
+// 0 < Mbar_i < 2 min M_i over the expected inertia range: check_mbar_stability(). Violating it
+// gives the classic TDE chattering (tests/control/test_delay_estimator_controller.cpp).
+// No heap, no exceptions, no clocks.
+
+#include <array>
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "aeromanip/control/inner_loop.hpp"
+#include "aeromanip/control/motor_model.hpp"
+#include "aeromanip/core/config.hpp"
+#include "aeromanip/filters/delay_line.hpp"
+#include "aeromanip/filters/differentiator.hpp"
+#include "aeromanip/filters/low_pass.hpp"
+#include "aeromanip/geometry/euler.hpp"
+
+namespace aeromanip {
+
+/// Result of the ||I - M^-1 Mbar|| < 1 check over an inertia range.
+template <typename Scalar>
+struct MbarStability {
+  bool stable;          ///< max over axes and over the range < 1
+  Scalar worst_norm;    ///< max_i max(|1 - Mbar_i / M_min_i|, |1 - Mbar_i / M_max_i|)
+  int worst_axis;
+};
+
+/// For diagonal Mbar and per-axis true (effective) inertia in [M_min_i, M_max_i]:
+/// |1 - Mbar_i / M| is largest at an end of the range, so checking both ends is exact.
+template <typename Scalar, int K>
+inline MbarStability<Scalar> check_mbar_stability(const Eigen::Matrix<Scalar, K, 1>& Mbar,
+                                                  const Eigen::Matrix<Scalar, K, 1>& M_min,
+                                                  const Eigen::Matrix<Scalar, K, 1>& M_max) {
+  using std::abs;
+  using std::max;
+  MbarStability<Scalar> r{true, Scalar(0), -1};
+  for (int i = 0; i < K; ++i) {
+    if (!(M_min(i) > Scalar(0)) || !(M_max(i) >= M_min(i)) || !(Mbar(i) > Scalar(0)) ||
+        !is_finite(Mbar(i)) || !is_finite(M_max(i))) {
+      return {false, std::numeric_limits<Scalar>::infinity(), i};
+    }
+    const Scalar n = max(abs(Scalar(1) - Mbar(i) / M_min(i)), abs(Scalar(1) - Mbar(i) / M_max(i)));
+    if (n > r.worst_norm) {
+      r.worst_norm = n;
+      r.worst_axis = i;
+    }
+  }
+  r.stable = r.worst_norm < Scalar(1);
+  return r;
+}
+
+template <typename Scalar_, int N = 3, int MaxDelay = 8>
+class DelayEstimatorController {
+ public:
+  using Scalar = Scalar_;
+  static constexpr int kJoints = N;
+  static constexpr int kDof = 3 + N;
+  using VectorD = Eigen::Matrix<Scalar, kDof, 1>;
+  using VectorN = Eigen::Matrix<Scalar, N, 1>;
+  using Reference = InnerLoopReference<Scalar, N>;
+  using Measurement = InnerLoopMeasurement<Scalar, N>;
+  using Command = InnerLoopCommand<Scalar, N>;
+
+  struct Params {
+    VectorD Mbar = VectorD::Ones();  ///< constant diagonal inertia [kg m^2]
+    VectorD kp = VectorD::Constant(Scalar(100));  ///< [1/s^2]
+    VectorD kd = VectorD::Constant(Scalar(14));   ///< [1/s]
+    Vector3<Scalar> torque_limit_B_Nm = Vector3<Scalar>::Constant(Scalar(4));
+    VectorN joint_torque_limit_Nm = VectorN::Constant(Scalar(1.5));
+    int delay_steps = 1;                 ///< L in inner-loop periods, 1..MaxDelay
+    Scalar dt_nominal_s = Scalar(1) / Scalar(300);  ///< filters are designed for this period
+    LowPassKind filter_kind = LowPassKind::kButterworth2;
+    Scalar accel_cutoff_Hz = Scalar(15);  ///< eta_dd AND tau(t-L) filter; 0 = no filter
+    Scalar reference_cutoff_Hz = Scalar(10);  ///< differenced references; 0 = raw difference
+    Scalar base_actuator_tau_s = Scalar(0);   ///< first-order model of the torque response; 0 = none
+    Scalar joint_actuator_tau_s = Scalar(0);
+    Scalar max_dt_s = Scalar(0.05);       ///< larger dt: history restart (kTimeJump)
+
+    bool valid() const {
+      const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
+      const auto nonneg = [](Scalar x) { return is_finite(x) && x >= Scalar(0); };
+      for (int i = 0; i < kDof; ++i)
+        if (!pos(Mbar(i)) || !pos(kp(i)) || !pos(kd(i))) return false;
+      for (int i = 0; i < 3; ++i)
+        if (!pos(torque_limit_B_Nm(i))) return false;
+      for (int i = 0; i < N; ++i)
+        if (!pos(joint_torque_limit_Nm(i))) return false;
+      return delay_steps >= 1 && delay_steps <= MaxDelay && pos(dt_nominal_s) &&
+             nonneg(accel_cutoff_Hz) && accel_cutoff_Hz < Scalar(0.5) / dt_nominal_s &&
+             nonneg(reference_cutoff_Hz) && nonneg(base_actuator_tau_s) &&
+             nonneg(joint_actuator_tau_s) && pos(max_dt_s) && max_dt_s > dt_nominal_s;
+    }
+  };
+
+  explicit DelayEstimatorController(const Params& p) : p_(p) {
+    AEROMANIP_ASSERT(p.valid());
+    tau_f_.configure(p_.filter_kind, p_.accel_cutoff_Hz, p_.dt_nominal_s);
+    acc_f_.configure(p_.filter_kind, p_.accel_cutoff_Hz, p_.dt_nominal_s);
+    theta_d_dot_.configure(LowPassKind::kFirstOrder, p_.reference_cutoff_Hz, p_.dt_nominal_s);
+    eta_dd_d_.configure(LowPassKind::kFirstOrder, p_.reference_cutoff_Hz, p_.dt_nominal_s);
+    reset();
+  }
+
+  /// Back to the freshly constructed state: empty history, Hhat = 0, zero command.
+  void reset() noexcept {
+    eta_dot_diff_.reset();
+    theta_d_dot_.reset();
+    eta_dd_d_.reset();
+    tau_f_.reset();
+    acc_f_.reset();
+    history_.reset();
+    hhat_.setZero();
+    tau_eta_applied_.setZero();
+    tau_model_.setZero();
+    tau_state_.setZero();
+    have_applied_ = false;
+    primed_ = false;
+    cmd_ = Command{};
+    cmd_.status = InnerLoopStatus::kStarting;
+  }
+
+  Command update(const Reference& ref, const Measurement& meas, Scalar dt_s) noexcept {
+    if (!is_finite(dt_s) || !(dt_s > Scalar(0))) return hold(InnerLoopStatus::kBadDt);
+    if (!ref.R_WB_d.allFinite() || !ref.omega_B_d.allFinite() || !ref.theta_d.allFinite() ||
+        !meas.R_WB.allFinite() || !meas.omega_B.allFinite() || !meas.theta.allFinite() ||
+        !meas.theta_dot.allFinite() ||
+        (meas.applied_valid &&
+         (!meas.applied_torque_B_Nm.allFinite() || !meas.applied_joint_torque_Nm.allFinite())))
+      return hold(InnerLoopStatus::kBadInput);
+    InnerLoopStatus status = InnerLoopStatus::kOk;
+    if (dt_s > p_.max_dt_s) {
+      restart_history();
+      status = InnerLoopStatus::kTimeJump;
+    }
+
+    // Coordinates and their rates.
+    const Vector3<Scalar> rpy = euler_zyx_from_rotation(meas.R_WB);
+    const Vector3<Scalar> rpy_d = euler_zyx_from_rotation(ref.R_WB_d);
+    bool degenerate = false, degenerate_d = false;
+    VectorD eta_dot;
+    eta_dot.template head<3>() = euler_rates_from_body_rates_clamped(rpy, meas.omega_B, &degenerate);
+    eta_dot.template tail<N>() = meas.theta_dot;
+    VectorD e;
+    for (int i = 0; i < 3; ++i) e(i) = wrap_angle(rpy(i) - rpy_d(i));
+    e.template tail<N>() = meas.theta - ref.theta_d;
+
+    // Reference rates and accelerations (feedforward).
+    theta_d_dot_.update(ref.theta_d, dt_s);
+    VectorD eta_dot_d;
+    eta_dot_d.template head<3>() =
+        euler_rates_from_body_rates_clamped(rpy_d, ref.omega_B_d, &degenerate_d);
+    eta_dot_d.template tail<N>() = theta_d_dot_.derivative();
+    eta_dd_d_.update(eta_dot_d, dt_s);
+    const VectorD e_dot = eta_dot - eta_dot_d;
+
+    // Delay-based estimate of the lumped term.
+    eta_dot_diff_.update(eta_dot, dt_s);
+    if (have_applied_ && eta_dot_diff_.valid()) {
+      VectorD tau_applied = tau_eta_applied_;
+      if (meas.applied_valid) {
+        tau_applied.template head<3>() =
+            euler_torque_from_body_torque(rpy_prev_, meas.applied_torque_B_Nm);
+        tau_applied.template tail<N>() = meas.applied_joint_torque_Nm;
+      }
+      const VectorD& acc = eta_dot_diff_.derivative();
+      if (!primed_) {
+        tau_f_.reset(tau_applied);
+        acc_f_.reset(acc);
+        primed_ = true;
+      } else {
+        tau_f_.update(tau_applied);
+        acc_f_.update(acc);
+      }
+      Eigen::Matrix<Scalar, 2 * kDof, 1> pair;
+      pair << tau_f_.output(), acc_f_.output();
+      history_.push(pair);
+    }
+    const int lag = p_.delay_steps - 1;
+    if (history_.has(lag)) {
+      const auto& pair = history_.at(lag);
+      const VectorD h =
+          pair.template head<kDof>() - p_.Mbar.cwiseProduct(pair.template tail<kDof>());
+      if (h.allFinite()) hhat_ = h;
+    } else if (status == InnerLoopStatus::kOk) {
+      status = InnerLoopStatus::kStarting;  // Hhat is the held (or, after reset, zero) value
+    }
+
+    // Control law, eq. ctrl_law.
+    const VectorD nu = eta_dd_d_.derivative() - p_.kp.cwiseProduct(e) - p_.kd.cwiseProduct(e_dot);
+    const VectorD tau_eta = p_.Mbar.cwiseProduct(nu) + hhat_;
+
+    // Body torques and saturation.
+    const auto bt = body_torque_from_euler_torque<Scalar>(rpy, tau_eta.template head<3>());
+    Command c;
+    c.degenerate = bt.degenerate || degenerate || degenerate_d;
+    c.saturated = false;
+    for (int i = 0; i < 3; ++i) {
+      const Scalar lim = p_.torque_limit_B_Nm(i);
+      c.torque_B_Nm(i) = clamp_finite(bt.tau_B(i), -lim, lim);
+      if (c.torque_B_Nm(i) != bt.tau_B(i)) c.saturated = true;
+    }
+    for (int i = 0; i < N; ++i) {
+      const Scalar lim = p_.joint_torque_limit_Nm(i);
+      c.joint_torque_Nm(i) = clamp_finite(tau_eta(3 + i), -lim, lim);
+      if (c.joint_torque_Nm(i) != tau_eta(3 + i)) c.saturated = true;
+    }
+    c.valid = true;
+    c.status = status;
+
+    // What the estimator will see as applied over the next period.
+    VectorD tau_next;
+    tau_next.template head<3>() = c.torque_B_Nm;
+    tau_next.template tail<N>() = c.joint_torque_Nm;
+    advance_actuator_model(tau_next, dt_s);
+    tau_eta_applied_.template head<3>() =
+        euler_torque_from_body_torque(rpy, Vector3<Scalar>(tau_model_.template head<3>()));
+    tau_eta_applied_.template tail<N>() = tau_model_.template tail<N>();
+    rpy_prev_ = rpy;
+    have_applied_ = true;
+    cmd_ = c;
+    return c;
+  }
+
+  const Params& params() const noexcept { return p_; }
+  /// The current lumped-uncertainty estimate Hhat in eta coordinates.
+  const VectorD& lumped_estimate() const noexcept { return hhat_; }
+
+ private:
+  // Applied torque over the coming period given the command now: the command itself, or the
+  // MEAN over the period of the exact ZOH response of a first-order actuator (the mean is what
+  // pairs with the backward-differenced rate, itself a mean acceleration):
+  //   x1 = u + (x0 - u) e^{-dt/tau},  mean = u + (x0 - u) (tau/dt)(1 - e^{-dt/tau}).
+  void advance_actuator_model(const VectorD& cmd, Scalar dt_s) noexcept {
+    for (int i = 0; i < kDof; ++i) {
+      const Scalar tau = i < 3 ? p_.base_actuator_tau_s : p_.joint_actuator_tau_s;
+      if (tau > Scalar(0)) {
+        const Scalar a = first_order_zoh_gain(dt_s, tau);
+        const Scalar x0 = tau_state_(i);
+        tau_model_(i) = cmd(i) + (x0 - cmd(i)) * (a * tau / dt_s);
+        tau_state_(i) = x0 + a * (cmd(i) - x0);
+      } else {
+        tau_model_(i) = cmd(i);
+        tau_state_(i) = cmd(i);
+      }
+    }
+  }
+
+  void restart_history() noexcept {
+    eta_dot_diff_.restart();
+    theta_d_dot_.restart();
+    eta_dd_d_.restart();
+    history_.reset();
+    have_applied_ = false;
+    primed_ = false;
+  }
+
+  Command hold(InnerLoopStatus why) noexcept {
+    restart_history();
+    Command c = cmd_;
+    c.valid = false;
+    c.status = why;
+    return c;
+  }
+
+  Params p_;
+  BackwardDifference<Scalar, kDof> eta_dot_diff_;
+  FilteredDerivative<Scalar, N> theta_d_dot_;
+  FilteredDerivative<Scalar, kDof> eta_dd_d_;
+  LowPass<Scalar, kDof> tau_f_;
+  LowPass<Scalar, kDof> acc_f_;
+  DelayLine<Scalar, 2 * kDof, MaxDelay> history_;
+  VectorD hhat_ = VectorD::Zero();
+  VectorD tau_eta_applied_ = VectorD::Zero();
+  VectorD tau_model_ = VectorD::Zero();  ///< mean applied torque over the last period
+  VectorD tau_state_ = VectorD::Zero();  ///< actuator model state (end of period)
+  Vector3<Scalar> rpy_prev_ = Vector3<Scalar>::Zero();
+  bool have_applied_ = false;
+  bool primed_ = false;
+  Command cmd_;
+};
+
+/// Parameters from the platform with the shared tuning procedure (docs/inner_loop.md):
+/// Mbar = mbar_scale x nominal diagonal inertia, Kp = wn^2, Kd = 2 zeta wn per axis.
+template <typename Scalar, int N>
+inline typename DelayEstimatorController<Scalar, N>::Params default_delay_estimator_params(
+    const PlatformParams<Scalar, N>& p, const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>(),
+    Scalar mbar_scale = Scalar(1)) {
+  typename DelayEstimatorController<Scalar, N>::Params q;
+  q.Mbar = mbar_scale * nominal_inertia_diagonal(p);
+  for (int i = 0; i < 3 + N; ++i) {
+    q.kp(i) = t.kp(i);
+    q.kd(i) = t.kd(i);
+  }
+  q.torque_limit_B_Nm = default_body_torque_limit(p);
+  for (int i = 0; i < N; ++i)
+    q.joint_torque_limit_Nm(i) = p.joint_actuators[static_cast<std::size_t>(i)].torque_limit_Nm;
+  q.dt_nominal_s = t.dt_s;
+  q.accel_cutoff_Hz = t.accel_cutoff_Hz;
+  q.base_actuator_tau_s = p.rotor.tau_up_s;
+  q.joint_actuator_tau_s = Scalar(0);
+  q.max_dt_s = Scalar(10) * t.dt_s;
+  return q;
+}
+
+using DelayEstimatorControllerf = DelayEstimatorController<float, 3>;
+using DelayEstimatorControllerd = DelayEstimatorController<double, 3>;
+
+}  // namespace aeromanip

@@ -1,0 +1,206 @@
+#pragma once
+// Baseline 2 (the paper's RL+INDI+PID): incremental nonlinear dynamic inversion for the base,
+// joint-space PID (control/pid.hpp) for the arm, behind the inner-loop interface.
+//
+// Base law (Smeur, de Croon, Chu, JGCD 2016; Sieberling et al. 2010), in {B}:
+//   alpha_ref = -Kp o e_R - Kd o e_omega + d/dt(omega_B_d)_lpf      (Mellinger errors, ff)
+//   tau       = tau_f + J o (alpha_ref - alpha_f)
+// alpha_f = LPF(d/dt omega_B) (backward difference of the gyro), tau_f = LPF(tau_act) where
+// tau_act is the previous saturated command passed through a first-order actuator model
+// (actuator_tau_s; the rotor thrust lag of control/motor_model.hpp, which is linear, so the
+// torque lags the same way), and the SAME low-pass is used for both (alignment in time, Smeur
+// et al. sec. III). When InnerLoopMeasurement::applied_valid is set, the measured applied torque
+// replaces the model output. With the same Kp, Kd, J = Mbar and L = one period this is the
+// delay-based estimator law written in body instead of Euler coordinates.
+// Start-up: until two gyro samples exist there is no increment reference and the command is
+// the pure feedback J o alpha_ref (status kStarting). Bad dt / non-finite input: the last
+// command is held, valid = false, filters restart when data is sane. No heap, no exceptions.
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "aeromanip/control/inner_loop.hpp"
+#include "aeromanip/control/mellinger.hpp"
+#include "aeromanip/control/motor_model.hpp"
+#include "aeromanip/control/pid.hpp"
+#include "aeromanip/core/config.hpp"
+#include "aeromanip/filters/differentiator.hpp"
+#include "aeromanip/filters/low_pass.hpp"
+
+namespace aeromanip {
+
+template <typename Scalar_, int N = 3>
+class IndiController {
+ public:
+  using Scalar = Scalar_;
+  static constexpr int kJoints = N;
+  using Reference = InnerLoopReference<Scalar, N>;
+  using Measurement = InnerLoopMeasurement<Scalar, N>;
+  using Command = InnerLoopCommand<Scalar, N>;
+  using V3 = Vector3<Scalar>;
+
+  struct Params {
+    V3 inertia_kgm2 = V3(Scalar(0.02), Scalar(0.02), Scalar(0.035));  ///< nominal J (diag)
+    V3 kp = V3(Scalar(100), Scalar(100), Scalar(25));   ///< [1/s^2]
+    V3 kd = V3(Scalar(14), Scalar(14), Scalar(7));      ///< [1/s]
+    V3 torque_limit_B_Nm = V3::Constant(Scalar(4));
+    LowPassKind filter_kind = LowPassKind::kButterworth2;
+    Scalar filter_cutoff_Hz = Scalar(15);   ///< gyro derivative AND actuator feedback
+    Scalar reference_cutoff_Hz = Scalar(10);
+    Scalar actuator_tau_s = Scalar(0.035);  ///< 0 = the command is applied at once
+    Scalar dt_nominal_s = Scalar(1) / Scalar(300);
+    Scalar max_dt_s = Scalar(0.05);
+    typename JointPid<Scalar, N>::Params joint;
+    bool valid() const {
+      const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
+      const auto nonneg = [](Scalar x) { return is_finite(x) && x >= Scalar(0); };
+      for (int i = 0; i < 3; ++i)
+        if (!pos(inertia_kgm2(i)) || !pos(kp(i)) || !pos(kd(i)) || !pos(torque_limit_B_Nm(i)))
+          return false;
+      return nonneg(filter_cutoff_Hz) && filter_cutoff_Hz < Scalar(0.5) / dt_nominal_s &&
+             nonneg(reference_cutoff_Hz) && nonneg(actuator_tau_s) && pos(dt_nominal_s) &&
+             pos(max_dt_s) && max_dt_s > dt_nominal_s && joint.valid();
+    }
+  };
+
+  explicit IndiController(const Params& p) : p_(p), joint_(p.joint) {
+    AEROMANIP_ASSERT(p.valid());
+    alpha_f_.configure(p_.filter_kind, p_.filter_cutoff_Hz, p_.dt_nominal_s);
+    tau_f_.configure(p_.filter_kind, p_.filter_cutoff_Hz, p_.dt_nominal_s);
+    omega_d_dot_.configure(LowPassKind::kFirstOrder, p_.reference_cutoff_Hz, p_.dt_nominal_s);
+    reset();
+  }
+
+  void reset() noexcept {
+    gyro_diff_.reset();
+    alpha_f_.reset();
+    tau_f_.reset();
+    omega_d_dot_.reset();
+    joint_.reset();
+    tau_act_.setZero();
+    tau_state_.setZero();
+    primed_ = false;
+    cmd_ = Command{};
+  }
+
+  Command update(const Reference& ref, const Measurement& meas, Scalar dt_s) noexcept {
+    if (!is_finite(dt_s) || !(dt_s > Scalar(0))) return hold(InnerLoopStatus::kBadDt);
+    if (!ref.R_WB_d.allFinite() || !ref.omega_B_d.allFinite() || !ref.theta_d.allFinite() ||
+        !meas.R_WB.allFinite() || !meas.omega_B.allFinite() || !meas.theta.allFinite() ||
+        !meas.theta_dot.allFinite() ||
+        (meas.applied_valid &&
+         (!meas.applied_torque_B_Nm.allFinite() || !meas.applied_joint_torque_Nm.allFinite())))
+      return hold(InnerLoopStatus::kBadInput);
+    InnerLoopStatus status = InnerLoopStatus::kOk;
+    if (dt_s > p_.max_dt_s) {
+      restart();
+      status = InnerLoopStatus::kTimeJump;
+    }
+    const auto err = mellinger_attitude_errors(meas.R_WB, ref.R_WB_d, meas.omega_B, ref.omega_B_d);
+    omega_d_dot_.update(ref.omega_B_d, dt_s);
+    const V3 alpha_ref = -p_.kp.cwiseProduct(err.e_R) - p_.kd.cwiseProduct(err.e_omega) +
+                         omega_d_dot_.derivative();
+    gyro_diff_.update(meas.omega_B, dt_s);
+    V3 tau;
+    if (gyro_diff_.valid() && have_cmd_) {
+      const V3 applied = meas.applied_valid ? meas.applied_torque_B_Nm : tau_act_;
+      if (!primed_) {
+        alpha_f_.reset(gyro_diff_.derivative());
+        tau_f_.reset(applied);
+        primed_ = true;
+      } else {
+        alpha_f_.update(gyro_diff_.derivative());
+        tau_f_.update(applied);
+      }
+    }
+    if (primed_) {
+      tau = tau_f_.output() + p_.inertia_kgm2.cwiseProduct(alpha_ref - alpha_f_.output());
+    } else {
+      tau = p_.inertia_kgm2.cwiseProduct(alpha_ref);
+      if (status == InnerLoopStatus::kOk) status = InnerLoopStatus::kStarting;
+    }
+    Command c;
+    c.saturated = false;
+    for (int i = 0; i < 3; ++i) {
+      const Scalar lim = p_.torque_limit_B_Nm(i);
+      c.torque_B_Nm(i) = clamp_finite(tau(i), -lim, lim);
+      if (c.torque_B_Nm(i) != tau(i)) c.saturated = true;
+    }
+    c.joint_torque_Nm = joint_.update(ref.theta_d, meas.theta, meas.theta_dot, dt_s, &c.saturated);
+    c.valid = true;
+    c.degenerate = false;
+    c.status = status;
+    advance_actuator_model(c.torque_B_Nm, dt_s);
+    have_cmd_ = true;
+    cmd_ = c;
+    return c;
+  }
+
+  const Params& params() const noexcept { return p_; }
+
+ private:
+  // Mean torque over the coming period of a first-order actuator (exact ZOH), as in the
+  // delay-based estimator controller.
+  void advance_actuator_model(const V3& cmd, Scalar dt_s) noexcept {
+    if (p_.actuator_tau_s > Scalar(0)) {
+      const Scalar a = first_order_zoh_gain(dt_s, p_.actuator_tau_s);
+      tau_act_ = cmd + (tau_state_ - cmd) * (a * p_.actuator_tau_s / dt_s);
+      tau_state_ += a * (cmd - tau_state_);
+    } else {
+      tau_act_ = cmd;
+      tau_state_ = cmd;
+    }
+  }
+  void restart() noexcept {
+    gyro_diff_.restart();
+    omega_d_dot_.restart();
+    joint_.restart();
+    primed_ = false;
+    have_cmd_ = false;
+  }
+  Command hold(InnerLoopStatus why) noexcept {
+    restart();
+    Command c = cmd_;
+    c.valid = false;
+    c.status = why;
+    return c;
+  }
+
+  Params p_;
+  JointPid<Scalar, N> joint_;
+  BackwardDifference<Scalar, 3> gyro_diff_;
+  LowPass<Scalar, 3> alpha_f_;
+  LowPass<Scalar, 3> tau_f_;
+  FilteredDerivative<Scalar, 3> omega_d_dot_;
+  V3 tau_act_ = V3::Zero();
+  V3 tau_state_ = V3::Zero();
+  bool primed_ = false;
+  bool have_cmd_ = false;
+  Command cmd_;
+};
+
+/// INDI parameters from the platform with the shared tuning procedure (Kp = wn^2, Kd = 2 zeta
+/// wn, J = nominal inertia, filter = the estimator controller's, actuator model = rotor tau_up).
+template <typename Scalar, int N>
+inline typename IndiController<Scalar, N>::Params default_indi_params(
+    const PlatformParams<Scalar, N>& p, const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>()) {
+  typename IndiController<Scalar, N>::Params q;
+  q.inertia_kgm2 = nominal_inertia_diagonal(p).template head<3>();
+  for (int i = 0; i < 3; ++i) {
+    q.kp(i) = t.kp(i);
+    q.kd(i) = t.kd(i);
+  }
+  q.torque_limit_B_Nm = default_body_torque_limit(p);
+  q.filter_cutoff_Hz = t.accel_cutoff_Hz;
+  q.actuator_tau_s = p.rotor.tau_up_s;
+  q.dt_nominal_s = t.dt_s;
+  q.max_dt_s = Scalar(10) * t.dt_s;
+  q.joint = default_joint_pid_params(p, t);
+  return q;
+}
+
+using IndiControllerf = IndiController<float, 3>;
+using IndiControllerd = IndiController<double, 3>;
+
+}  // namespace aeromanip

@@ -1,0 +1,153 @@
+#pragma once
+// Thrust-vector decomposition and attitude errors of Mellinger & Kumar, "Minimum snap trajectory
+// generation and control for quadrotors", ICRA 2011 (the paper's "Control Architecture": the
+// policy's desired acceleration a_d and yaw psi_d become R_WB_d and the collective T_d).
+//
+// Conventions: {W} z up, gravity -g e_z; {B} FLU, thrust along +z_B; R_WB maps {B} to {W}.
+// Translational dynamics m a = T R_WB e_z - m g e_z, so the desired thrust vector is
+//   f_d = m (a_d + g e_z),  z_B,d = f_d / |f_d|,  T_d = |f_d|                          (M&K eq. 6)
+// and R_WB_d = [x_B,d, y_B,d, z_B,d] with x_C = (cos psi_d, sin psi_d, 0),
+//   y_B,d = z_B,d x x_C / |z_B,d x x_C|,  x_B,d = y_B,d x z_B,d.                        (M&K eq. 7)
+// Then T_d R_WB_d e_z / m - g e_z = a_d to round-off whenever no limit is active.
+// Mellinger's own collective is u1 = f_d . R_WB e_z (projected on the CURRENT body axis); it is
+// returned as thrust_projected_N() for callers that want it.
+//
+// Edge cases, handled the way PX4's thrust-setpoint code does (flags in the result):
+//  - f_d,z < thrust_min_N (free fall, thrust vector near zero or pointing down): the vertical
+//    component is raised to thrust_min_N (min_thrust = true); with no horizontal demand this is
+//    a level attitude at minimum collective. Never an inverted attitude.
+//  - tilt of f_d above max_tilt_rad: the horizontal part is scaled down keeping the vertical
+//    part (altitude priority) and the horizontal direction (tilt_limited = true).
+//  - |f_d| > thrust_max_N: T_d clamped, direction kept (saturated = true).
+//  - desired yaw aligned with the thrust axis (|z_B,d x x_C| < kYawSingularity; only possible
+//    for max_tilt near 90 deg): use y_C = (-sin psi, cos psi, 0) and x_B,d = y_C x z_B,d / |.|,
+//    which is well conditioned there because |z x x_C|^2 + |z x y_C|^2 >= 1 (yaw_degenerate).
+//  - non-finite input: level attitude at yaw_d (or 0), hover thrust m g, valid = false.
+// Attitude errors (M&K eq. 8-9): e_R = 1/2 vee(R_d^T R - R^T R_d), e_omega = omega_B -
+// R^T R_d omega_d. All pure functions; no heap, no exceptions.
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "aeromanip/core/config.hpp"
+#include "aeromanip/geometry/so3.hpp"
+
+namespace aeromanip {
+
+template <typename Scalar>
+struct MellingerParams {
+  Scalar mass_kg = Scalar(3.0);
+  Scalar thrust_min_N = Scalar(2.0);    ///< collective floor (4 x 0.5 N idle)
+  Scalar thrust_max_N = Scalar(64.0);   ///< collective ceiling (4 x 16 N)
+  Scalar max_tilt_rad = Scalar(0.7853981633974483);  ///< 45 deg
+  bool valid() const {
+    return is_finite(mass_kg) && mass_kg > Scalar(0) && is_finite(thrust_min_N) &&
+           thrust_min_N > Scalar(0) && is_finite(thrust_max_N) && thrust_max_N > thrust_min_N &&
+           is_finite(max_tilt_rad) && max_tilt_rad > Scalar(0) &&
+           max_tilt_rad < kPi<Scalar> / Scalar(2);
+  }
+};
+
+template <typename Scalar>
+struct ThrustDecomposition {
+  Matrix3<Scalar> R_WB_d = Matrix3<Scalar>::Identity();
+  Scalar thrust_N = Scalar(0);
+  Vector3<Scalar> thrust_vector_W_N = Vector3<Scalar>::Zero();  ///< T_d z_B,d (after limits)
+  bool valid = true;
+  bool min_thrust = false;
+  bool tilt_limited = false;
+  bool saturated = false;
+  bool yaw_degenerate = false;
+  /// Mellinger's u1 = f_d . R_WB e_z for the current attitude.
+  Scalar thrust_projected_N(const Matrix3<Scalar>& R_WB) const {
+    return thrust_vector_W_N.dot(R_WB.col(2));
+  }
+};
+
+/// |z_B,d x x_C| below which the yaw construction switches to y_C.
+template <typename Scalar>
+constexpr Scalar kYawSingularity = Scalar(1e-2);
+
+/// R_WB_d and T_d from a desired world acceleration [m/s^2] and yaw [rad] (see header).
+template <typename Scalar>
+inline ThrustDecomposition<Scalar> mellinger_decompose(const Vector3<Scalar>& a_W_d, Scalar yaw_d,
+                                                       const MellingerParams<Scalar>& p) noexcept {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  using std::tan;
+  ThrustDecomposition<Scalar> out;
+  const Scalar m = p.mass_kg;
+  if (!a_W_d.allFinite() || !is_finite(yaw_d)) {
+    const Scalar y = is_finite(yaw_d) ? yaw_d : Scalar(0);
+    out.R_WB_d = rotation_about_axis(Vector3<Scalar>::UnitZ(), y);
+    out.thrust_N = clamp_finite(m * kGravity<Scalar>, p.thrust_min_N, p.thrust_max_N);
+    out.thrust_vector_W_N = out.thrust_N * Vector3<Scalar>::UnitZ();
+    out.valid = false;
+    return out;
+  }
+  Vector3<Scalar> f = m * (a_W_d + kGravity<Scalar> * Vector3<Scalar>::UnitZ());
+  if (!(f.z() >= p.thrust_min_N)) {
+    f.z() = p.thrust_min_N;
+    out.min_thrust = true;
+  }
+  const Scalar h = sqrt(f.x() * f.x() + f.y() * f.y());
+  const Scalar h_max = f.z() * tan(p.max_tilt_rad);
+  if (h > h_max) {
+    const Scalar s = h_max / h;
+    f.x() *= s;
+    f.y() *= s;
+    out.tilt_limited = true;
+  }
+  Scalar T = f.norm();
+  const Vector3<Scalar> z_B = f / T;
+  if (T > p.thrust_max_N) {
+    T = p.thrust_max_N;
+    out.saturated = true;
+  }
+  out.thrust_N = T;
+  out.thrust_vector_W_N = T * z_B;
+
+  const Scalar cy = cos(yaw_d), sy = sin(yaw_d);
+  const Vector3<Scalar> x_C(cy, sy, Scalar(0));
+  Vector3<Scalar> y_B = z_B.cross(x_C);
+  Vector3<Scalar> x_B;
+  const Scalar ny = y_B.norm();
+  if (ny >= kYawSingularity<Scalar>) {
+    y_B /= ny;
+    x_B = y_B.cross(z_B);
+  } else {
+    const Vector3<Scalar> y_C(-sy, cy, Scalar(0));
+    x_B = y_C.cross(z_B);
+    x_B.normalize();  // |y_C x z_B| >= sqrt(1 - ny^2) > 0.99
+    y_B = z_B.cross(x_B);
+    out.yaw_degenerate = true;
+  }
+  out.R_WB_d.col(0) = x_B;
+  out.R_WB_d.col(1) = y_B;
+  out.R_WB_d.col(2) = z_B;
+  return out;
+}
+
+template <typename Scalar>
+struct AttitudeErrors {
+  Vector3<Scalar> e_R;      ///< 1/2 vee(R_d^T R - R^T R_d), {B}
+  Vector3<Scalar> e_omega;  ///< omega_B - R^T R_d omega_d, {B}
+};
+
+/// Mellinger & Kumar attitude and rate errors (eq. 8-9 of the ICRA 2011 paper).
+template <typename Scalar>
+inline AttitudeErrors<Scalar> mellinger_attitude_errors(const Matrix3<Scalar>& R_WB,
+                                                        const Matrix3<Scalar>& R_WB_d,
+                                                        const Vector3<Scalar>& omega_B,
+                                                        const Vector3<Scalar>& omega_B_d) noexcept {
+  const Matrix3<Scalar> E = R_WB_d.transpose() * R_WB;
+  const Matrix3<Scalar> D = E - E.transpose();
+  AttitudeErrors<Scalar> e;
+  e.e_R = Scalar(0.5) * Vector3<Scalar>(D(2, 1), D(0, 2), D(1, 0));
+  e.e_omega = omega_B - E.transpose() * omega_B_d;
+  return e;
+}
+
+}  // namespace aeromanip

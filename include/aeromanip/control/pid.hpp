@@ -1,0 +1,242 @@
+#pragma once
+// Baseline 1 (the paper's RL+PID): cascaded PID for the base and joint-space PID for the arm,
+// behind the inner-loop interface of control/inner_loop.hpp.
+//
+// Base, per body axis i (PX4 multicopter structure):
+//   attitude P:  omega_ref = -k_att o e_R + R^T R_d omega_B_d     (e_R: Mellinger error, {B})
+//   rate PID:    tau = J o (k_rate o (omega_ref - omega_B)) + I - J o (k_rate_d o d/dt omega_B)_lpf
+// with derivative on measurement (no kick from reference steps), filtered by a first-order
+// low-pass, and the integrator I (units N m) updated by I += J o k_rate o k_rate_i o e_rate dt,
+// clamped to +-integrator_limit and frozen while the output is saturated in the direction of
+// the error (conditional integration anti-windup). No gyroscopic or model terms.
+// Tuning (InnerLoopTuning, docs/inner_loop.md): k_rate = Kd = 2 zeta wn, k_att = Kp / Kd, so the
+// nominal small-angle closed loop is e_dd + Kd e_d + Kp e = 0, the same as the estimator
+// controller's and INDI's with the same Kp, Kd.
+//
+// Arm, per joint: tau = Mj o (Kp o (theta_d - theta) + Kd o (theta_d_dot - theta_dot)) + I,
+// theta_d_dot the filtered difference of theta_d, the integrator handling gravity (clamped, same
+// anti-windup). Bad dt / non-finite input: the last command is held, valid = false; dt above
+// max_dt_s: integrators kept, differentiators restarted. No heap, no exceptions.
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "aeromanip/control/inner_loop.hpp"
+#include "aeromanip/control/mellinger.hpp"
+#include "aeromanip/core/config.hpp"
+#include "aeromanip/filters/differentiator.hpp"
+#include "aeromanip/filters/low_pass.hpp"
+
+namespace aeromanip {
+
+/// Joint-space PID shared by the PID and INDI inner loops.
+template <typename Scalar, int N>
+class JointPid {
+ public:
+  using VectorN = Eigen::Matrix<Scalar, N, 1>;
+  struct Params {
+    VectorN inertia_kgm2 = VectorN::Constant(Scalar(0.01));  ///< nominal Mj
+    VectorN kp = VectorN::Constant(Scalar(144));              ///< [1/s^2]
+    VectorN kd = VectorN::Constant(Scalar(16.8));             ///< [1/s]
+    VectorN ki = VectorN::Constant(Scalar(3));                ///< [1/s]: I += Mj kp ki e dt
+    VectorN integrator_limit_Nm = VectorN::Constant(Scalar(1.0));
+    VectorN torque_limit_Nm = VectorN::Constant(Scalar(1.5));
+    Scalar reference_cutoff_Hz = Scalar(10);
+    Scalar dt_nominal_s = Scalar(1) / Scalar(300);
+    bool valid() const {
+      const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
+      const auto nonneg = [](Scalar x) { return is_finite(x) && x >= Scalar(0); };
+      for (int i = 0; i < N; ++i)
+        if (!pos(inertia_kgm2(i)) || !pos(kp(i)) || !pos(kd(i)) || !nonneg(ki(i)) ||
+            !nonneg(integrator_limit_Nm(i)) || !pos(torque_limit_Nm(i)))
+          return false;
+      return nonneg(reference_cutoff_Hz) && pos(dt_nominal_s);
+    }
+  };
+  explicit JointPid(const Params& p) : p_(p) {
+    theta_d_dot_.configure(LowPassKind::kFirstOrder, p_.reference_cutoff_Hz, p_.dt_nominal_s);
+    reset();
+  }
+  void reset() noexcept {
+    theta_d_dot_.reset();
+    integ_.setZero();
+  }
+  void restart() noexcept { theta_d_dot_.restart(); }
+  /// Joint torques (saturated); *saturated set when a channel hit its limit.
+  VectorN update(const VectorN& theta_d, const VectorN& theta, const VectorN& theta_dot,
+                 Scalar dt_s, bool* saturated) noexcept {
+    theta_d_dot_.update(theta_d, dt_s);
+    const VectorN e = theta_d - theta;
+    const VectorN e_dot = theta_d_dot_.derivative() - theta_dot;
+    VectorN tau;
+    for (int i = 0; i < N; ++i) {
+      const Scalar pd = p_.inertia_kgm2(i) * (p_.kp(i) * e(i) + p_.kd(i) * e_dot(i));
+      const Scalar lim = p_.torque_limit_Nm(i);
+      const Scalar raw = pd + integ_(i);
+      const bool sat_same_dir = (raw > lim && e(i) > Scalar(0)) || (raw < -lim && e(i) < Scalar(0));
+      if (!sat_same_dir) {
+        integ_(i) += p_.inertia_kgm2(i) * p_.kp(i) * p_.ki(i) * e(i) * dt_s;
+        integ_(i) = clamp_finite(integ_(i), -p_.integrator_limit_Nm(i), p_.integrator_limit_Nm(i));
+      }
+      const Scalar out = pd + integ_(i);
+      tau(i) = clamp_finite(out, -lim, lim);
+      if (tau(i) != out) *saturated = true;
+    }
+    return tau;
+  }
+  const Params& params() const noexcept { return p_; }
+
+ private:
+  Params p_;
+  FilteredDerivative<Scalar, N> theta_d_dot_;
+  VectorN integ_ = VectorN::Zero();
+};
+
+template <typename Scalar_, int N = 3>
+class CascadedPidController {
+ public:
+  using Scalar = Scalar_;
+  static constexpr int kJoints = N;
+  using Reference = InnerLoopReference<Scalar, N>;
+  using Measurement = InnerLoopMeasurement<Scalar, N>;
+  using Command = InnerLoopCommand<Scalar, N>;
+  using V3 = Vector3<Scalar>;
+
+  struct Params {
+    V3 inertia_kgm2 = V3(Scalar(0.02), Scalar(0.02), Scalar(0.035));  ///< nominal J (diag)
+    V3 k_att = V3::Constant(Scalar(100) / Scalar(14));  ///< [1/s] = Kp / Kd
+    V3 k_rate = V3::Constant(Scalar(14));               ///< [1/s] = Kd
+    V3 k_rate_i = V3::Constant(Scalar(2.5));            ///< [1/s] integral of the rate loop
+    V3 k_rate_d = V3::Constant(Scalar(0.01));           ///< [s] derivative on measurement
+    V3 integrator_limit_Nm = V3::Constant(Scalar(1.0));
+    V3 torque_limit_B_Nm = V3::Constant(Scalar(4));
+    Scalar rate_d_cutoff_Hz = Scalar(30);
+    Scalar dt_nominal_s = Scalar(1) / Scalar(300);
+    Scalar max_dt_s = Scalar(0.05);
+    typename JointPid<Scalar, N>::Params joint;
+    bool valid() const {
+      const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
+      const auto nonneg = [](Scalar x) { return is_finite(x) && x >= Scalar(0); };
+      for (int i = 0; i < 3; ++i)
+        if (!pos(inertia_kgm2(i)) || !pos(k_att(i)) || !pos(k_rate(i)) || !nonneg(k_rate_i(i)) ||
+            !nonneg(k_rate_d(i)) || !nonneg(integrator_limit_Nm(i)) || !pos(torque_limit_B_Nm(i)))
+          return false;
+      return nonneg(rate_d_cutoff_Hz) && pos(dt_nominal_s) && pos(max_dt_s) && joint.valid();
+    }
+  };
+
+  explicit CascadedPidController(const Params& p) : p_(p), joint_(p.joint) {
+    AEROMANIP_ASSERT(p.valid());
+    rate_dot_.configure(LowPassKind::kFirstOrder, p_.rate_d_cutoff_Hz, p_.dt_nominal_s);
+    reset();
+  }
+
+  void reset() noexcept {
+    rate_dot_.reset();
+    joint_.reset();
+    integ_.setZero();
+    cmd_ = Command{};
+  }
+
+  Command update(const Reference& ref, const Measurement& meas, Scalar dt_s) noexcept {
+    if (!is_finite(dt_s) || !(dt_s > Scalar(0))) return hold(InnerLoopStatus::kBadDt);
+    if (!ref.R_WB_d.allFinite() || !ref.omega_B_d.allFinite() || !ref.theta_d.allFinite() ||
+        !meas.R_WB.allFinite() || !meas.omega_B.allFinite() || !meas.theta.allFinite() ||
+        !meas.theta_dot.allFinite())
+      return hold(InnerLoopStatus::kBadInput);
+    InnerLoopStatus status = InnerLoopStatus::kOk;
+    if (dt_s > p_.max_dt_s) {
+      rate_dot_.restart();
+      joint_.restart();
+      status = InnerLoopStatus::kTimeJump;
+    }
+    const auto err = mellinger_attitude_errors(meas.R_WB, ref.R_WB_d, meas.omega_B, ref.omega_B_d);
+    const V3 omega_ff = meas.omega_B - err.e_omega;  // R^T R_d omega_d
+    const V3 omega_ref = -p_.k_att.cwiseProduct(err.e_R) + omega_ff;
+    const V3 e_rate = omega_ref - meas.omega_B;
+    rate_dot_.update(meas.omega_B, dt_s);
+    Command c;
+    c.saturated = false;
+    for (int i = 0; i < 3; ++i) {
+      const Scalar J = p_.inertia_kgm2(i);
+      const Scalar pd = J * (p_.k_rate(i) * e_rate(i) - p_.k_rate_d(i) * rate_dot_.derivative()(i));
+      const Scalar lim = p_.torque_limit_B_Nm(i);
+      const Scalar raw = pd + integ_(i);
+      const bool sat_same_dir =
+          (raw > lim && e_rate(i) > Scalar(0)) || (raw < -lim && e_rate(i) < Scalar(0));
+      if (!sat_same_dir) {
+        integ_(i) += J * p_.k_rate(i) * p_.k_rate_i(i) * e_rate(i) * dt_s;
+        integ_(i) = clamp_finite(integ_(i), -p_.integrator_limit_Nm(i), p_.integrator_limit_Nm(i));
+      }
+      const Scalar out = pd + integ_(i);
+      c.torque_B_Nm(i) = clamp_finite(out, -lim, lim);
+      if (c.torque_B_Nm(i) != out) c.saturated = true;
+    }
+    c.joint_torque_Nm = joint_.update(ref.theta_d, meas.theta, meas.theta_dot, dt_s, &c.saturated);
+    c.valid = true;
+    c.degenerate = false;
+    c.status = status;
+    cmd_ = c;
+    return c;
+  }
+
+  const Params& params() const noexcept { return p_; }
+
+ private:
+  Command hold(InnerLoopStatus why) noexcept {
+    rate_dot_.restart();
+    joint_.restart();
+    Command c = cmd_;
+    c.valid = false;
+    c.status = why;
+    return c;
+  }
+  Params p_;
+  JointPid<Scalar, N> joint_;
+  FilteredDerivative<Scalar, 3> rate_dot_;
+  V3 integ_ = V3::Zero();
+  Command cmd_;
+};
+
+/// Joint PID parameters from the platform with the shared tuning procedure.
+template <typename Scalar, int N>
+inline typename JointPid<Scalar, N>::Params default_joint_pid_params(
+    const PlatformParams<Scalar, N>& p, const InnerLoopTuning<Scalar>& t) {
+  typename JointPid<Scalar, N>::Params j;
+  const auto m = nominal_inertia_diagonal(p);
+  for (int i = 0; i < N; ++i) {
+    j.inertia_kgm2(i) = m(3 + i);
+    j.kp(i) = t.kp(3 + i);
+    j.kd(i) = t.kd(3 + i);
+    j.ki(i) = Scalar(0.25) * t.wn(3 + i);
+    j.torque_limit_Nm(i) = p.joint_actuators[static_cast<std::size_t>(i)].torque_limit_Nm;
+    j.integrator_limit_Nm(i) = j.torque_limit_Nm(i);
+  }
+  j.dt_nominal_s = t.dt_s;
+  return j;
+}
+
+/// Cascaded PID parameters: k_rate = Kd, k_att = Kp / Kd, rate integral at wn / 4 (docs).
+template <typename Scalar, int N>
+inline typename CascadedPidController<Scalar, N>::Params default_pid_params(
+    const PlatformParams<Scalar, N>& p, const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>()) {
+  typename CascadedPidController<Scalar, N>::Params q;
+  q.inertia_kgm2 = nominal_inertia_diagonal(p).template head<3>();
+  for (int i = 0; i < 3; ++i) {
+    q.k_rate(i) = t.kd(i);
+    q.k_att(i) = t.kp(i) / t.kd(i);
+    q.k_rate_i(i) = Scalar(0.25) * t.wn(i);
+  }
+  q.torque_limit_B_Nm = default_body_torque_limit(p);
+  q.integrator_limit_Nm = Scalar(0.5) * q.torque_limit_B_Nm;
+  q.dt_nominal_s = t.dt_s;
+  q.max_dt_s = Scalar(10) * t.dt_s;
+  q.joint = default_joint_pid_params(p, t);
+  return q;
+}
+
+using CascadedPidControllerf = CascadedPidController<float, 3>;
+using CascadedPidControllerd = CascadedPidController<double, 3>;
+
+}  // namespace aeromanip
