@@ -8,6 +8,14 @@
 
 #include "support/alloc_counter.hpp"
 
+namespace {
+// Keeps the compiler from eliding a new/delete pair (clang does, as C++14 allows).
+template <typename T>
+void escape(T* p) {
+  asm volatile("" : : "g"(p) : "memory");
+}
+}  // namespace
+
 TEST_CASE("AllocationGuard counts every kind of heap allocation", "[core][support]") {
   if (!aeromanip_test::allocation_counting_enabled()) {
     WARN("allocation counting is off in sanitizer builds");
@@ -16,12 +24,14 @@ TEST_CASE("AllocationGuard counts every kind of heap allocation", "[core][suppor
   {
     aeromanip_test::AllocationGuard g;
     auto p = std::make_unique<int>(3);
+    escape(p.get());
     CHECK(g.count() >= 1);
     CHECK(*p == 3);
   }
   {
     aeromanip_test::AllocationGuard g;
     std::vector<double> v(100, 1.0);
+    escape(v.data());
     CHECK(g.count() >= 1);
     CHECK(v.size() == 100);
   }
@@ -29,6 +39,7 @@ TEST_CASE("AllocationGuard counts every kind of heap allocation", "[core][suppor
     aeromanip_test::AllocationGuard g;
     Eigen::MatrixXd m(20, 20);
     m.setOnes();
+    escape(m.data());
     CHECK(g.count() >= 1);
     CHECK(m.sum() == 400.0);
   }

@@ -165,7 +165,7 @@ TEST_CASE("float SO(3) functions agree with the double implementation", "[so3][f
       const Eigen::Vector3f wf = wd.cast<float>();
       const Eigen::Vector3d wfd = wf.cast<double>();  // the exact float input, in double
       INFO("angle " << angle);
-      const double e = 16 * std::numeric_limits<float>::epsilon();
+      const double e = 16 * static_cast<double>(std::numeric_limits<float>::epsilon());
       CHECK_NEAR_MAT(so3_exp(wf), so3_exp(wfd), e);
       CHECK_NEAR_MAT(so3_right_jacobian(wf), so3_right_jacobian(wfd), e);
       CHECK_NEAR_MAT(so3_left_jacobian(wf), so3_left_jacobian(wfd), e);
