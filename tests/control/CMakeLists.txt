@@ -1,1 +1,3 @@
-aeromanip_add_test(test_control test_motor_model.cpp LABELS control)
+# Stateless pieces and actuators (fast), then the closed-loop evidence for the three inner loops.
+aeromanip_add_test(test_control test_motor_model.cpp test_mellinger.cpp test_allocation.cpp
+                   LABELS control)

@@ -8,7 +8,8 @@
 // kinematics/platform.hpp). The mixer uses the exact inverse of B (computed once, at
 // construction; B must be invertible: valid()). wrench_from_thrusts() is the forward map.
 //
-// Saturation (thrusts limited to [thrust_min_N, thrust_max_N] per rotor), in priority order:
+// Saturation (thrusts limited to [thrust_min_N, thrust_max_N] per rotor): when the exact
+// inverse is feasible it is returned; otherwise, in priority order:
 //   1. roll/pitch torque: if their rotor spread alone exceeds the thrust range, both are scaled
 //      by the same factor (direction of the tilt torque kept; rp_reduced);
 //   2. collective: kept when roll/pitch fit around it, otherwise shifted by the smallest amount
@@ -123,6 +124,14 @@ class QuadXAllocator {
     }
     const Scalar lo = p_.thrust_min_N, hi = p_.thrust_max_N, range = hi - lo;
     AllocationResult<Scalar> r;
+    // 0. The exact inverse is feasible: nothing to prioritise.
+    const Vector4 t_exact = B_inv_ * wrench;
+    if ((t_exact.array() >= lo).all() && (t_exact.array() <= hi).all()) {
+      r.thrust_N = t_exact;
+      r.wrench_achieved = B_ * t_exact;
+      last_ = r;
+      return last_;
+    }
     const Vector4 t_T = B_inv_.col(0) * wrench(0);
     Vector4 t_rp = B_inv_.col(1) * wrench(1) + B_inv_.col(2) * wrench(2);
     const Vector4 t_y = B_inv_.col(3) * wrench(3);
