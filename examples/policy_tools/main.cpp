@@ -1,0 +1,203 @@
+// policy_tools: AEROMLP file utilities (init-time tooling; see docs/mlp.md).
+//   policy_tools info FILE.amlp
+//   policy_tools export-header FILE.amlp OUT.hpp NAMESPACE
+//   policy_tools import-onnx MODEL.onnx OUT.amlp [--golden-io IO.bin] [--goldens N]
+//                [--action-low v0,v1,...] [--action-high v0,v1,...]
+// import-onnx exists when built with Debian's libonnx-dev. Goldens come from a reference io file
+// (u32 n, in, out; per sample f64 obs[in], mu[out], action[out]; e.g. make_fixtures.py); before
+// writing, the tool re-evaluates them in double precision and refuses a mismatch.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "aeromanip/policy/mlp_format.hpp"
+#ifdef AEROMANIP_HAVE_ONNX
+#include "onnx_import.hpp"
+#endif
+
+namespace {
+
+int usage() {
+  std::fprintf(stderr,
+               "usage:\n  policy_tools info FILE.amlp\n"
+               "  policy_tools export-header FILE.amlp OUT.hpp NAMESPACE\n"
+#ifdef AEROMANIP_HAVE_ONNX
+               "  policy_tools import-onnx MODEL.onnx OUT.amlp [--golden-io IO.bin] [--goldens N]"
+               " [--action-low a,b,..] [--action-high a,b,..]\n"
+#else
+               "  (import-onnx: not built, libonnx-dev was not found)\n"
+#endif
+  );
+  return 2;
+}
+
+// Double-precision forward of the file's policy (normalisation as rl_games, in double).
+std::vector<double> forward_double(const aeromanip::MlpFileData& d, const std::vector<double>& obs) {
+  std::vector<double> x = obs;
+  if (d.has_normalization) {
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      x[i] = (x[i] - d.obs_mean[i]) / std::sqrt(d.obs_var[i] + d.norm_eps);
+      x[i] = std::min(std::max(x[i], -d.norm_clip), d.norm_clip);
+    }
+  }
+  for (std::size_t l = 0; l + 1 < d.sizes.size(); ++l) {
+    const std::size_t K = std::size_t(d.sizes[l]), R = std::size_t(d.sizes[l + 1]);
+    std::vector<double> y(R);
+    for (std::size_t r = 0; r < R; ++r) {
+      double s = d.biases[l][r];
+      for (std::size_t k = 0; k < K; ++k) s += d.weights[l][r * K + k] * x[k];
+      if (l + 2 < d.sizes.size()) {
+        switch (d.activation) {
+          case aeromanip::Activation::kElu: s = s > 0 ? s : std::expm1(s); break;
+          case aeromanip::Activation::kRelu: s = s > 0 ? s : 0.0; break;
+          case aeromanip::Activation::kTanh: s = std::tanh(s); break;
+          case aeromanip::Activation::kIdentity: break;
+        }
+      }
+      y[r] = s;
+    }
+    x = y;
+  }
+  return x;
+}
+
+int info(const std::string& path) {
+  aeromanip::MlpFileData d;
+  const auto r = aeromanip::read_mlp_file(path, d);
+  if (!r.ok()) {
+    std::fprintf(stderr, "%s\n", r.message.c_str());
+    return 1;
+  }
+  std::string sizes;
+  for (std::size_t i = 0; i < d.sizes.size(); ++i) sizes += (i ? "-" : "") + std::to_string(d.sizes[i]);
+  double worst = 0.0;
+  for (std::size_t g = 0; g < d.golden_inputs.size(); ++g) {
+    const auto y = forward_double(d, d.golden_inputs[g]);
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      worst = std::max(worst, std::abs(y[i] - d.golden_outputs[g][i]) /
+                                  std::max(1.0, std::abs(d.golden_outputs[g][i])));
+    }
+  }
+  std::printf("%s: AEROMLP v1, %s, activation %u, %s, normalisation %s (eps %g, clip %g), "
+              "action scaling %s, %zu goldens (tolerance %g, double re-evaluation %.3g)\n",
+              path.c_str(), sizes.c_str(), unsigned(d.activation),
+              d.dtype == aeromanip::MlpDtype::kFloat32 ? "float32" : "float64",
+              d.has_normalization ? "yes" : "no", d.norm_eps, d.norm_clip,
+              d.has_action_scaling ? "yes" : "no", d.golden_inputs.size(), d.golden_tolerance,
+              worst);
+  return 0;
+}
+
+int export_header(const std::string& in, const std::string& out, const std::string& ns) {
+  aeromanip::MlpFileData d;
+  const auto r = aeromanip::read_mlp_file(in, d);
+  if (!r.ok()) {
+    std::fprintf(stderr, "%s\n", r.message.c_str());
+    return 1;
+  }
+  const std::string base = in.substr(in.find_last_of('/') == std::string::npos ? 0 : in.find_last_of('/') + 1);
+  const std::string text = aeromanip::export_cpp_header(d, ns, base);
+  std::ofstream f(out, std::ios::binary);
+  f << text;
+  if (!f) {
+    std::fprintf(stderr, "cannot write %s\n", out.c_str());
+    return 1;
+  }
+  std::printf("wrote %s (%zu bytes)\n", out.c_str(), text.size());
+  return 0;
+}
+
+#ifdef AEROMANIP_HAVE_ONNX
+std::vector<double> parse_list(const std::string& s) {
+  std::vector<double> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) v.push_back(std::strtod(item.c_str(), nullptr));
+  return v;
+}
+
+int import_onnx(int argc, char** argv) {
+  if (argc < 4) return usage();
+  std::string golden_io;
+  std::size_t n_golden = 4;
+  std::vector<double> low, high;
+  for (int i = 4; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--golden-io" && i + 1 < argc) golden_io = argv[++i];
+    else if (a == "--goldens" && i + 1 < argc) n_golden = std::size_t(std::atoi(argv[++i]));
+    else if (a == "--action-low" && i + 1 < argc) low = parse_list(argv[++i]);
+    else if (a == "--action-high" && i + 1 < argc) high = parse_list(argv[++i]);
+    else return usage();
+  }
+  aeromanip::MlpFileData d;
+  auto r = policy_tools::import_onnx_mlp(argv[2], d);
+  if (!r.ok()) {
+    std::fprintf(stderr, "%s\n", r.message.c_str());
+    return 1;
+  }
+  if (!low.empty() || !high.empty()) {
+    d.has_action_scaling = true;
+    d.action_low = low;
+    d.action_high = high;
+  }
+  d.golden_tolerance = d.dtype == aeromanip::MlpDtype::kFloat32 ? 1e-4 : 1e-9;
+  if (!golden_io.empty()) {
+    std::ifstream f(golden_io, std::ios::binary);
+    std::uint32_t h[3] = {0, 0, 0};
+    f.read(reinterpret_cast<char*>(h), sizeof(h));
+    if (!f || h[1] != std::uint32_t(d.sizes.front()) || h[2] != std::uint32_t(d.sizes.back())) {
+      std::fprintf(stderr, "%s: not a reference io file for this network\n", golden_io.c_str());
+      return 1;
+    }
+    for (std::uint32_t s = 0; s < h[0] && s < n_golden; ++s) {
+      std::vector<double> obs(h[1]), mu(h[2]), act(h[2]);
+      f.read(reinterpret_cast<char*>(obs.data()), std::streamsize(8 * h[1]));
+      f.read(reinterpret_cast<char*>(mu.data()), std::streamsize(8 * h[2]));
+      f.read(reinterpret_cast<char*>(act.data()), std::streamsize(8 * h[2]));
+      d.golden_inputs.push_back(obs);
+      d.golden_outputs.push_back(mu);
+    }
+    double worst = 0.0;
+    for (std::size_t g = 0; g < d.golden_inputs.size(); ++g) {
+      const auto y = forward_double(d, d.golden_inputs[g]);
+      for (std::size_t i = 0; i < y.size(); ++i) {
+        worst = std::max(worst, std::abs(y[i] - d.golden_outputs[g][i]) /
+                                    std::max(1.0, std::abs(d.golden_outputs[g][i])));
+      }
+    }
+    std::printf("goldens: %zu from %s, double re-evaluation error %.3g (tolerance %g)\n",
+                d.golden_inputs.size(), golden_io.c_str(), worst, d.golden_tolerance);
+    if (!(worst <= d.golden_tolerance)) {
+      std::fprintf(stderr, "imported network does not reproduce the reference outputs\n");
+      return 1;
+    }
+  } else {
+    std::printf("warning: no --golden-io: the file carries no golden vectors\n");
+  }
+  r = aeromanip::validate_mlp_data(d);
+  if (!r.ok() || !aeromanip::write_mlp_file(argv[3], d)) {
+    std::fprintf(stderr, "cannot write %s: %s\n", argv[3], r.message.c_str());
+    return 1;
+  }
+  std::printf("wrote %s\n", argv[3]);
+  return info(argv[3]);
+}
+#endif
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3) return usage();
+  const std::string cmd = argv[1];
+  if (cmd == "info") return info(argv[2]);
+  if (cmd == "export-header" && argc == 5) return export_header(argv[2], argv[3], argv[4]);
+#ifdef AEROMANIP_HAVE_ONNX
+  if (cmd == "import-onnx") return import_onnx(argc, argv);
+#endif
+  return usage();
+}

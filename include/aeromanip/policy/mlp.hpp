@@ -1,0 +1,424 @@
+#pragma once
+// Static-size multilayer perceptron for policy inference (paper, Sec. "Policy Training Procedure
+// and Setup": actor MLP 33 -> [512, 256, 128] -> 10 with ELU, deployed through ONNX at 100 Hz),
+// with the input normalisation and output clipping that PPO trainers apply, so that a trained
+// policy reproduces its training-time deterministic action.
+//
+// Conventions (docs/mlp.md):
+// - Mlp<Scalar, Act, S0, S1, ..., SL>: L dense layers y = W x + b, W of shape (S_{i+1} x S_i);
+//   activation `Act` after every layer except the last (linear output = the Gaussian mean mu).
+//   set_layer() takes W in PyTorch's nn.Linear order (row-major [out][in]) and b.
+// - ELU is alpha = 1: elu(x) = x for x > 0, expm1(x) otherwise (torch.nn.ELU()).
+// - Normalisation (rl_games RunningMeanStd): x_n = clamp((x - mean) / sqrt(var + eps), -clip,
+//   clip) with eps = 1e-5, clip = 5, evaluated in Scalar after casting the statistics to Scalar
+//   (rl_games keeps them in float64 and casts with .float()).
+// - Output (rl_games player, deterministic): a = clamp(mu, -1, 1); action = a * (high - low) / 2
+//   + (high + low) / 2 (rescale_actions). Defaults low = -1, high = 1: the identity.
+// - Storage: each layer's weights live in a 64-byte aligned std::array inside the object, in
+//   "panel" order: the outputs are grouped in panels of P = 4 cache lines (64 floats / 32
+//   doubles); panel p stores, for every input j, the P weights W(p*P + k, j), k = 0..P-1,
+//   contiguously. forward() therefore reads every weight exactly once, front to back, and each
+//   input x_j is broadcast into P independent FMA accumulators (no horizontal sums), which is
+//   what a memory-bound batch-1 matvec needs. Outputs are zero-padded to whole panels.
+// - No heap, no exceptions after construction: the object owns all its storage and may be a
+//   static (firmware) or heap object. A paper-size float actor is ~0.75 MB: keep it off the stack
+//   (static storage or std::unique_ptr). No Eigen fixed-size matrix larger than a vector is
+//   instantiated, so EIGEN_STACK_ALLOCATION_LIMIT is never an issue.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+
+#include <Eigen/Core>
+
+#include "aeromanip/core/config.hpp"
+
+namespace aeromanip {
+
+/// Hidden-layer activation (the output layer is always linear).
+enum class Activation : std::uint32_t { kIdentity = 0, kRelu = 1, kElu = 2, kTanh = 3 };
+
+namespace detail {
+
+constexpr int mlp_round_up(int n, int m) { return ((n + m - 1) / m) * m; }
+constexpr int mlp_min(int a, int b) { return a < b ? a : b; }
+
+/// Memory layout of one dense layer (see the header comment).
+template <typename Scalar, int In, int Out>
+struct DenseLayout {
+  static_assert(In > 0 && Out > 0, "layer sizes must be positive");
+  static constexpr int kVector = int(64 / sizeof(Scalar));  // one cache line
+  static constexpr int kPanel = mlp_min(4 * kVector, mlp_round_up(Out, kVector));
+  static constexpr int kOutPadded = mlp_round_up(Out, kPanel);
+  static constexpr int kPanels = kOutPadded / kPanel;
+  static constexpr std::size_t kWeightCount = std::size_t(kOutPadded) * std::size_t(In);
+};
+
+template <Activation Act, typename Scalar, int N>
+inline void mlp_activate(std::array<Scalar, std::size_t(N)>& y) noexcept {
+  Eigen::Map<Eigen::Array<Scalar, N, 1>, Eigen::Aligned64> a(y.data());
+  if constexpr (Act == Activation::kElu) {
+    // x + expm1(0) = x exactly for x > 0; expm1(x) for x <= 0. Branch-free and vectorised,
+    // and exp never sees a positive argument (no overflow).
+    a = a.max(Scalar(0)) + a.min(Scalar(0)).expm1();
+  } else if constexpr (Act == Activation::kRelu) {
+    a = a.max(Scalar(0));
+  } else if constexpr (Act == Activation::kTanh) {
+    a = a.tanh();
+  }
+}
+
+/// One dense layer y = W x + b with weights in panel order.
+template <typename Scalar, int In, int Out>
+class DenseLayer {
+ public:
+  using Layout = DenseLayout<Scalar, In, Out>;
+  static constexpr int kIn = In;
+  static constexpr int kOut = Out;
+  static constexpr int kOutPadded = Layout::kOutPadded;
+
+  DenseLayer() noexcept {
+    weights_.fill(Scalar(0));
+    bias_.fill(Scalar(0));
+  }
+
+  /// W in row-major [out][in] order (torch.nn.Linear.weight), b[out].
+  void set(const Scalar* weight_row_major, const Scalar* bias) noexcept {
+    for (int o = 0; o < Out; ++o) {
+      for (int i = 0; i < In; ++i) {
+        weights_[index(o, i)] = weight_row_major[std::size_t(o) * std::size_t(In) + std::size_t(i)];
+      }
+      bias_[std::size_t(o)] = bias[o];
+    }
+  }
+
+  Scalar weight(int o, int i) const noexcept { return weights_[index(o, i)]; }
+  Scalar bias(int o) const noexcept { return bias_[std::size_t(o)]; }
+
+  /// y[0..kOutPadded) = W x + b (padding rows give 0). x needs In entries.
+  void apply(const Scalar* __restrict x, Scalar* __restrict y) const noexcept {
+    constexpr std::size_t P = std::size_t(Layout::kPanel);
+    constexpr std::size_t N = std::size_t(In);
+    for (std::size_t p = 0; p < std::size_t(Layout::kPanels); ++p) {
+      const Scalar* __restrict w = weights_.data() + p * P * N;
+      alignas(64) Scalar acc[P];
+      for (std::size_t k = 0; k < P; ++k) acc[k] = bias_[p * P + k];
+      for (std::size_t j = 0; j < N; ++j) {
+        const Scalar xj = x[j];
+        for (std::size_t k = 0; k < P; ++k) acc[k] += xj * w[k];
+        w += P;
+      }
+      for (std::size_t k = 0; k < P; ++k) y[p * P + k] = acc[k];
+    }
+  }
+
+ private:
+  static std::size_t index(int o, int i) noexcept {
+    constexpr int P = Layout::kPanel;
+    return std::size_t(o / P) * std::size_t(P * In) + std::size_t(i) * std::size_t(P) +
+           std::size_t(o % P);
+  }
+
+  alignas(64) std::array<Scalar, Layout::kWeightCount> weights_;
+  alignas(64) std::array<Scalar, std::size_t(Layout::kOutPadded)> bias_;
+};
+
+template <typename Scalar, Activation Act, int... Sizes>
+class MlpChain;
+
+// Last layer: linear output.
+template <typename Scalar, Activation Act, int In, int Out>
+class MlpChain<Scalar, Act, In, Out> {
+ public:
+  static constexpr int kLayers = 1;
+  void run(const Scalar* x, Scalar* out) const noexcept {
+    alignas(64) std::array<Scalar, std::size_t(Layer::kOutPadded)> y;
+    layer_.apply(x, y.data());
+    for (int o = 0; o < Out; ++o) out[o] = y[std::size_t(o)];
+  }
+  bool set_layer(int index, const Scalar* w, const Scalar* b) noexcept {
+    if (index != 0) return false;
+    layer_.set(w, b);
+    return true;
+  }
+  Scalar weight(int index, int o, int i) const noexcept {
+    return index == 0 ? layer_.weight(o, i) : Scalar(0);
+  }
+  Scalar bias(int index, int o) const noexcept { return index == 0 ? layer_.bias(o) : Scalar(0); }
+
+ private:
+  using Layer = DenseLayer<Scalar, In, Out>;
+  Layer layer_;
+};
+
+template <typename Scalar, Activation Act, int In, int Mid, int Next, int... Rest>
+class MlpChain<Scalar, Act, In, Mid, Next, Rest...> {
+ public:
+  static constexpr int kLayers = 1 + MlpChain<Scalar, Act, Mid, Next, Rest...>::kLayers;
+  void run(const Scalar* x, Scalar* out) const noexcept {
+    alignas(64) std::array<Scalar, std::size_t(Layer::kOutPadded)> y;
+    layer_.apply(x, y.data());
+    mlp_activate<Act, Scalar, Layer::kOutPadded>(y);
+    next_.run(y.data(), out);
+  }
+  bool set_layer(int index, const Scalar* w, const Scalar* b) noexcept {
+    if (index == 0) {
+      layer_.set(w, b);
+      return true;
+    }
+    return next_.set_layer(index - 1, w, b);
+  }
+  Scalar weight(int index, int o, int i) const noexcept {
+    return index == 0 ? layer_.weight(o, i) : next_.weight(index - 1, o, i);
+  }
+  Scalar bias(int index, int o) const noexcept {
+    return index == 0 ? layer_.bias(o) : next_.bias(index - 1, o);
+  }
+
+ private:
+  using Layer = DenseLayer<Scalar, In, Mid>;
+  Layer layer_;
+  MlpChain<Scalar, Act, Mid, Next, Rest...> next_;
+};
+
+template <int First, int... Rest>
+struct MlpFirst {
+  static constexpr int value = First;
+};
+template <int... Sizes>
+struct MlpLast {
+  static constexpr int value = std::array<int, sizeof...(Sizes)>{{Sizes...}}[sizeof...(Sizes) - 1];
+};
+
+}  // namespace detail
+
+/// The network alone: Sizes = (input, hidden..., output), at least one layer.
+template <typename Scalar, Activation Act, int... Sizes>
+class Mlp {
+  static_assert(sizeof...(Sizes) >= 2, "an MLP needs an input and an output size");
+
+ public:
+  static constexpr int kInputs = detail::MlpFirst<Sizes...>::value;
+  static constexpr int kOutputs = detail::MlpLast<Sizes...>::value;
+  static constexpr int kLayers = int(sizeof...(Sizes)) - 1;
+  static constexpr Activation kActivation = Act;
+  static constexpr std::array<int, sizeof...(Sizes)> kSizes{{Sizes...}};
+  using value_type = Scalar;
+  using Input = Eigen::Matrix<Scalar, kInputs, 1>;
+  using Output = Eigen::Matrix<Scalar, kOutputs, 1>;
+
+  /// Number of weights + biases (the parameters a file must provide).
+  static constexpr std::size_t parameter_count() noexcept {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i + 1 < kSizes.size(); ++i) {
+      n += std::size_t(kSizes[i + 1]) * std::size_t(kSizes[i] + 1);
+    }
+    return n;
+  }
+
+  /// Multiply-adds of one forward pass, counted as 2 FLOP each (excluding activations).
+  static constexpr std::size_t flops() noexcept {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i + 1 < kSizes.size(); ++i) {
+      n += 2 * std::size_t(kSizes[i + 1]) * std::size_t(kSizes[i]);
+    }
+    return n;
+  }
+
+  /// Load layer `index` (0-based): W row-major [out][in] as in torch.nn.Linear, b[out].
+  /// Returns false for an index out of range.
+  bool set_layer(int index, const Scalar* weight_row_major, const Scalar* bias) noexcept {
+    return chain_.set_layer(index, weight_row_major, bias);
+  }
+  Scalar weight(int layer, int o, int i) const noexcept { return chain_.weight(layer, o, i); }
+  Scalar bias(int layer, int o) const noexcept { return chain_.bias(layer, o); }
+
+  /// Raw network output for an (already normalised) input; pointers to kInputs / kOutputs.
+  void forward(const Scalar* x, Scalar* y) const noexcept { chain_.run(x, y); }
+
+  Output forward(const Input& x) const noexcept {
+    alignas(64) std::array<Scalar, std::size_t(kInputs)> in;
+    for (int i = 0; i < kInputs; ++i) in[std::size_t(i)] = x(i);
+    Output y;
+    chain_.run(in.data(), y.data());
+    return y;
+  }
+
+ private:
+  detail::MlpChain<Scalar, Act, Sizes...> chain_;
+};
+
+/// rl_games-style observation normaliser: clamp((x - mean) / sqrt(var + eps), -clip, clip).
+template <typename Scalar, int N>
+class ObservationNormalizer {
+ public:
+  using Vector = Eigen::Matrix<Scalar, N, 1>;
+
+  ObservationNormalizer() noexcept { set_identity(); }
+
+  /// Pass-through (no normalisation, no clamp).
+  void set_identity() noexcept {
+    mean_.fill(Scalar(0));
+    denom_.fill(Scalar(1));
+    clip_ = std::numeric_limits<Scalar>::infinity();
+    enabled_ = false;
+  }
+
+  /// Statistics as the trainer keeps them (float64), cast to Scalar as rl_games does. Returns
+  /// false (and leaves the normaliser unchanged) for a negative / non-finite variance, a
+  /// non-finite mean, eps <= 0 or clip <= 0.
+  bool set(const double* mean, const double* var, double eps = 1e-5, double clip = 5.0) noexcept {
+    using std::sqrt;
+    if (!(eps > 0.0) || !(clip > 0.0) || !is_finite(eps) || !is_finite(clip)) return false;
+    for (int i = 0; i < N; ++i) {
+      if (!is_finite(mean[i]) || !is_finite(var[i]) || !(var[i] >= 0.0)) return false;
+    }
+    for (int i = 0; i < N; ++i) {
+      mean_[std::size_t(i)] = static_cast<Scalar>(mean[i]);
+      denom_[std::size_t(i)] = sqrt(static_cast<Scalar>(var[i]) + static_cast<Scalar>(eps));
+    }
+    clip_ = static_cast<Scalar>(clip);
+    enabled_ = true;
+    return true;
+  }
+
+  bool enabled() const noexcept { return enabled_; }
+  Scalar mean(int i) const noexcept { return mean_[std::size_t(i)]; }
+  Scalar denominator(int i) const noexcept { return denom_[std::size_t(i)]; }
+  Scalar clip() const noexcept { return clip_; }
+
+  /// out[i] = clamp((x[i] - mean[i]) / denom[i], -clip, clip); identity when disabled.
+  void apply(const Scalar* x, Scalar* out) const noexcept {
+    if (!enabled_) {
+      for (int i = 0; i < N; ++i) out[i] = x[i];
+      return;
+    }
+    for (int i = 0; i < N; ++i) {
+      const Scalar v = (x[i] - mean_[std::size_t(i)]) / denom_[std::size_t(i)];
+      out[i] = v < -clip_ ? -clip_ : (v > clip_ ? clip_ : v);
+    }
+  }
+
+ private:
+  std::array<Scalar, std::size_t(N)> mean_;
+  std::array<Scalar, std::size_t(N)> denom_;
+  Scalar clip_;
+  bool enabled_;
+};
+
+/// rl_games rescale_actions after clamp(mu, -1, 1): a * (high - low) / 2 + (high + low) / 2.
+template <typename Scalar, int N>
+class ActionScaling {
+ public:
+  ActionScaling() noexcept { set_identity(); }
+  void set_identity() noexcept {
+    half_range_.fill(Scalar(1));
+    mid_.fill(Scalar(0));
+  }
+  /// Returns false (unchanged) for non-finite bounds or low > high.
+  bool set(const double* low, const double* high) noexcept {
+    for (int i = 0; i < N; ++i) {
+      if (!is_finite(low[i]) || !is_finite(high[i]) || !(low[i] <= high[i])) return false;
+    }
+    for (int i = 0; i < N; ++i) {
+      const Scalar lo = static_cast<Scalar>(low[i]);
+      const Scalar hi = static_cast<Scalar>(high[i]);
+      half_range_[std::size_t(i)] = (hi - lo) / Scalar(2);
+      mid_[std::size_t(i)] = (hi + lo) / Scalar(2);
+    }
+    return true;
+  }
+  Scalar low(int i) const noexcept { return mid_[std::size_t(i)] - half_range_[std::size_t(i)]; }
+  Scalar high(int i) const noexcept { return mid_[std::size_t(i)] + half_range_[std::size_t(i)]; }
+  /// a in [-1, 1] -> physical range.
+  Scalar apply(int i, Scalar a) const noexcept {
+    return a * half_range_[std::size_t(i)] + mid_[std::size_t(i)];
+  }
+
+ private:
+  std::array<Scalar, std::size_t(N)> half_range_;
+  std::array<Scalar, std::size_t(N)> mid_;
+};
+
+/// Normaliser + network + clip + rescale: the deployed deterministic PPO actor.
+template <typename Scalar, Activation Act, int... Sizes>
+class MlpPolicy {
+ public:
+  using Network = Mlp<Scalar, Act, Sizes...>;
+  static constexpr int kInputs = Network::kInputs;
+  static constexpr int kOutputs = Network::kOutputs;
+  using Observation = Eigen::Matrix<Scalar, kInputs, 1>;
+  using Action = Eigen::Matrix<Scalar, kOutputs, 1>;
+
+  struct Output {
+    Action action;     ///< clamp(mu, -1, 1) rescaled to [low, high]
+    Action clipped;    ///< clamp(mu, -1, 1)
+    Action mu;         ///< raw network output (what an ONNX export of the actor returns)
+    bool valid;        ///< false: non-finite observation or output; `action` is the last good one
+    bool saturated;    ///< some |mu_i| > 1 was clamped
+  };
+
+  MlpPolicy() noexcept { reset(); }
+
+  /// Forget the last good action (it becomes the centre of the action range, clipped = 0).
+  void reset() noexcept {
+    last_clipped_.setZero();
+    for (int i = 0; i < kOutputs; ++i) last_action_(i) = scaling_.apply(i, Scalar(0));
+  }
+
+  Network& network() noexcept { return net_; }
+  const Network& network() const noexcept { return net_; }
+  ObservationNormalizer<Scalar, kInputs>& normalizer() noexcept { return norm_; }
+  const ObservationNormalizer<Scalar, kInputs>& normalizer() const noexcept { return norm_; }
+  ActionScaling<Scalar, kOutputs>& scaling() noexcept { return scaling_; }
+  const ActionScaling<Scalar, kOutputs>& scaling() const noexcept { return scaling_; }
+
+  /// Normalise + forward, no clamp: the network's mu for a raw observation.
+  Action mu(const Observation& o) const noexcept {
+    alignas(64) std::array<Scalar, std::size_t(kInputs)> x;
+    norm_.apply(o.data(), x.data());
+    Action y;
+    net_.forward(x.data(), y.data());
+    return y;
+  }
+
+  /// One policy step. A non-finite observation (or output) keeps the last good action and
+  /// clears `valid`; the next finite observation recovers.
+  Output update(const Observation& o) noexcept {
+    Output out;
+    out.mu = o.allFinite() ? mu(o) : Action::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+    out.saturated = false;
+    out.valid = out.mu.allFinite();
+    if (!out.valid) {
+      out.clipped = last_clipped_;
+      out.action = last_action_;
+      return out;
+    }
+    for (int i = 0; i < kOutputs; ++i) {
+      const Scalar m = out.mu(i);
+      const Scalar c = m < Scalar(-1) ? Scalar(-1) : (m > Scalar(1) ? Scalar(1) : m);
+      out.saturated = out.saturated || (c != m);
+      out.clipped(i) = c;
+      out.action(i) = scaling_.apply(i, c);
+    }
+    last_clipped_ = out.clipped;
+    last_action_ = out.action;
+    return out;
+  }
+
+ private:
+  Network net_;
+  ObservationNormalizer<Scalar, kInputs> norm_;
+  ActionScaling<Scalar, kOutputs> scaling_;
+  Action last_clipped_;
+  Action last_action_;
+};
+
+/// The paper's actor: 33 -> 512 -> 256 -> 128 -> 10, ELU (~0.73 MB in float: not on the stack).
+template <typename Scalar>
+using PaperActor = MlpPolicy<Scalar, Activation::kElu, 33, 512, 256, 128, 10>;
+using PaperActorf = PaperActor<float>;
+using PaperActord = PaperActor<double>;
+
+}  // namespace aeromanip
