@@ -354,3 +354,58 @@ TEMPLATE_TEST_CASE("observation: no heap allocation", "[policy][observation]", f
   CHECK(std::isfinite(sink));
   STATIC_REQUIRE(noexcept(build_observation(arm, s, goal)));
 }
+
+TEMPLATE_TEST_CASE("observation: matches the PyTorch trainer recipe of docs/policy.md",
+                   "[policy][observation]", float, double) {
+  using S = TestType;
+  // Numbers from /usr/bin/python3 (torch 1.13, float64) running the script in docs/policy.md
+  // ("PyTorch reference"): random R_WB, R_WE, R_WG, positions, velocities, joints (seed 4),
+  // packed with R[..., :, :2].transpose(-1, -2).reshape(-1, 6) and
+  // (R_WE^T R_WG).transpose(-1, -2).reshape(-1, 9). Matrices below are written row by row.
+  Matrix3<S> R_WB, R_WE, R_WG;
+  R_WB << S(-0.37102621626637999), S(0.44965431954422874), S(-0.81249648599749036),
+      S(-0.20067279926962489), S(0.81545137140624213), S(0.54292678005875861),
+      S(0.90668074561906642), S(0.36448601315674029), S(-0.21232044587546972);
+  R_WE << S(-0.2801974746060425), S(-0.23024213656742953), S(-0.9319216349958086),
+      S(0.74456096634075308), S(0.56063584688622814), S(-0.36237606790168364),
+      S(0.60590291518206096), S(-0.7954093321900535), S(0.014340559223864013);
+  R_WG << S(-0.52906804582413924), S(-0.35335991432641989), S(0.77150746842467544),
+      S(0.82916719515065695), S(-0.40862638965405895), S(0.381452796770821),
+      S(0.18046818382700758), S(0.84152316939316307), S(0.50918561448716049);
+  PolicyState<S, 3> s;
+  s.T_WB = SE3<S>(R_WB, Vector3<S>(S(-0.080942931174530594), S(0.051263897969363606),
+                                   S(-0.86875655982792799)));
+  const SE3<S> T_WE(R_WE, Vector3<S>(S(-0.27574613646950302), S(-1.2717220168249534),
+                                     S(0.8816379301214663)));
+  const SE3<S> T_WG(R_WG, Vector3<S>(S(-0.66396894441442678), S(0.26389747114876122),
+                                     S(0.16104624644020532)));
+  s.v_WB = Vector3<S>(S(1.1758316541158109), S(-0.36151340850032876), S(0.46814496688152207));
+  s.omega_B = Vector3<S>(S(-0.72893842717113444), S(-0.9131688216613062),
+                         S(-0.051331128665746212));
+  s.theta_rad = Vector3<S>(S(0.10714673734558125), S(1.1335047461482648), S(-0.2715340914691674));
+  s.theta_dot_rad_s =
+      Vector3<S>(S(0.3098215512751229), S(0.47019075256549669), S(-1.2045162968042058));
+  const auto expected = obs_vector<S>(
+      {-0.058302601323989622, 0.021263357317939761, 0.10298028062681333, -0.37102621626637999,
+       -0.20067279926962489,  0.90668074561906642,  0.44965431954422874, 0.81545137140624213,
+       0.36448601315674029,   0.11758316541158109,  -0.036151340850032875, 0.046814496688152206,
+       -0.72893842717113444,  -0.9131688216613062,  -0.051331128665746212, -0.038822280794492375,
+       0.15356194879737145,   -0.072059168368126092, 0.87495525709249855, 0.44312853234427957,
+       0.19516762515490063,   0.30464463759667593,  -0.81708764256143951, 0.48944808627369157,
+       0.37635746687130989,   -0.36878840572311078, -0.8499118595092181,  0.10714673734558125,
+       1.1335047461482648,    -0.2715340914691674,  0.3098215512751229,   0.47019075256549669,
+       -1.2045162968042058});
+  const Observation<S, 3> ob = build_observation(s, T_WE, T_WG);
+  REQUIRE(ob.valid);
+  INFO(obs_both(ob.o, expected));
+  // Tolerance: inputs rounded to S, then a 3x3 product (3 terms of O(1)): ~10 eps.
+  CHECK(obs_max_abs_diff(ob.o, expected) <= 10 * static_cast<double>(
+                                                std::numeric_limits<S>::epsilon()));
+  // torch's plain R[..., :, :2].reshape(-1, 6) (row-major) gives
+  // [-0.371, 0.450, -0.201, 0.815, 0.907, 0.364]: a policy trained on it sees other numbers.
+  Eigen::Matrix<S, 6, 1> wrong6;
+  wrong6 << S(-0.37102621626637999), S(0.44965431954422874), S(-0.20067279926962489),
+      S(0.81545137140624213), S(0.90668074561906642), S(0.36448601315674029);
+  const Eigen::Matrix<S, 6, 1> got6 = ob.o.template segment<6>(3);
+  CHECK(obs_max_abs_diff(got6, wrong6) > 0.5);
+}
