@@ -326,6 +326,10 @@ inline typename DelayEstimatorController<Scalar, N>::Params default_delay_estima
     q.joint_torque_limit_Nm(i) = p.joint_actuators[static_cast<std::size_t>(i)].torque_limit_Nm;
   q.dt_nominal_s = t.dt_s;
   q.accel_cutoff_Hz = t.accel_cutoff_Hz;
+  // The applied torque of the base is the command through the rotor lag (the motors' thrust
+  // lag maps linearly to torque). Feeding back the raw command instead (base_actuator_tau_s = 0,
+  // the literal tau(t - L) of the paper) rejects disturbances faster but leaves a poorly damped
+  // ~2 Hz mode on the nominal plant; docs/inner_loop.md gives both measurements.
   q.base_actuator_tau_s = p.rotor.tau_up_s;
   q.joint_actuator_tau_s = Scalar(0);
   q.max_dt_s = Scalar(10) * t.dt_s;
