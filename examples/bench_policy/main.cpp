@@ -64,8 +64,12 @@ __attribute__((target("avx512f,fma"))) double fma_peak_avx512(long iters) {
     for (int i = 0; i < 16; ++i) a[i] = _mm512_fmadd_ps(a[i], m, c);
   }
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  alignas(64) float buf[16];
   float sink = 0.0f;
-  for (int i = 0; i < 16; ++i) sink += _mm512_reduce_add_ps(a[i]);
+  for (int i = 0; i < 16; ++i) {
+    _mm512_store_ps(buf, a[i]);
+    for (float v : buf) sink += v;
+  }
   escape(&sink);
   return double(iters) * 16.0 * 16.0 * 2.0 / s;
 }
@@ -88,14 +92,25 @@ __attribute__((target("avx2,fma"))) double fma_peak_avx2(long iters) {
   return double(iters) * 12.0 * 8.0 * 2.0 / s;
 }
 __attribute__((target("avx512f"))) float read_pass_avx512(const float* p, std::size_t n) {
-  __m512 s0 = _mm512_setzero_ps(), s1 = s0, s2 = s0, s3 = s0;
-  for (std::size_t i = 0; i + 64 <= n; i += 64) {
+  // 8 independent accumulators: the loads, not the add latency, set the pace.
+  __m512 s0 = _mm512_setzero_ps(), s1 = s0, s2 = s0, s3 = s0, s4 = s0, s5 = s0, s6 = s0, s7 = s0;
+  for (std::size_t i = 0; i + 128 <= n; i += 128) {
     s0 = _mm512_add_ps(s0, _mm512_load_ps(p + i));
     s1 = _mm512_add_ps(s1, _mm512_load_ps(p + i + 16));
     s2 = _mm512_add_ps(s2, _mm512_load_ps(p + i + 32));
     s3 = _mm512_add_ps(s3, _mm512_load_ps(p + i + 48));
+    s4 = _mm512_add_ps(s4, _mm512_load_ps(p + i + 64));
+    s5 = _mm512_add_ps(s5, _mm512_load_ps(p + i + 80));
+    s6 = _mm512_add_ps(s6, _mm512_load_ps(p + i + 96));
+    s7 = _mm512_add_ps(s7, _mm512_load_ps(p + i + 112));
   }
-  return _mm512_reduce_add_ps(_mm512_add_ps(_mm512_add_ps(s0, s1), _mm512_add_ps(s2, s3)));
+  s0 = _mm512_add_ps(_mm512_add_ps(_mm512_add_ps(s0, s1), _mm512_add_ps(s2, s3)),
+                     _mm512_add_ps(_mm512_add_ps(s4, s5), _mm512_add_ps(s6, s7)));
+  alignas(64) float b[16];
+  _mm512_store_ps(b, s0);
+  float t = 0.0f;
+  for (float v : b) t += v;
+  return t;
 }
 #endif
 
@@ -390,11 +405,11 @@ int main(int argc, char** argv) {
 #endif
   const double flops = double(OursF::flops());
   const double bytes = double(OursF::parameter_count() * sizeof(float));
-  const std::size_t nfloat = (std::size_t(bytes) / 4 + 63) / 64 * 64;
+  const std::size_t nfloat = (std::size_t(bytes) / 4 + 127) / 128 * 128;
   float* buf = static_cast<float*>(std::aligned_alloc(64, nfloat * 4));
   for (std::size_t i = 0; i < nfloat; ++i) buf[i] = 1e-3f * float(i % 7);
   std::vector<double> bw_w, bw_c;
-  for (int i = 0; i < 30; ++i) {
+  for (int i = 0; i < 200; ++i) {
     const auto t0 = Clock::now();
     float s = read_pass(buf, nfloat);
     const double t = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -415,16 +430,19 @@ int main(int argc, char** argv) {
   const double roof_warm = std::max(flops / peak, bytes / bw_warm) * 1e9;
   const double roof_cold = std::max(flops / peak, bytes / bw_cold) * 1e9;
 
-  // Warm: rounds interleaving all variants; each sample ~2 ms of calls.
+  // Warm: rounds interleaving all variants; each round times 25 short batches (~50 us) per
+  // variant. Medians of batches are robust to the preemption a shared 2-core machine causes.
   std::vector<long> iters(rows.size());
   for (std::size_t r = 0; r < rows.size(); ++r) {
     for (int w = 0; w < 200; ++w) rows[r].call();
     const double t = time_per_call(rows[r].call, 200);
-    iters[r] = std::max(20L, long(2e6 / std::max(t, 1.0)));
+    iters[r] = std::max(1L, long(5e4 / std::max(t, 1.0)));
   }
   for (int k = 0; k < rounds; ++k) {
     for (std::size_t r = 0; r < rows.size(); ++r) {
-      rows[r].warm_samples.push_back(time_per_call(rows[r].call, iters[r]));
+      for (int b = 0; b < 25; ++b) {
+        rows[r].warm_samples.push_back(time_per_call(rows[r].call, iters[r]));
+      }
     }
   }
   // Cold: flush before every call, time one call.
@@ -486,8 +504,8 @@ int main(int argc, char** argv) {
   std::printf("| %-46s | %10s | %8s | %10s | %10s | %8s | %10s |\n", "libtorch", "null", "-", "-",
               "null", "-", "-");
 #endif
-  std::printf("(medians of %d warm rounds and %d cold samples; warm ns per call)\n", rounds,
-              cold_samples);
+  std::printf("(warm: median of %d rounds x 25 batches of ~50 us; cold: median of %d single calls "
+              "after a 64 MiB flush)\n", rounds, cold_samples);
 
   if (!json_path.empty()) {
     std::ofstream js(json_path);

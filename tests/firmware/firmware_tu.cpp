@@ -72,3 +72,26 @@ extern "C" int fw_policy_io(const float* in, float* out) {
 }
 
 }  // namespace fw
+
+// policy/mlp (issue 4): a small static MLP policy (33-64-64-10, ELU) filled from the generated
+// constexpr header (no file system), then normalise + forward + clamp + rescale.
+#include "../data/policy/small_policy_f32.hpp"
+#include "aeromanip/policy/mlp.hpp"
+
+namespace fw {
+namespace {
+aeromanip::MlpPolicy<float, aeromanip::Activation::kElu, 33, 64, 64, 10> g_fw_policy;
+}  // namespace
+
+// Returns false when the exported goldens do not reproduce (do not fly the policy).
+extern "C" bool fw_policy_mlp_init() { return small_policy_f32::load(g_fw_policy); }
+
+// obs[33] raw observation -> action[10]; returns 1 when valid, 0 when the last good action was
+// held (non-finite observation).
+extern "C" int fw_policy_mlp_step(const float* obs, float* action) {
+  const Eigen::Map<const Eigen::Matrix<float, 33, 1>> o(obs);
+  const auto out = g_fw_policy.update(o);
+  for (int i = 0; i < 10; ++i) action[i] = out.action(i);
+  return out.valid ? 1 : 0;
+}
+}  // namespace fw

@@ -34,6 +34,26 @@
 
 #include "aeromanip/core/config.hpp"
 
+// Panel width: the number of SIMD registers that accumulate one panel of outputs (8: enough
+// independent FMA chains to cover the FMA latency, and half the register file of SSE / AVX2 so
+// the loop never spills), times the register width of the ISA this TU is compiled for. It
+// changes the object layout, so every translation unit of a program must agree (like Eigen's
+// alignment under -march=native); override with AEROMANIP_MLP_PANEL_BYTES.
+#ifndef AEROMANIP_MLP_PANEL_BYTES
+#if defined(__AVX512F__)
+#define AEROMANIP_MLP_PANEL_BYTES 512
+#elif defined(__AVX__)
+#define AEROMANIP_MLP_PANEL_BYTES 256
+#else
+#define AEROMANIP_MLP_PANEL_BYTES 128
+#endif
+#endif
+
+// Software prefetch distance of the weight stream in bytes (0 disables).
+#ifndef AEROMANIP_MLP_PREFETCH_BYTES
+#define AEROMANIP_MLP_PREFETCH_BYTES 2048
+#endif
+
 namespace aeromanip {
 
 /// Hidden-layer activation (the output layer is always linear).
@@ -48,23 +68,55 @@ constexpr int mlp_min(int a, int b) { return a < b ? a : b; }
 template <typename Scalar, int In, int Out>
 struct DenseLayout {
   static_assert(In > 0 && Out > 0, "layer sizes must be positive");
-  static constexpr int kVector = int(64 / sizeof(Scalar));  // one cache line
-  static constexpr int kPanel = mlp_min(4 * kVector, mlp_round_up(Out, kVector));
+  static constexpr int kVector = int(16 / sizeof(Scalar));  // one 128-bit register
+  static constexpr int kMaxPanel = int(AEROMANIP_MLP_PANEL_BYTES / sizeof(Scalar));
+  static_assert(kMaxPanel % kVector == 0, "AEROMANIP_MLP_PANEL_BYTES: a multiple of 16");
+  static constexpr int kPanel = mlp_min(kMaxPanel, mlp_round_up(Out, kVector));
   static constexpr int kOutPadded = mlp_round_up(Out, kPanel);
   static constexpr int kPanels = kOutPadded / kPanel;
   static constexpr std::size_t kWeightCount = std::size_t(kOutPadded) * std::size_t(In);
 };
 
+/// expm1(x) for x <= 0, vectorisable: exp(x) - 1 below -0.7 (|result| > 0.5, so the
+/// subtraction keeps a relative error of about 2 u), a Taylor polynomial on [-0.7, 0] (degree 9 in
+/// float, 16 in double: truncation below u relative). Max error measured in the tests: ~2 ulp.
+template <typename Scalar, int N>
+inline void mlp_expm1_nonpositive(const Scalar* __restrict x, Scalar* __restrict out) noexcept {
+  constexpr int kDegree = sizeof(Scalar) == 4 ? 9 : 16;
+  alignas(64) std::array<Scalar, std::size_t(N)> e;
+  Eigen::Map<Eigen::Array<Scalar, N, 1>, Eigen::Aligned64>(e.data()) =
+      Eigen::Map<const Eigen::Array<Scalar, N, 1>, Eigen::Aligned64>(x).exp();
+  std::array<Scalar, std::size_t(kDegree + 1)> c;
+  c[0] = Scalar(1);
+  for (std::size_t k = 1; k < c.size(); ++k) c[k] = c[k - 1] / static_cast<Scalar>(k);  // 1/k!
+  // Horner over whole arrays (k outer, i inner) so the i loops vectorise on any ISA.
+  for (std::size_t i = 0; i < std::size_t(N); ++i) out[i] = c[std::size_t(kDegree)];
+  for (std::size_t k = std::size_t(kDegree) - 1; k >= 1; --k) {
+    const Scalar ck = c[k];
+    for (std::size_t i = 0; i < std::size_t(N); ++i) out[i] = out[i] * x[i] + ck;
+  }
+  for (std::size_t i = 0; i < std::size_t(N); ++i) {
+    const Scalar taylor = out[i] * x[i];
+    out[i] = x[i] < Scalar(-0.7) ? e[i] - Scalar(1) : taylor;
+  }
+}
+
 template <Activation Act, typename Scalar, int N>
 inline void mlp_activate(std::array<Scalar, std::size_t(N)>& y) noexcept {
-  Eigen::Map<Eigen::Array<Scalar, N, 1>, Eigen::Aligned64> a(y.data());
   if constexpr (Act == Activation::kElu) {
-    // x + expm1(0) = x exactly for x > 0; expm1(x) for x <= 0. Branch-free and vectorised,
+    // elu(x) = max(x, 0) + expm1(min(x, 0)): x exactly for x > 0 (expm1(0) = 0), branch-free,
     // and exp never sees a positive argument (no overflow).
-    a = a.max(Scalar(0)) + a.min(Scalar(0)).expm1();
+    alignas(64) std::array<Scalar, std::size_t(N)> neg;
+    for (std::size_t i = 0; i < std::size_t(N); ++i) neg[i] = y[i] < Scalar(0) ? y[i] : Scalar(0);
+    alignas(64) std::array<Scalar, std::size_t(N)> em1;
+    mlp_expm1_nonpositive<Scalar, N>(neg.data(), em1.data());
+    for (std::size_t i = 0; i < std::size_t(N); ++i) {
+      y[i] = (y[i] > Scalar(0) ? y[i] : Scalar(0)) + em1[i];
+    }
   } else if constexpr (Act == Activation::kRelu) {
-    a = a.max(Scalar(0));
+    for (std::size_t i = 0; i < std::size_t(N); ++i) y[i] = y[i] > Scalar(0) ? y[i] : Scalar(0);
   } else if constexpr (Act == Activation::kTanh) {
+    Eigen::Map<Eigen::Array<Scalar, N, 1>, Eigen::Aligned64> a(y.data());
     a = a.tanh();
   }
 }
@@ -105,6 +157,16 @@ class DenseLayer {
       alignas(64) Scalar acc[P];
       for (std::size_t k = 0; k < P; ++k) acc[k] = bias_[p * P + k];
       for (std::size_t j = 0; j < N; ++j) {
+#if defined(__GNUC__) && AEROMANIP_MLP_PREFETCH_BYTES > 0
+        // Software prefetch a fixed distance ahead of the stream (measured: 2 KiB takes the
+        // paper actor from ~7 us to ~4 us on the AVX-512 dev machine; docs/mlp.md). Prefetches
+        // never fault; the address is formed as an integer so nothing points past the array.
+        for (std::size_t k = 0; k < P; k += 64 / sizeof(Scalar)) {
+          __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<std::uintptr_t>(w + k) +
+                                                           AEROMANIP_MLP_PREFETCH_BYTES),
+                             0, 3);
+        }
+#endif
         const Scalar xj = x[j];
         for (std::size_t k = 0; k < P; ++k) acc[k] += xj * w[k];
         w += P;
