@@ -28,7 +28,9 @@
 //    refills); dt_s > max_dt_s: history restarts, Hhat held (status kTimeJump).
 // Stability of the estimate (no filter, L = 1): the acceleration error obeys
 // a[k+1] - a_d = (I - M^-1 Mbar)(a[k] - a_d) + ..., so ||I - M^-1 Mbar|| < 1 is needed, i.e.
-// 0 < Mbar_i < 2 min M_i over the expected inertia range: check_mbar_stability(). Violating it
+// 0 < Mbar_i < 2 min M_i over the expected inertia range: check_mbar_stability(); for a coupled
+// M (off-diagonal arm inertia) the eigenvalues of M^-1 Mbar must stay below 2:
+// check_mbar_stability_coupled(). Violating it
 // gives the classic TDE chattering (tests/control/test_delay_estimator_controller.cpp).
 // No heap, no exceptions, no clocks.
 
@@ -36,6 +38,7 @@
 #include <cmath>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 #include "aeromanip/control/inner_loop.hpp"
 #include "aeromanip/control/motor_model.hpp"
@@ -77,6 +80,31 @@ inline MbarStability<Scalar> check_mbar_stability(const Eigen::Matrix<Scalar, K,
   }
   r.stable = r.worst_norm < Scalar(1);
   return r;
+}
+
+/// The same condition for a full (coupled) inertia matrix M: M^-1 Mbar is similar to the SPD
+/// matrix Mbar^1/2 M^-1 Mbar^1/2, so its eigenvalues lambda are real and positive and the
+/// spectral radius of I - M^-1 Mbar is below 1 iff lambda_max < 2. Off-diagonal (coupling)
+/// inertia raises lambda_max above max_i Mbar_i / M_ii: a strongly coupled arm needs a smaller
+/// Mbar than its diagonal suggests. Set-up time helper (eigen-decomposition, no heap).
+template <typename Scalar>
+struct CoupledMbarStability {
+  bool stable;
+  Scalar lambda_min;
+  Scalar lambda_max;  ///< < 2 required; 1 makes the fastest estimate mode dead-beat
+};
+template <typename Scalar, int K>
+inline CoupledMbarStability<Scalar> check_mbar_stability_coupled(
+    const Eigen::Matrix<Scalar, K, 1>& Mbar, const Eigen::Matrix<Scalar, K, K>& M) {
+  using std::sqrt;
+  if (!Mbar.allFinite() || !M.allFinite() || !(Mbar.minCoeff() > Scalar(0)))
+    return {false, Scalar(0), std::numeric_limits<Scalar>::infinity()};
+  const Eigen::Matrix<Scalar, K, 1> s = Mbar.cwiseSqrt();
+  const Eigen::Matrix<Scalar, K, K> Minv = M.inverse();
+  const Eigen::Matrix<Scalar, K, K> A = s.asDiagonal() * Minv * s.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Scalar, K, K>> es(A, Eigen::EigenvaluesOnly);
+  const Scalar lo = es.eigenvalues()(0), hi = es.eigenvalues()(K - 1);
+  return {lo > Scalar(0) && hi < Scalar(2), lo, hi};
 }
 
 template <typename Scalar_, int N = 3, int MaxDelay = 8>
