@@ -10,7 +10,7 @@
 // configure() at set-up time. cutoff_Hz <= 0 means "pass-through" (no filtering). The
 // second-order filter is a Butterworth (Q = 1/sqrt(2)) discretised by the bilinear transform
 // with frequency pre-warping, in direct form II transposed; the first-order filter is the exact
-// ZOH discretisation y += (1 - exp(-2 pi fc dt)) (u - y). reset(x) sets the state to the steady
+// ZOH discretisation y += (1 - exp(-2 pi fc dt)) (u - y). configure() zeroes the state; reset(x) sets the state to the steady
 // state for a constant input x (no start-up transient). A non-finite input is rejected: the
 // state and the output are kept, update() returns false. The caller decides what that means.
 // No heap, no exceptions.
@@ -70,6 +70,9 @@ class Butterworth2LowPass {
   bool configure(Scalar cutoff_Hz, Scalar dt_s) noexcept {
     using std::sqrt;
     using std::tan;
+    y_.setZero();
+    s1_.setZero();
+    s2_.setZero();
     if (!is_finite(cutoff_Hz) || !is_finite(dt_s) || !(dt_s > Scalar(0))) {
       set_pass_through();
       return false;

@@ -1,0 +1,1 @@
+aeromanip_add_test(test_filters test_filters.cpp LABELS filters)
