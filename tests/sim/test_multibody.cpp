@@ -8,6 +8,8 @@
 #include "aeromanip/sim/plant.hpp"
 #include "support/alloc_counter.hpp"
 
+#include <Eigen/Cholesky>
+
 using namespace aeromanip;
 using namespace aeromanip::sim;
 using aeromanip_test::AllocationGuard;
@@ -138,10 +140,18 @@ TEMPLATE_TEST_CASE("Multibody calls do not allocate", "[sim][multibody][alloc]",
   compute_kinematics(model, data, x.q_WB, x.q);
   crba(data);
   bias_forces(model, data, v);
-  data.llt.compute(data.M);
-  const V9 a = data.llt.solve(V9(-data.bias));
+  V9 a;
+  const bool ok = cholesky_solve(data.M, data.L, V9(-data.bias), a);
   if (aeromanip_test::allocation_counting_enabled()) REQUIRE(guard.count() == 0);
+  REQUIRE(ok);
   CHECK(a.allFinite());
+  // Against Eigen's LDLT (an independent factorisation): relative residual at round-off.
+  const V9 ref = data.M.ldlt().solve(V9(-data.bias));
+  CHECK((a - ref).norm() <= S(100) * aeromanip_test::tol<S>() * ref.norm());
+  // Not positive definite: refused.
+  Eigen::Matrix<S, 9, 9> bad = data.M;
+  bad(8, 8) = -S(1);
+  CHECK_FALSE(cholesky_solve(bad, data.L, V9(-data.bias), a));
 }
 
 TEST_CASE("Model validation names the problem", "[sim][multibody][bad-input]") {

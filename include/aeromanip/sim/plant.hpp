@@ -18,6 +18,10 @@
 //    the start state (as MuJoCo's mj_RungeKutta), explicit damping; the actuation (rotor wrench
 //    force and moment in {W}, joint actuators, end stops, wind) is held over the step as MuJoCo holds
 //    xfrc_applied/qfrc_applied, the passive springs/dampers and gravity are stage-evaluated.
+//    Averaging body rates and applying q0 exp(h omega_bar) is only second order in the attitude
+//    (the rates do not commute), which the energy-drift test shows;
+//  - kRk4Lie: the same tableau in the Lie algebra (Runge-Kutta-Munthe-Kaas): the attitude is
+//    q0 exp(theta), theta' = J_r^-1(theta) omega_B, so all stages and the update are fourth order.
 //
 // Bad input: a non-finite rotor or joint command is replaced by the last good command and the
 // step returns kInputRejected; if the state becomes non-finite the step is undone and returns
@@ -29,6 +33,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -46,7 +51,11 @@
 namespace aeromanip {
 namespace sim {
 
-enum class Integrator : std::uint8_t { kSemiImplicitEuler = 0, kRk4 = 1 };
+enum class Integrator : std::uint8_t {
+  kSemiImplicitEuler = 0,  ///< MuJoCo "Euler" (implicit joint damping), first order
+  kRk4 = 1,                ///< MuJoCo "RK4" (mj_RungeKutta): second order on the attitude
+  kRk4Lie = 2,             ///< Runge-Kutta-Munthe-Kaas 4: fourth order on SO(3) too
+};
 
 enum class StepStatus : std::uint8_t {
   kOk = 0,
@@ -216,7 +225,7 @@ class Plant {
       set_velocity(x_, v);
       integrate_position(x_, x_, v, h_s);
     } else {
-      rk4(h_s);
+      rk4(h_s, params_.integrator == Integrator::kRk4Lie);
     }
     if (!x_.finite()) {
       x_ = saved;
@@ -246,6 +255,12 @@ class Plant {
     model_.finalize();
   }
   bool holding_payload() const noexcept { return model_.payload_attached; }
+
+  /// Set the motor state (thrusts clamped to the motor limits) and the held command to it.
+  void set_rotor_thrust(const ThrustVector& thrust_N) noexcept {
+    motors_.reset(thrust_N);
+    last_thrust_cmd_ = motors_.thrust_N();
+  }
 
   /// Override the wind mean (gust process unchanged). Non-finite input refused.
   bool set_wind(const Vector3<Scalar>& force_W, const Vector3<Scalar>& moment_B) noexcept {
@@ -355,39 +370,47 @@ class Plant {
       rhs(6 + i) -= stiffness_(i) * s.q(i) + damping_(i) * s.q_dot(i);
       data_.M(6 + i, 6 + i) += implicit_h * damping_(i);
     }
-    data_.llt.compute(data_.M);
-    return data_.llt.solve(rhs);
+    VectorNv qacc = VectorNv::Zero();
+    if (!cholesky_solve(data_.M, data_.L, rhs, qacc)) qacc.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    return qacc;  // NaN (not positive definite) makes the step roll back with kStateRejected
   }
 
  private:
   // Actuation (rotor force and moment in {W}, joint actuators, end stops) is held at its start-of-step
   // value over the four stages, as MuJoCo holds xfrc_applied/qfrc_applied; gravity, bias and the
   // passive springs/dampers are evaluated at every stage.
-  void rk4(Scalar h) noexcept {
+  void rk4(Scalar h, bool lie) noexcept {
     const State x0 = x_;
     const VectorNv v1 = velocity_vector(x0);
     compute_kinematics(model_, data_, x0.q_WB, x0.q);
     const VectorNv act = actuation_forces(x0);
     const Vector3<Scalar> moment_W = data_.R_WB * act.template segment<3>(3);
+    // Stage position increments: k = v with the attitude part mapped through J_r^-1(theta)
+    // (lie) or taken as is (MuJoCo's scheme).
+    const auto stage = [&](State& xs, const VectorNv& k_prev, Scalar c, const VectorNv& vs,
+                           VectorNv& k_out) {
+      integrate_position(xs, x0, k_prev, c * h);
+      set_velocity(xs, vs);
+      k_out = vs;
+      if (lie) {
+        const Vector3<Scalar> theta = c * h * k_prev.template segment<3>(3);
+        k_out.template segment<3>(3) =
+            so3_right_jacobian_inverse(theta) * vs.template segment<3>(3);
+      }
+    };
+    const VectorNv k1 = v1;
     const VectorNv a1 = acceleration(x0, Scalar(0), &act, &moment_W);
-    State x2 = x0;
-    integrate_position(x2, x0, v1, Scalar(0.5) * h);
-    const VectorNv v2 = v1 + Scalar(0.5) * h * a1;
-    set_velocity(x2, v2);
+    State x2 = x0, x3 = x0, x4 = x0;
+    VectorNv k2, k3, k4;
+    stage(x2, k1, Scalar(0.5), VectorNv(v1 + Scalar(0.5) * h * a1), k2);
     const VectorNv a2 = acceleration(x2, Scalar(0), &act, &moment_W);
-    State x3 = x0;
-    integrate_position(x3, x0, v2, Scalar(0.5) * h);
-    const VectorNv v3 = v1 + Scalar(0.5) * h * a2;
-    set_velocity(x3, v3);
+    stage(x3, k2, Scalar(0.5), VectorNv(v1 + Scalar(0.5) * h * a2), k3);
     const VectorNv a3 = acceleration(x3, Scalar(0), &act, &moment_W);
-    State x4 = x0;
-    integrate_position(x4, x0, v3, h);
-    const VectorNv v4 = v1 + h * a3;
-    set_velocity(x4, v4);
+    stage(x4, k3, Scalar(1), VectorNv(v1 + h * a3), k4);
     const VectorNv a4 = acceleration(x4, Scalar(0), &act, &moment_W);
     const Scalar c = h / Scalar(6);
-    const VectorNv vbar = (v1 + Scalar(2) * v2 + Scalar(2) * v3 + v4) / Scalar(6);
-    integrate_position(x_, x0, vbar, h);
+    const VectorNv kbar = (k1 + Scalar(2) * k2 + Scalar(2) * k3 + k4) / Scalar(6);
+    integrate_position(x_, x0, kbar, h);
     set_velocity(x_, VectorNv(v1 + c * (a1 + Scalar(2) * a2 + Scalar(2) * a3 + a4)));
   }
 

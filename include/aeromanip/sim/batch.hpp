@@ -1,0 +1,137 @@
+#pragma once
+// Batch stepping for the trainer: many independent environments (sim::Plant) advanced by one
+// control period on a persistent pool of threads (the caller's thread takes part), contiguous
+// chunks per thread so each thread touches its own cache lines. Environments do not interact, so
+// the result is bit-identical to a serial loop whatever the thread count (tested).
+//
+// The pool is created once (init time: std::thread); parallel_for() does not allocate: the work
+// is passed as a function pointer + context, no std::function. Users link Threads::Threads
+// (-pthread). Not for firmware.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+#include <array>
+
+#include <Eigen/Core>
+
+#include "aeromanip/sim/plant.hpp"
+
+namespace aeromanip {
+namespace sim {
+
+class BatchStepper {
+ public:
+  static constexpr int kMaxThreads = 64;
+
+  /// threads >= 1 (clamped to [1, kMaxThreads]); threads - 1 workers are started.
+  explicit BatchStepper(int threads) {
+    threads_ = threads < 1 ? 1 : (threads > kMaxThreads ? kMaxThreads : threads);
+    for (int i = 1; i < threads_; ++i)
+      workers_[static_cast<std::size_t>(i)] = std::thread([this, i] { worker(i); });
+  }
+  ~BatchStepper() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+      ++generation_;
+    }
+    cv_start_.notify_all();
+    for (int i = 1; i < threads_; ++i) workers_[static_cast<std::size_t>(i)].join();
+  }
+  BatchStepper(const BatchStepper&) = delete;
+  BatchStepper& operator=(const BatchStepper&) = delete;
+
+  int threads() const noexcept { return threads_; }
+
+  /// Calls fn(ctx, begin, end) on contiguous chunks covering [0, count), one per thread, and
+  /// returns when all are done.
+  void parallel_for(int count, void (*fn)(void*, int, int), void* ctx) {
+    if (threads_ == 1 || count < 2) {
+      fn(ctx, 0, count);
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      fn_ = fn;
+      ctx_ = ctx;
+      count_ = count;
+      pending_ = threads_ - 1;
+      ++generation_;
+    }
+    cv_start_.notify_all();
+    run_chunk(0);
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_done_.wait(lock, [this] { return pending_ == 0; });
+  }
+
+  /// Lambda convenience: f(begin, end).
+  template <typename F>
+  void parallel_for(int count, F& f) {
+    parallel_for(count, [](void* c, int b, int e) { (*static_cast<F*>(c))(b, e); }, &f);
+  }
+
+ private:
+  void run_chunk(int t) {
+    const int b = static_cast<int>(static_cast<std::int64_t>(count_) * t / threads_);
+    const int e = static_cast<int>(static_cast<std::int64_t>(count_) * (t + 1) / threads_);
+    if (e > b) fn_(ctx_, b, e);
+  }
+  void worker(int t) {
+    std::uint64_t seen = 0;
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        cv_start_.wait(lock, [&] { return generation_ != seen; });
+        seen = generation_;
+        if (stop_) return;
+      }
+      run_chunk(t);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (--pending_ == 0) cv_done_.notify_one();
+      }
+    }
+  }
+
+  int threads_ = 1;
+  std::array<std::thread, static_cast<std::size_t>(kMaxThreads)> workers_;
+  std::mutex mutex_;
+  std::condition_variable cv_start_, cv_done_;
+  std::uint64_t generation_ = 0;
+  bool stop_ = false;
+  void (*fn_)(void*, int, int) = nullptr;
+  void* ctx_ = nullptr;
+  int count_ = 0;
+  int pending_ = 0;
+};
+
+/// Step count environments by one control period: plants[i].step(thrust[i], torque[i]) with
+/// status[i] receiving the result (status may be nullptr).
+template <typename Scalar, int N>
+inline void step_batch(BatchStepper& pool, Plant<Scalar, N>* plants,
+                       const Eigen::Matrix<Scalar, 4, 1>* thrust_cmd_N,
+                       const Eigen::Matrix<Scalar, N, 1>* torque_cmd_Nm, StepStatus* status,
+                       int count) {
+  struct Ctx {
+    Plant<Scalar, N>* p;
+    const Eigen::Matrix<Scalar, 4, 1>* t;
+    const Eigen::Matrix<Scalar, N, 1>* q;
+    StepStatus* s;
+  } ctx{plants, thrust_cmd_N, torque_cmd_Nm, status};
+  pool.parallel_for(
+      count,
+      [](void* c, int b, int e) {
+        Ctx& x = *static_cast<Ctx*>(c);
+        for (int i = b; i < e; ++i) {
+          const StepStatus st = x.p[i].step(x.t[i], x.q[i]);
+          if (x.s) x.s[i] = st;
+        }
+      },
+      &ctx);
+}
+
+}  // namespace sim
+}  // namespace aeromanip
