@@ -100,9 +100,10 @@ TEST_CASE("Free fall with internal joint torques conserves angular momentum abou
   // Uniform gravity has no moment about the CoM, joint torques are internal: L is an invariant.
   // RK4 at h = 1/1200 s over 1 s of fast arm motion: truncation ~1e-9 relative, bound 1e-6.
   CHECK((L - L0).norm() < 1e-6 * L0.norm());
-  // Linear momentum changes by m g t exactly (gravity only).
+  // Linear momentum changes by m g t (gravity only); the integrator advances v, not P, so P
+  // carries RK4 truncation of the configuration-dependent map v -> P (measured 3.3e-7 N s).
   const double m = plant.model().base.mass_kg + plant.model().arm.total_mass_kg() + 0.3;
-  CHECK((P - P0 - m * plant.model().gravity_W * 1.0).norm() < 1e-8 * m * 9.8);
+  CHECK((P - P0 - m * plant.model().gravity_W * 1.0).norm() < 1e-6 * m * 9.8);
 }
 
 TEST_CASE("Energy drift with actuation and damping off shrinks with the step size",
