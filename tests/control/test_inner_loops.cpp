@@ -11,8 +11,11 @@
 #include <limits>
 #include <vector>
 
+#include "aeromanip/control/allocation.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/indi.hpp"
+#include "aeromanip/control/mellinger.hpp"
+#include "aeromanip/control/motor_model.hpp"
 #include "aeromanip/control/pid.hpp"
 #include "aeromanip/geometry/rotation.hpp"
 #include "plants.hpp"
@@ -78,11 +81,11 @@ Metrics run(Ctrl& ctrl, const Scenario& sc) {
     const double x = std::min(1.0, std::max(0.0, (t - 0.25) / 0.25));
     return x * x * (3 - 2 * x);
   };
-  plant.disturbance_B_Nm = [dc, da, w, onset](double t) {
+  plant.disturbance_B_Nm = [dc, da, w, onset](double t) -> Vec3d {
     return onset(t) * Vec3d(dc + Vec3d(da.x() * std::sin(w * t), da.y() * std::sin(1.3 * w * t + 1),
                             da.z() * std::sin(0.7 * w * t + 2)));
   };
-  plant.joint_disturbance_Nm = [djc, onset](double t) { return onset(t) * djc; };
+  plant.joint_disturbance_Nm = [djc, onset](double t) -> Vec3d { return onset(t) * djc; };
   InnerLoopReference<S, 3> ref;
   const Matrix3<double> R_d = rotation_from_euler_zyx(sc.rpy_d);
   ref.R_WB_d = R_d.cast<S>();
@@ -279,4 +282,49 @@ TEMPLATE_TEST_CASE("reset() gives bit-identical replays", "[inner_loop]", float,
   replay(c.tde);
   replay(c.pid);
   replay(c.indi);
+}
+
+TEMPLATE_TEST_CASE("Zero heap allocations on the whole inner-loop path (counting allocator)",
+                   "[inner_loop][alloc]", float, double) {
+  using S = TestType;
+  if (!aeromanip_test::allocation_counting_enabled()) {
+    WARN("allocation counting disabled in this build (sanitizer)");
+    return;
+  }
+  {
+    // Positive control: the counter does see a heap allocation on this thread.
+    aeromanip_test::AllocationGuard probe;
+    std::vector<double> v(16, 1.0);
+    REQUIRE(probe.count() > 0);
+    REQUIRE(v.size() == 16);
+  }
+  Controllers<S> c;
+  const auto plat = default_platform<S>();
+  MellingerParams<S> mp;
+  mp.mass_kg = plat.total_mass_kg();
+  QuadXAllocator<S> alloc(allocator_params_from_platform(plat));
+  FirstOrderMotors<S, 4> motors(motor_params_from_platform(plat));
+  InnerLoopReference<S, 3> ref;
+  InnerLoopMeasurement<S, 3> meas;
+  aeromanip_test::rng(41);
+  std::uint64_t total = 0;
+  for (int k = 0; k < 300; ++k) {
+    const Vector3<S> a_d = aeromanip_test::uniform_vector<S, 3>(S(-3), S(3));
+    meas.R_WB = aeromanip_test::random_quaternion<S>().toRotationMatrix();
+    meas.omega_B = aeromanip_test::uniform_vector<S, 3>(S(-1), S(1));
+    if (k == 100) meas.omega_B(0) = std::numeric_limits<S>::quiet_NaN();  // bad-input path too
+    aeromanip_test::AllocationGuard guard;
+    const auto d = mellinger_decompose(a_d, S(0.1), mp);
+    ref.R_WB_d = d.R_WB_d;
+    const auto c1 = c.tde.update(ref, meas, S(1) / S(300));
+    const auto c2 = c.pid.update(ref, meas, S(1) / S(300));
+    const auto c3 = c.indi.update(ref, meas, S(1) / S(300));
+    Eigen::Matrix<S, 4, 1> w;
+    w << d.thrust_N, c1.torque_B_Nm;
+    const auto& r = alloc.allocate(w);
+    motors.step(r.thrust_N, S(1) / S(300));
+    total += guard.count();
+    REQUIRE((c2.torque_B_Nm.allFinite() && c3.torque_B_Nm.allFinite()));
+  }
+  REQUIRE(total == 0);
 }
