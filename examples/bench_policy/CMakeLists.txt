@@ -9,8 +9,18 @@ endif()
 string(STRIP "${bench_flags}" bench_flags)
 
 add_executable(bench_policy main.cpp)
-target_link_libraries(bench_policy PRIVATE aeromanip aeromanip_warnings)
+target_link_libraries(bench_policy PRIVATE aeromanip aeromanip_warnings ${CMAKE_DL_LIBS})
 target_compile_definitions(bench_policy PRIVATE "AEROMANIP_BENCH_FLAGS=\"${bench_flags}\"")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 false positives inside the AVX-512 intrinsics of the peak / bandwidth probes.
+  target_compile_options(bench_policy PRIVATE -Wno-uninitialized)
+endif()
+
+# The full 100 Hz policy step needs the policy/observation.hpp and policy/action.hpp headers.
+if(EXISTS ${PROJECT_SOURCE_DIR}/include/aeromanip/policy/observation.hpp AND
+   EXISTS ${PROJECT_SOURCE_DIR}/include/aeromanip/policy/action.hpp)
+  target_compile_definitions(bench_policy PRIVATE AEROMANIP_BENCH_POLICY_STEP=1)
+endif()
 
 find_package(Torch QUIET)
 if(Torch_FOUND)

@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include <dlfcn.h>
+
 #include <Eigen/Core>
 
 #include "aeromanip/policy/mlp.hpp"
@@ -278,6 +280,17 @@ std::string libblas_in_use() {
   return found.empty() ? "none loaded" : found;
 }
 
+// OpenBLAS picks its kernels at run time; 0.3.21 does not know every new CPU (it reports what it
+// chose through openblas_get_corename). Found with dlsym so nothing links OpenBLAS directly.
+std::string openblas_core() {
+  using Fn = char* (*)();
+  void* sym = dlsym(RTLD_DEFAULT, "openblas_get_corename");
+  if (sym == nullptr) return "n/a";
+  Fn f;
+  std::memcpy(&f, &sym, sizeof(f));
+  return f();
+}
+
 std::string json_number(double v) {
   if (!std::isfinite(v)) return "null";
   char buf[64];
@@ -477,8 +490,9 @@ int main(int argc, char** argv) {
   std::printf(" ISA in use: SSE2 baseline (no -march)\n");
 #endif
 #ifdef AEROMANIP_BENCH_HAVE_TORCH
-  std::printf("%s; libblas mapped: %s\n", torch_actor.description().c_str(),
-              libblas_in_use().c_str());
+  std::printf("%s; libblas mapped: %s; OpenBLAS core: %s (OPENBLAS_CORETYPE=%s)\n",
+              torch_actor.description().c_str(), libblas_in_use().c_str(), openblas_core().c_str(),
+              std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "unset");
 #else
   std::printf("libtorch: not built (find_package(Torch) failed): libtorch rows are null\n");
 #endif
@@ -510,6 +524,7 @@ int main(int argc, char** argv) {
   if (!json_path.empty()) {
     std::ofstream js(json_path);
     js << "{\n  \"network\": \"33-512-256-128-10 elu\",\n  \"flags\": \"" << AEROMANIP_BENCH_FLAGS
+       << "\",\n  \"openblas_core\": \"" << openblas_core()
        << "\",\n  \"flops\": " << json_number(flops) << ",\n  \"bytes\": " << json_number(bytes)
        << ",\n  \"peak_gflops_avx512\": " << json_number(peak512 * 1e-9)
        << ",\n  \"peak_gflops_avx2\": " << json_number(peak256 * 1e-9)

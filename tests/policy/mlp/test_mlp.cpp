@@ -24,8 +24,8 @@ aeromanip::MlpFileData random_network(const std::vector<int>& sizes, double scal
   d.dtype = sizeof(Scalar) == 4 ? aeromanip::MlpDtype::kFloat32 : aeromanip::MlpDtype::kFloat64;
   for (std::size_t l = 0; l + 1 < sizes.size(); ++l) {
     const double b = scale / std::sqrt(double(sizes[l]));
-    std::vector<double> w(std::size_t(sizes[l]) * std::size_t(sizes[l + 1])),
-        bias(std::size_t(sizes[l + 1]));
+    std::vector<double> w(static_cast<std::size_t>(sizes[l] * sizes[l + 1]));
+    std::vector<double> bias(static_cast<std::size_t>(sizes[l + 1]));
     for (auto& x : w) x = double(aeromanip_test::uniform<Scalar>(Scalar(-b), Scalar(b)));
     for (auto& x : bias) x = double(aeromanip_test::uniform<Scalar>(Scalar(-b), Scalar(b)));
     d.weights.push_back(w);
@@ -70,7 +70,7 @@ void check_against_reference(const Net& net, const aeromanip::MlpFileData& d, in
   using S = typename Net::value_type;
   for (int s = 0; s < samples; ++s) {
     typename Net::Input x = aeromanip_test::uniform_vector<S, Net::kInputs>(S(-5), S(5));
-    std::vector<double> xd(std::size_t(Net::kInputs));
+    std::vector<double> xd(static_cast<std::size_t>(Net::kInputs));
     for (int i = 0; i < Net::kInputs; ++i) xd[std::size_t(i)] = double(x(i));
     const std::vector<double> ref = reference(d, xd, Activation::kElu);
     const std::vector<double> bound = mlp_test::forward_error_bound<S>(d, xd);
