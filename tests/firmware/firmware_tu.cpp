@@ -95,3 +95,50 @@ extern "C" int fw_policy_mlp_step(const float* obs, float* action) {
   return out.valid ? 1 : 0;
 }
 }  // namespace fw
+
+// ---- control/ (issue 3): Mellinger -> delay-estimator inner loop -> quad-X allocation -> motors,
+// plus the two baselines, all in float.
+#include "aeromanip/control/allocation.hpp"
+#include "aeromanip/control/delay_estimator_controller.hpp"
+#include "aeromanip/control/indi.hpp"
+#include "aeromanip/control/mellinger.hpp"
+#include "aeromanip/control/motor_model.hpp"
+#include "aeromanip/control/pid.hpp"
+
+namespace fw_control {
+using namespace aeromanip;
+
+// in: a_W_d(3), yaw_d, quaternion w,x,y,z (4), omega_B(3), theta(3), theta_dot(3), theta_d(3),
+// omega_B_d(3), dt; out: four rotor thrusts [N], three joint torques [N m]. Returns status.
+extern "C" int fw_control_step(const float* in, float* out) {
+  static const PlatformParams<float, 3> plat = default_platform<float>();
+  static DelayEstimatorController<float, 3> tde(default_delay_estimator_params(plat));
+  static CascadedPidController<float, 3> pid(default_pid_params(plat));
+  static IndiController<float, 3> indi(default_indi_params(plat));
+  static QuadXAllocator<float> alloc(allocator_params_from_platform(plat));
+  static FirstOrderMotors<float, 4> motors(motor_params_from_platform(plat));
+  MellingerParams<float> mp;
+  mp.mass_kg = plat.total_mass_kg();
+  const auto d = mellinger_decompose(Vector3<float>(in[0], in[1], in[2]), in[3], mp);
+  InnerLoopReference<float, 3> ref;
+  ref.R_WB_d = d.R_WB_d;
+  ref.omega_B_d = Vector3<float>(in[20], in[21], in[22]);
+  ref.theta_d = Eigen::Vector3f(in[17], in[18], in[19]);
+  InnerLoopMeasurement<float, 3> m;
+  m.R_WB = Quaternion<float>(in[4], in[5], in[6], in[7]).normalized().toRotationMatrix();
+  m.omega_B = Vector3<float>(in[8], in[9], in[10]);
+  m.theta = Eigen::Vector3f(in[11], in[12], in[13]);
+  m.theta_dot = Eigen::Vector3f(in[14], in[15], in[16]);
+  const float dt = in[23];
+  const auto c = tde.update(ref, m, dt);
+  const auto c_pid = pid.update(ref, m, dt);
+  const auto c_indi = indi.update(ref, m, dt);
+  Eigen::Vector4f w;
+  w << d.thrust_N, c.torque_B_Nm;
+  const auto& r = alloc.allocate(w);
+  const auto& t = motors.step(r.thrust_N, dt);
+  for (int i = 0; i < 4; ++i) out[i] = t(i);
+  for (int i = 0; i < 3; ++i) out[4 + i] = c.joint_torque_Nm(i) + 0.0f * (c_pid.torque_B_Nm(i) + c_indi.torque_B_Nm(i));
+  return static_cast<int>(c.status) + (c.valid ? 0 : 16) + (r.saturated ? 32 : 0);
+}
+}  // namespace fw_control

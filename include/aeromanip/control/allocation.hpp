@@ -89,9 +89,18 @@ class QuadXAllocator {
       B_(2, i) = -p.rotor_position_B[k].x();
       B_(3, i) = p.rotor_yaw_sign[k] * p.kappa_m;
     }
-    Eigen::FullPivLU<Matrix4> lu(B_);
-    invertible_ = lu.isInvertible();
-    B_inv_ = invertible_ ? Matrix4(lu.inverse()) : Matrix4::Zero();
+    // Closed-form 4x4 inverse (Eigen's cofactor specialisation: no blocked solver, no heap),
+    // accepted when B B^-1 = I to 1e3 epsilon (rejects coincident rotors, kappa ~ 0).
+    using std::abs;
+    const Scalar det = B_.determinant();
+    invertible_ = is_finite(det) && det != Scalar(0);
+    if (invertible_) {
+      B_inv_ = B_.inverse();
+      const Scalar err = (B_ * B_inv_ - Matrix4::Identity()).cwiseAbs().maxCoeff();
+      invertible_ = B_inv_.allFinite() &&
+                    err < Scalar(1000) * std::numeric_limits<Scalar>::epsilon();
+    }
+    if (!invertible_) B_inv_.setZero();
     reset();
   }
 
