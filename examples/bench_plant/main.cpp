@@ -2,7 +2,10 @@
 // (written by sim::write_mjcf from the same parameters), same integrator kind (Euler, implicit
 // joint damping) and timestep (1/300 s, one physics step per call), single thread, in one run,
 // repetitions alternated, medians reported; then batch throughput of step_batch on 1 and 2
-// threads. Usage: bench_plant [--steps N] [--reps R] [--envs E] [--json FILE]
+// threads. Usage: bench_plant [--steps N] [--reps R] [--envs E] [--pin CPU] [--json FILE]
+// --pin pins the single-thread part to one CPU (Linux); the batch part runs unpinned.
+#include <sched.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -53,15 +56,16 @@ const char* flags() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int steps = 200000, reps = 5, envs = 512;
+  int steps = 200000, reps = 5, envs = 512, pin = -1;
   const char* json = nullptr;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--envs") && i + 1 < argc) envs = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--json") && i + 1 < argc) json = argv[++i];
+    else if (!std::strcmp(argv[i], "--pin") && i + 1 < argc) pin = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--steps N] [--reps R] [--envs E] [--json FILE]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--steps N] [--reps R] [--envs E] [--pin CPU] [--json FILE]\n", argv[0]);
       return 2;
     }
   }
@@ -85,6 +89,14 @@ int main(int argc, char** argv) {
   ours_f.reset(1);
   const PlantState<float, 3> x0f = ours_f.state();
 
+  cpu_set_t all_cpus;
+  sched_getaffinity(0, sizeof(all_cpus), &all_cpus);
+  if (pin >= 0) {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(static_cast<std::size_t>(pin), &one);
+    if (sched_setaffinity(0, sizeof(one), &one) != 0) std::fprintf(stderr, "cannot pin to CPU %d\n", pin);
+  }
   std::vector<double> r_ours, r_ours_f, r_mj, r_adapter;
 #ifdef AEROMANIP_BENCH_WITH_MUJOCO
   mujoco_adapter::MujocoPlant<3> mj(ours);
@@ -127,6 +139,7 @@ int main(int argc, char** argv) {
 #endif
   }
 
+  sched_setaffinity(0, sizeof(all_cpus), &all_cpus);  // batch threads may use every CPU
   // Batch: envs environments (float, default 4 physics sub-steps per 300 Hz control step).
   PlantParams<float, 3> pb;
   std::vector<Plant<float, 3>> batch(static_cast<std::size_t>(envs), Plant<float, 3>(pb));
