@@ -382,6 +382,9 @@ int main(int argc, char** argv) {
   rows.push_back({"100 Hz policy step f32 (obs+norm+MLP+decode)", "policy_step_ns", [&] {
                     step.run();
                   }, 0.0, 0.0, {}});
+  rows.push_back({"  of which observation (FK) + decode, no MLP", "obs_decode_ns", [&] {
+                    step.run_without_mlp();
+                  }, 0.0, 0.0, {}});
 #endif
 
   // Cross-check: every f32 variant computes the same network (max |diff| to ours f32).
@@ -389,7 +392,7 @@ int main(int argc, char** argv) {
   ours_f->forward(xf, ref);
   std::printf("output agreement with ours f32 (max |diff|):");
   for (std::size_t r = 1; r < rows.size(); ++r) {
-    if (rows[r].json_key == "policy_step_ns") continue;
+    if (rows[r].json_key == "policy_step_ns" || rows[r].json_key == "obs_decode_ns") continue;
     std::fill(yf, yf + 10, 0.0f);
     std::fill(yd, yd + 10, 0.0);
     rows[r].call();
@@ -407,12 +410,12 @@ int main(int argc, char** argv) {
 #ifdef BENCH_X86
   if (__builtin_cpu_supports("avx512f")) {
     std::vector<double> s;
-    for (int i = 0; i < 5; ++i) s.push_back(fma_peak_avx512(2000000));
+    for (int i = 0; i < 10; ++i) s.push_back(fma_peak_avx512(1000000));
     peak512 = *std::max_element(s.begin(), s.end());
   }
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
     std::vector<double> s;
-    for (int i = 0; i < 5; ++i) s.push_back(fma_peak_avx2(2000000));
+    for (int i = 0; i < 10; ++i) s.push_back(fma_peak_avx2(1000000));
     peak256 = *std::max_element(s.begin(), s.end());
   }
 #endif
@@ -422,7 +425,7 @@ int main(int argc, char** argv) {
   float* buf = static_cast<float*>(std::aligned_alloc(64, nfloat * 4));
   for (std::size_t i = 0; i < nfloat; ++i) buf[i] = 1e-3f * float(i % 7);
   std::vector<double> bw_w, bw_c;
-  for (int i = 0; i < 200; ++i) {
+  for (int i = 0; i < 400; ++i) {
     const auto t0 = Clock::now();
     float s = read_pass(buf, nfloat);
     const double t = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -438,7 +441,11 @@ int main(int argc, char** argv) {
     bw_c.push_back(double(nfloat) * 4.0 / t);
   }
   std::free(buf);
-  const double bw_warm = median(bw_w), bw_cold = median(bw_c);
+  // The roofline is what the hardware can do: best-of peak FLOP/s, and the 90th percentile of
+  // the warm bandwidth samples (robust to the preemption of a shared machine, unlike the max);
+  // cold bandwidth is the median (DRAM / L3 after a flush).
+  std::sort(bw_w.begin(), bw_w.end());
+  const double bw_warm = bw_w[bw_w.size() * 9 / 10], bw_cold = median(bw_c);
   const double peak = std::isfinite(peak512) ? peak512 : peak256;
   const double roof_warm = std::max(flops / peak, bytes / bw_warm) * 1e9;
   const double roof_cold = std::max(flops / peak, bytes / bw_cold) * 1e9;
@@ -498,8 +505,9 @@ int main(int argc, char** argv) {
 #endif
   std::printf("network: %.0f FLOP (2 per multiply-add), %.0f bytes of f32 parameters\n", flops,
               bytes);
-  std::printf("CPU (measured now): FMA peak f32 AVX-512 %.1f GFLOP/s, AVX2 %.1f GFLOP/s; read "
-              "bandwidth of a %.0f KiB set warm %.1f GB/s, cold (after 64 MiB flush) %.1f GB/s\n",
+  std::printf("CPU (measured now): FMA peak f32 (best of 10) AVX-512 %.1f GFLOP/s, AVX2 %.1f "
+              "GFLOP/s; read bandwidth of a %.0f KiB set warm (p90) %.1f GB/s, cold (after 64 MiB "
+              "flush, median) %.1f GB/s\n",
               peak512 * 1e-9, peak256 * 1e-9, bytes / 1024.0, bw_warm * 1e-9, bw_cold * 1e-9);
   std::printf("roofline = max(FLOP/peak, bytes/bandwidth): warm %.0f ns, cold %.0f ns\n\n",
               roof_warm, roof_cold);

@@ -46,6 +46,14 @@ struct PolicyStepBench {
     asm volatile("" : : "g"(&action) : "memory");
   }
 
+  /// The same step without the network (mu = 0): observation + decode overhead alone.
+  void run_without_mlp() {
+    const auto obs = aeromanip::build_observation(arm, state, goal);
+    asm volatile("" : : "g"(&obs) : "memory");
+    action = aeromanip::decode_action(params, aeromanip::PaperActorf::Action::Zero().eval());
+    asm volatile("" : : "g"(&action) : "memory");
+  }
+
   aeromanip::ArmModel<float, 3> arm;
   aeromanip::ActionParams<float, 3> params;
   std::unique_ptr<aeromanip::PaperActorf> actor;

@@ -107,4 +107,57 @@ std::vector<double> forward_error_bound(const aeromanip::MlpFileData& d,
   return e;
 }
 
+/// Statistical error scale (standard deviation) of a Scalar evaluation, for a TIGHT second
+/// check. Rounding errors modelled as independent, mean zero, variance u^2 / 3 per operation
+/// (Higham & Mary, SIAM J. Sci. Comput. 41(5), 2019): a (K+1)-term sum contributes variance
+/// (K+1) u^2 / 3 (sum |w x| + |b|)^2 at most, and incoming errors propagate through W (signed),
+/// not |W|: var_y = sum_k W_rk^2 var_k + local; ELU is 1-Lipschitz (+ its own u^2 / 3 |elu|^2).
+/// |ours - torch| <= 8 sqrt(2) sigma then fails with probability ~1e-15 per output for honest
+/// round-off, while any real discrepancy (wrong eps, clamp, activation, a flipped weight) is orders
+/// of magnitude larger.
+template <typename Scalar>
+std::vector<double> forward_error_sigma(const aeromanip::MlpFileData& d,
+                                        const std::vector<double>& obs) {
+  using std::abs;
+  const double u = double(std::numeric_limits<Scalar>::epsilon()) / 2.0;
+  const double u2 = u * u / 3.0;
+  const std::size_t in = std::size_t(d.sizes.front());
+  std::vector<double> x(in), v(in);
+  for (std::size_t i = 0; i < in; ++i) {
+    double xn = obs[i];
+    if (d.has_normalization) {
+      const Scalar denom = std::sqrt(static_cast<Scalar>(d.obs_var[i]) + static_cast<Scalar>(d.norm_eps));
+      xn = (obs[i] - double(static_cast<Scalar>(d.obs_mean[i]))) / double(denom);
+      xn = std::min(std::max(xn, -d.norm_clip), d.norm_clip);
+    }
+    x[i] = xn;
+    v[i] = 2.0 * u2 * xn * xn;  // subtract + divide
+  }
+  for (std::size_t l = 0; l + 1 < d.sizes.size(); ++l) {
+    const std::size_t K = std::size_t(d.sizes[l]), R = std::size_t(d.sizes[l + 1]);
+    std::vector<double> y(R), vy(R);
+    for (std::size_t r = 0; r < R; ++r) {
+      double s = d.biases[l][r], wv = 0.0, wx = abs(d.biases[l][r]);
+      for (std::size_t k = 0; k < K; ++k) {
+        const double w = d.weights[l][r * K + k];
+        s += w * x[k];
+        wv += w * w * v[k];
+        wx += abs(w * x[k]);
+      }
+      y[r] = s;
+      vy[r] = wv + double(K + 1) * u2 * wx * wx;
+    }
+    if (l + 2 < d.sizes.size()) {
+      for (std::size_t r = 0; r < R; ++r) {
+        y[r] = y[r] > 0.0 ? y[r] : std::expm1(y[r]);
+        vy[r] += 4.0 * u2 * (y[r] * y[r] + 1.0);  // expm1 / exp - 1 round-off, relative + absolute
+      }
+    }
+    x.swap(y);
+    v.swap(vy);
+  }
+  for (double& e : v) e = std::sqrt(e);
+  return v;
+}
+
 }  // namespace mlp_test

@@ -43,13 +43,18 @@ TEST_CASE("ONNX import of the torch.onnx small policy matches PyTorch", "[policy
     for (int i = 0; i < 33; ++i) o(i) = float(samples[s].obs[std::size_t(i)]);
     const auto mu = policy->mu(o);
     const auto e = mlp_test::forward_error_bound<float>(file, samples[s].obs);
+    const auto sigma = mlp_test::forward_error_sigma<float>(file, samples[s].obs);
     for (int i = 0; i < 10; ++i) {
       // 2 e_L as for the AEROMLP path, plus the denominator's extra rounding: a relative 2 eps
       // in x_n, carried through the network's 1-Lipschitz activations by |W| (bounded by e_L's
       // own |W| growth: we add e_L once more).
       const double tol = 3.0 * e[std::size_t(i)];
       INFO("sample " << s << " output " << i);
-      CHECK(std::abs(double(mu(i)) - samples[s].mu[std::size_t(i)]) <= tol);
+      const double err = std::abs(double(mu(i)) - samples[s].mu[std::size_t(i)]);
+      CHECK(err <= tol);
+      // Tight statistical check as for the AEROMLP path; the reconstructed denominator may differ
+      // by one rounding (a relative u in x_n, within the 2 u^2 / 3 variance already counted).
+      CHECK(err <= 8.0 * std::sqrt(2.0) * sigma[std::size_t(i)]);
     }
   }
 }

@@ -25,15 +25,17 @@ using SmallPolicy = aeromanip::MlpPolicy<S, Activation::kElu, 33, 64, 64, 10>;
 // Compares a loaded policy with the PyTorch samples; returns the largest |error| / bound.
 template <class Policy>
 double compare_with_torch(Policy& policy, const aeromanip::MlpFileData& d,
-                          const std::vector<mlp_test::Sample>& samples, int* saturated = nullptr) {
+                          const std::vector<mlp_test::Sample>& samples, int* saturated = nullptr,
+                          double* max_abs = nullptr) {
   using S = typename Policy::Observation::Scalar;
   REQUIRE_FALSE(samples.empty());
-  double worst = 0.0;
+  double worst = 0.0, worst_abs = 0.0;
   int n_sat = 0;
   for (std::size_t s = 0; s < samples.size(); ++s) {
     typename Policy::Observation o;
     for (int i = 0; i < Policy::kInputs; ++i) o(i) = static_cast<S>(samples[s].obs[std::size_t(i)]);
     const std::vector<double> e = mlp_test::forward_error_bound<S>(d, samples[s].obs);
+    const std::vector<double> sigma = mlp_test::forward_error_sigma<S>(d, samples[s].obs);
     typename Policy::Output out{};
     {
       aeromanip_test::AllocationGuard guard;
@@ -48,7 +50,12 @@ double compare_with_torch(Policy& policy, const aeromanip::MlpFileData& d,
       INFO("sample " << s << " output " << i << ": ours " << double(out.mu(i)) << " torch "
                      << samples[s].mu[std::size_t(i)] << " tolerance " << tol);
       CHECK(err <= tol);
-      worst = std::max(worst, err / tol);
+      // The tight statistical check (mlp_test_support.hpp): 8 sigma of the difference of two
+      // independent evaluations.
+      const double tol_s = 8.0 * std::sqrt(2.0) * sigma[std::size_t(i)];
+      CHECK(err <= tol_s);
+      worst = std::max(worst, err / tol_s);
+      worst_abs = std::max(worst_abs, err);
       // action = clamp(mu) * h + m: clamp is 1-Lipschitz; 4 u for the scaling's round-off.
       const double h = double(policy.scaling().high(i) - policy.scaling().low(i)) / 2.0;
       const double u = double(std::numeric_limits<S>::epsilon()) / 2.0;
@@ -57,6 +64,7 @@ double compare_with_torch(Policy& policy, const aeromanip::MlpFileData& d,
     }
   }
   if (saturated != nullptr) *saturated = n_sat;
+  if (max_abs != nullptr) *max_abs = worst_abs;
   return worst;
 }
 
@@ -86,9 +94,11 @@ TEMPLATE_TEST_CASE("Small policy through the AEROMLP file matches PyTorch", "[po
   INFO(lr.message);
   REQUIRE(lr.ok());
   int saturated = 0;
-  const double worst =
-      compare_with_torch(policy, d, mlp_test::read_io("small_io_" + tag + ".bin"), &saturated);
-  std::printf("small %s vs PyTorch: worst |error| / a-priori bound = %.3g\n", tag.c_str(), worst);
+  double max_abs = 0.0;
+  const double worst = compare_with_torch(policy, d, mlp_test::read_io("small_io_" + tag + ".bin"),
+                                          &saturated, &max_abs);
+  std::printf("small %s vs PyTorch: max |mu error| %.3g, worst error / (8 sqrt2 sigma) = %.3g\n",
+              tag.c_str(), max_abs, worst);
   CHECK(saturated > 0);  // the fixture exercises the [-1, 1] clamp
 }
 
@@ -99,8 +109,11 @@ TEST_CASE("Paper-size actor (33-512-256-128-10) f32 matches PyTorch", "[policy][
   const auto lr = aeromanip::load_policy(d, *policy);
   INFO(lr.message);
   REQUIRE(lr.ok());
-  const double worst = compare_with_torch(*policy, d, mlp_test::read_io("paper_io_f32.bin"));
-  std::printf("paper f32 vs PyTorch: worst |error| / a-priori bound = %.3g\n", worst);
+  double max_abs = 0.0;
+  const double worst =
+      compare_with_torch(*policy, d, mlp_test::read_io("paper_io_f32.bin"), nullptr, &max_abs);
+  std::printf("paper f32 vs PyTorch: max |mu error| %.3g, worst error / (8 sqrt2 sigma) = %.3g\n",
+              max_abs, worst);
 }
 
 TEST_CASE("AEROMLP: CRC-32 and byte-exact round trip with the Python writer", "[policy][mlp]") {
