@@ -107,6 +107,17 @@ inline CoupledMbarStability<Scalar> check_mbar_stability_coupled(
   return {lo > Scalar(0) && hi < Scalar(2), lo, hi};
 }
 
+/// Wrap the difference of two angles in (-pi, pi] (so the difference is in (-2 pi, 2 pi]) to
+/// (-pi, pi] with one compare-and-add instead of remainder(); other inputs go to wrap_angle().
+template <typename Scalar>
+inline Scalar wrap_angle_difference(Scalar d) noexcept {
+  const Scalar pi = kPi<Scalar>, two_pi = Scalar(2) * kPi<Scalar>;
+  if (d > pi) d -= two_pi;
+  else if (d <= -pi) d += two_pi;
+  if (d > pi || d <= -pi) return wrap_angle(d);  // only for out-of-range input
+  return d;
+}
+
 template <typename Scalar_, int N = 3, int MaxDelay = 8>
 class DelayEstimatorController {
  public:
@@ -173,6 +184,7 @@ class DelayEstimatorController {
     tau_state_.setZero();
     have_applied_ = false;
     primed_ = false;
+    E_prev_ = EulerMap<Scalar>();
     cmd_ = Command{};
     cmd_.status = InnerLoopStatus::kStarting;
   }
@@ -194,19 +206,18 @@ class DelayEstimatorController {
     // Coordinates and their rates.
     const Vector3<Scalar> rpy = euler_zyx_from_rotation(meas.R_WB);
     const Vector3<Scalar> rpy_d = euler_zyx_from_rotation(ref.R_WB_d);
-    bool degenerate = false, degenerate_d = false;
+    const EulerMap<Scalar> E(rpy), E_d(rpy_d);  // trig once per step
     VectorD eta_dot;
-    eta_dot.template head<3>() = euler_rates_from_body_rates_clamped(rpy, meas.omega_B, &degenerate);
+    eta_dot.template head<3>() = E.euler_rates(meas.omega_B);
     eta_dot.template tail<N>() = meas.theta_dot;
     VectorD e;
-    for (int i = 0; i < 3; ++i) e(i) = wrap_angle(rpy(i) - rpy_d(i));
+    for (int i = 0; i < 3; ++i) e(i) = wrap_angle_difference(rpy(i) - rpy_d(i));
     e.template tail<N>() = meas.theta - ref.theta_d;
 
     // Reference rates and accelerations (feedforward).
     theta_d_dot_.update(ref.theta_d, dt_s);
     VectorD eta_dot_d;
-    eta_dot_d.template head<3>() =
-        euler_rates_from_body_rates_clamped(rpy_d, ref.omega_B_d, &degenerate_d);
+    eta_dot_d.template head<3>() = E_d.euler_rates(ref.omega_B_d);
     eta_dot_d.template tail<N>() = theta_d_dot_.derivative();
     eta_dd_d_.update(eta_dot_d, dt_s);
     const VectorD e_dot = eta_dot - eta_dot_d;
@@ -216,8 +227,7 @@ class DelayEstimatorController {
     if (have_applied_ && eta_dot_diff_.valid()) {
       VectorD tau_applied = tau_eta_applied_;
       if (meas.applied_valid) {
-        tau_applied.template head<3>() =
-            euler_torque_from_body_torque(rpy_prev_, meas.applied_torque_B_Nm);
+        tau_applied.template head<3>() = E_prev_.euler_torque(meas.applied_torque_B_Nm);
         tau_applied.template tail<N>() = meas.applied_joint_torque_Nm;
       }
       const VectorD& acc = eta_dot_diff_.derivative();
@@ -248,14 +258,14 @@ class DelayEstimatorController {
     const VectorD tau_eta = p_.Mbar.cwiseProduct(nu) + hhat_;
 
     // Body torques and saturation.
-    const auto bt = body_torque_from_euler_torque<Scalar>(rpy, tau_eta.template head<3>());
+    const Vector3<Scalar> tau_B = E.body_torque(tau_eta.template head<3>());
     Command c;
-    c.degenerate = bt.degenerate || degenerate || degenerate_d;
+    c.degenerate = E.degenerate || E_d.degenerate;
     c.saturated = false;
     for (int i = 0; i < 3; ++i) {
       const Scalar lim = p_.torque_limit_B_Nm(i);
-      c.torque_B_Nm(i) = clamp_finite(bt.tau_B(i), -lim, lim);
-      if (c.torque_B_Nm(i) != bt.tau_B(i)) c.saturated = true;
+      c.torque_B_Nm(i) = clamp_finite(tau_B(i), -lim, lim);
+      if (c.torque_B_Nm(i) != tau_B(i)) c.saturated = true;
     }
     for (int i = 0; i < N; ++i) {
       const Scalar lim = p_.joint_torque_limit_Nm(i);
@@ -271,9 +281,9 @@ class DelayEstimatorController {
     tau_next.template tail<N>() = c.joint_torque_Nm;
     advance_actuator_model(tau_next, dt_s);
     tau_eta_applied_.template head<3>() =
-        euler_torque_from_body_torque(rpy, Vector3<Scalar>(tau_model_.template head<3>()));
+        E.euler_torque(Vector3<Scalar>(tau_model_.template head<3>()));
     tau_eta_applied_.template tail<N>() = tau_model_.template tail<N>();
-    rpy_prev_ = rpy;
+    E_prev_ = E;
     have_applied_ = true;
     cmd_ = c;
     return c;
@@ -289,12 +299,22 @@ class DelayEstimatorController {
   // pairs with the backward-differenced rate, itself a mean acceleration):
   //   x1 = u + (x0 - u) e^{-dt/tau},  mean = u + (x0 - u) (tau/dt)(1 - e^{-dt/tau}).
   void advance_actuator_model(const VectorD& cmd, Scalar dt_s) noexcept {
+    if (dt_s != gain_dt_s_) {  // two expm1 per dt change, not per step
+      gain_dt_s_ = dt_s;
+      for (std::size_t j = 0; j < 2; ++j) {
+        const Scalar tau = j == 0 ? p_.base_actuator_tau_s : p_.joint_actuator_tau_s;
+        const Scalar a = tau > Scalar(0) ? first_order_zoh_gain(dt_s, tau) : Scalar(1);
+        gain_end_[j] = a;
+        gain_mean_[j] = tau > Scalar(0) ? a * tau / dt_s : Scalar(0);
+      }
+    }
     for (int i = 0; i < kDof; ++i) {
       const Scalar tau = i < 3 ? p_.base_actuator_tau_s : p_.joint_actuator_tau_s;
+      const std::size_t j = i < 3 ? 0 : 1;
       if (tau > Scalar(0)) {
-        const Scalar a = first_order_zoh_gain(dt_s, tau);
+        const Scalar a = gain_end_[j];
         const Scalar x0 = tau_state_(i);
-        tau_model_(i) = cmd(i) + (x0 - cmd(i)) * (a * tau / dt_s);
+        tau_model_(i) = cmd(i) + (x0 - cmd(i)) * gain_mean_[j];
         tau_state_(i) = x0 + a * (cmd(i) - x0);
       } else {
         tau_model_(i) = cmd(i);
@@ -331,7 +351,10 @@ class DelayEstimatorController {
   VectorD tau_eta_applied_ = VectorD::Zero();
   VectorD tau_model_ = VectorD::Zero();  ///< mean applied torque over the last period
   VectorD tau_state_ = VectorD::Zero();  ///< actuator model state (end of period)
-  Vector3<Scalar> rpy_prev_ = Vector3<Scalar>::Zero();
+  EulerMap<Scalar> E_prev_;
+  Scalar gain_dt_s_ = Scalar(-1);
+  std::array<Scalar, 2> gain_end_{};
+  std::array<Scalar, 2> gain_mean_{};
   bool have_applied_ = false;
   bool primed_ = false;
   Command cmd_;

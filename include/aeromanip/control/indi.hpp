@@ -144,8 +144,13 @@ class IndiController {
   // delay-based estimator controller.
   void advance_actuator_model(const V3& cmd, Scalar dt_s) noexcept {
     if (p_.actuator_tau_s > Scalar(0)) {
-      const Scalar a = first_order_zoh_gain(dt_s, p_.actuator_tau_s);
-      tau_act_ = cmd + (tau_state_ - cmd) * (a * p_.actuator_tau_s / dt_s);
+      if (dt_s != gain_dt_s_) {  // one expm1 per dt change, not per step
+        gain_dt_s_ = dt_s;
+        gain_end_ = first_order_zoh_gain(dt_s, p_.actuator_tau_s);
+        gain_mean_ = gain_end_ * p_.actuator_tau_s / dt_s;
+      }
+      const Scalar a = gain_end_;
+      tau_act_ = cmd + (tau_state_ - cmd) * gain_mean_;
       tau_state_ += a * (cmd - tau_state_);
     } else {
       tau_act_ = cmd;
@@ -177,6 +182,7 @@ class IndiController {
   V3 tau_state_ = V3::Zero();
   bool primed_ = false;
   bool have_cmd_ = false;
+  Scalar gain_dt_s_ = Scalar(-1), gain_end_ = Scalar(1), gain_mean_ = Scalar(0);
   Command cmd_;
 };
 

@@ -212,7 +212,42 @@ inline Scalar clamp_pitch_for_euler_map(Scalar pitch, bool* clamped) {
   return pitch;
 }
 
-/// Generalised torque in Euler coordinates from a body torque: tau_eta = E(rpy)^T tau_B.
+/// E(rpy) evaluated once (four trig calls) for the three maps a controller step needs, with the
+/// pitch clamped near gimbal lock (degenerate = true there; see the header comment).
+template <typename Scalar>
+struct EulerMap {
+  Scalar cr = Scalar(1), sr = Scalar(0), cp = Scalar(1), sp = Scalar(0);
+  bool degenerate = false;
+
+  EulerMap() = default;
+  explicit EulerMap(const Vector3<Scalar>& rpy) {
+    using std::cos;
+    using std::sin;
+    const Scalar pitch = clamp_pitch_for_euler_map(rpy(1), &degenerate);
+    cr = cos(rpy(0));
+    sr = sin(rpy(0));
+    cp = cos(pitch);
+    sp = sin(pitch);
+  }
+  /// rpy_dot = E^-1 omega_B.
+  Vector3<Scalar> euler_rates(const Vector3<Scalar>& w) const {
+    const Scalar yaw_rate = (sr * w(1) + cr * w(2)) / cp;
+    return Vector3<Scalar>(w(0) + sp * yaw_rate, cr * w(1) - sr * w(2), yaw_rate);
+  }
+  /// tau_eta = E^T tau_B, E^T = [1 0 0; 0 cr -sr; -sp sr*cp cr*cp].
+  Vector3<Scalar> euler_torque(const Vector3<Scalar>& t) const {
+    return Vector3<Scalar>(t(0), cr * t(1) - sr * t(2), -sp * t(0) + cp * (sr * t(1) + cr * t(2)));
+  }
+  /// tau_B = E^-T tau_eta, solving E^T x = tau_eta in closed form:
+  /// x0 = t0; cr x1 - sr x2 = t1; sr x1 + cr x2 = (t2 + sp x0) / cp.
+  Vector3<Scalar> body_torque(const Vector3<Scalar>& t) const {
+    const Scalar s = (t(2) + sp * t(0)) / cp;
+    return Vector3<Scalar>(t(0), cr * t(1) + sr * s, -sr * t(1) + cr * s);
+  }
+};
+
+/// Generalised torque in Euler coordinates from a body torque: tau_eta = E(rpy)^T tau_B
+/// (exact, no clamp: E^T is defined everywhere).
 template <typename Scalar>
 inline Vector3<Scalar> euler_torque_from_body_torque(const Vector3<Scalar>& rpy,
                                                      const Vector3<Scalar>& tau_B) {
@@ -229,17 +264,8 @@ struct BodyTorque {
 template <typename Scalar>
 inline BodyTorque<Scalar> body_torque_from_euler_torque(const Vector3<Scalar>& rpy,
                                                         const Vector3<Scalar>& tau_eta) {
-  using std::cos;
-  using std::sin;
-  bool clamped = false;
-  const Scalar pitch = clamp_pitch_for_euler_map(rpy(1), &clamped);
-  const Scalar cr = cos(rpy(0)), sr = sin(rpy(0));
-  const Scalar cp = cos(pitch), sp = sin(pitch);
-  // E^T = [1 0 0; 0 cr -sr; -sp sr*cp cr*cp]. Solve E^T x = tau_eta in closed form:
-  // x0 = t0; cr x1 - sr x2 = t1; sr x1 + cr x2 = (t2 + sp x0) / cp.
-  const Scalar x0 = tau_eta(0);
-  const Scalar s = (tau_eta(2) + sp * x0) / cp;
-  return {Vector3<Scalar>(x0, cr * tau_eta(1) + sr * s, -sr * tau_eta(1) + cr * s), clamped};
+  const EulerMap<Scalar> m(rpy);
+  return {m.body_torque(tau_eta), m.degenerate};
 }
 
 /// Euler rates from body rates with the same clamp (rpy_dot = E^-1 omega_B).
@@ -247,13 +273,9 @@ template <typename Scalar>
 inline Vector3<Scalar> euler_rates_from_body_rates_clamped(const Vector3<Scalar>& rpy,
                                                            const Vector3<Scalar>& omega_B,
                                                            bool* degenerate) {
-  using std::cos;
-  using std::sin;
-  const Scalar pitch = clamp_pitch_for_euler_map(rpy(1), degenerate);
-  const Scalar cr = cos(rpy(0)), sr = sin(rpy(0));
-  const Scalar cp = cos(pitch), sp = sin(pitch);
-  const Scalar yaw_rate = (sr * omega_B(1) + cr * omega_B(2)) / cp;
-  return Vector3<Scalar>(omega_B(0) + sp * yaw_rate, cr * omega_B(1) - sr * omega_B(2), yaw_rate);
+  const EulerMap<Scalar> m(rpy);
+  *degenerate = m.degenerate;
+  return m.euler_rates(omega_B);
 }
 
 }  // namespace aeromanip
