@@ -15,3 +15,16 @@ if(ONNX_FOUND AND TARGET onnx_proto)
 else()
   message(STATUS "policy_tools: libonnx-dev not found, import-onnx is not built")
 endif()
+
+if(AEROMANIP_BUILD_TESTS)
+  if(TARGET onnx_proto)
+    set(policy_tools_onnx 1)
+  else()
+    set(policy_tools_onnx 0)
+  endif()
+  add_test(NAME policy_tools:cli
+           COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:policy_tools>
+                   -DDATA=${PROJECT_SOURCE_DIR}/tests/data/policy -DOUT=${CMAKE_CURRENT_BINARY_DIR}
+                   -DONNX=${policy_tools_onnx} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
+  set_tests_properties(policy_tools:cli PROPERTIES LABELS "policy;tools")
+endif()
