@@ -137,6 +137,21 @@ struct Controllers {
   IndiController<S, 3> indi{default_indi_params(plat, tuning)};
 };
 
+// The literal-paper variant: tau(t - L) is the raw saturated command (no actuator model).
+template <typename S>
+Metrics run_command_feedback_variant(const Scenario& sc) {
+  auto p = default_delay_estimator_params(default_platform<S>());
+  p.base_actuator_tau_s = S(0);
+  DelayEstimatorController<S, 3> c(p);
+  return run(c, sc);
+}
+
+void report_variant(const Metrics& v) {
+  if (!verbose()) return;
+  std::printf("%-40s  TDE, command fed back (no actuator model): RMS %8.3f mrad, t>=2.25s %8.3f mrad, final %8.4f mrad\n",
+              "", 1e3 * v.rms_att_rad, 1e3 * v.rms_att_late_rad, 1e3 * v.final_att_rad);
+}
+
 void report(const char* name, const Metrics& a, const Metrics& b, const Metrics& c) {
   if (!verbose()) return;
   std::printf("%-40s RMS att [mrad]  TDE %8.3f  PID %8.3f  INDI %8.3f | joint TDE %7.3f PID %7.3f INDI %7.3f\n",
@@ -162,6 +177,7 @@ TEMPLATE_TEST_CASE("Default gains fly the nominal plant (all three loops)", "[in
   sc.rpy0 = Vec3d(0.2, -0.15, -0.3);  // 0.2 rad roll, 0.6 rad yaw away from the reference
   const auto a = run(c.tde, sc), b = run(c.pid, sc), d = run(c.indi, sc);
   report("nominal step", a, b, d);
+  if (verbose()) report_variant(run_command_feedback_variant<S>(sc));
   if (verbose())
     std::printf("final att error [mrad]: TDE %.4f PID %.4f INDI %.4f\n", 1e3 * a.final_att_rad,
                 1e3 * b.final_att_rad, 1e3 * d.final_att_rad);
@@ -187,6 +203,7 @@ TEMPLATE_TEST_CASE("Estimator controller rejects disturbances and 2x inertia far
     sc.dj_const = Vec3d(-0.4, 0.2, 0.01);  // gravity-like joint loads
     const auto a = run(c.tde, sc), b = run(c.pid, sc), d = run(c.indi, sc);
     report("constant disturbance, J x2", a, b, d);
+    if (verbose()) report_variant(run_command_feedback_variant<S>(sc));
     REQUIRE(a.allocations == 0);
     REQUIRE(b.allocations == 0);
     // Floors below the measured ratios (docs/inner_loop.md), same in float and double. Whole
@@ -208,6 +225,7 @@ TEMPLATE_TEST_CASE("Estimator controller rejects disturbances and 2x inertia far
     sc.d_freq_Hz = 0.5;
     const auto a = run(c.tde, sc), b = run(c.pid, sc), d = run(c.indi, sc);
     report("sinusoidal disturbance 0.35-0.65 Hz, J x2", a, b, d);
+    if (verbose()) report_variant(run_command_feedback_variant<S>(sc));
     REQUIRE(b.rms_att_rad > 3 * a.rms_att_rad);
     REQUIRE(b.rms_att_late_rad > 4 * a.rms_att_late_rad);  // measured 5.9x
   }
