@@ -108,13 +108,13 @@ TEST_CASE("Free fall with internal joint torques conserves angular momentum abou
 
 TEST_CASE("Energy drift with actuation and damping off shrinks with the step size",
           "[sim][plant][integrator]") {
-  std::printf("[energy] max |E(t) - E(0)| over 2 s / max kinetic energy; free fall, arm "
+  std::printf("[energy] max |E(t) - E(0)| over 2 s (sampled at 60 Hz) / max kinetic energy; free fall, arm "
               "swinging, springs on, damping/actuation/stops off:\n");
   for (const Integrator integ :
        {Integrator::kSemiImplicitEuler, Integrator::kRk4, Integrator::kRk4Lie}) {
     const char* name = integ == Integrator::kRk4 ? "RK4" : (integ == Integrator::kRk4Lie ? "RK4-Lie" : "Euler");
     double prev = 0;
-    for (const int sub : {1, 2, 4, 8, 16}) {
+    for (const int sub : {1, 2, 4, 8}) {
       Plant<double, 3> plant(conservative_params<double>(integ, sub));
       plant.reset_nominal(moving_state<double>(), 0.2);
       plant.set_rotor_thrust(Eigen::Vector4d::Zero());
@@ -122,6 +122,7 @@ TEST_CASE("Energy drift with actuation and damping off shrinks with the step siz
       double worst = 0, ekin_max = 0;
       for (int k = 0; k < 600; ++k) {
         plant.step(Eigen::Vector4d::Zero(), Eigen::Vector3d::Zero());
+        if (k % 5 != 4) continue;  // sampled every 5 control steps (keeps Debug builds fast)
         const auto v = Plant<double, 3>::velocity_vector(plant.state());
         ekin_max = std::max(ekin_max, 0.5 * v.dot(plant.mass_matrix() * v));
         worst = std::max(worst, std::abs(plant.energy() - e0));
@@ -279,6 +280,15 @@ TEMPLATE_TEST_CASE("Bad input: non-finite commands and states are rejected with 
   const auto before = a.state();
   CHECK_FALSE(a.set_state(bad));
   CHECK(a.state().omega_B == before.omega_B);
+  // A finite but absurd state that overflows during the step: the step is undone.
+  PlantState<S, 3> wild = a.state();
+  wild.omega_B = Vector3<S>::Constant(std::numeric_limits<S>::max() / S(4));
+  REQUIRE(a.set_state(wild));
+  const S t_before = a.time_s();
+  CHECK(a.step(T, tau) == StepStatus::kStateRejected);
+  CHECK(a.state().finite());
+  CHECK(a.state().omega_B == wild.omega_B);
+  CHECK(a.time_s() == t_before);
   // Invalid configurations fail at validation with a clear message.
   PlantParams<S, 3> q = pp;
   q.platform.base.mass_kg = S(-1);

@@ -99,7 +99,7 @@ TEST_CASE("Encoders quantise and delay, noise has the configured statistics", "[
   CHECK(std::abs(mean) < 4 * p.gyro_noise_rad_s / std::sqrt(n));
 }
 
-TEST_CASE("Sensors: non-finite state keeps the outputs and clears valid; bad params named",
+TEST_CASE("Sensors: non-finite state keeps the outputs and clears valid, bad params are named",
           "[sim][sensors][bad-input]") {
   SensorSuite<double, 3> sensors(SensorParams<double>(), 1.0 / 300);
   PlantState<double, 3> x;

@@ -206,9 +206,17 @@ class Plant {
       status = StepStatus::kInputRejected;
     }
     update_wind(params_.control_dt_s);
+    const State start = x_;
+    const ThrustVector start_thrust = motors_.thrust_N();
     const Scalar h = params_.control_dt_s / static_cast<Scalar>(params_.physics_substeps);
     for (int k = 0; k < params_.physics_substeps; ++k) {
-      if (physics_step(h) != StepStatus::kOk) return StepStatus::kStateRejected;
+      if (physics_step(h) != StepStatus::kOk) {
+        // Undo the whole control period: the state stays at its last finite value (the caller
+        // should reset an environment that keeps reporting this).
+        x_ = start;
+        motors_.reset(start_thrust);
+        return StepStatus::kStateRejected;
+      }
     }
     t_s_ += params_.control_dt_s;
     return status;
