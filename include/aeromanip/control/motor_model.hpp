@@ -4,8 +4,8 @@
 // Model choice: a first-order lag on THRUST, T_dot = (sat(T_cmd) - T) / tau, with tau = tau_up_s
 // while the thrust rises and tau = tau_down_s while it falls (a propeller spins down more slowly
 // than an ESC can spin it up). A lag on rotor SPEED (w_dot = (w_cmd - w)/tau, T = kT w^2) is the
-// more physical choice; around a hover operating point the two agree to first order with
-// tau_T = tau_w / 2 ... but only for small steps. We use the thrust lag because (i) it is what INDI
+// more physical choice; linearised about an operating point (dT = 2 kT w dw) the two have the
+// same time constant, so they agree for small steps only. We use the thrust lag because (i) INDI
 // needs to predict the applied torque (the torque is linear in thrust, so the same filter applied
 // to the command predicts the applied torque exactly), (ii) the time constants in PlatformParams
 // were identified as thrust step responses (docs/platform.md), (iii) it is linear, so the exact
