@@ -165,3 +165,36 @@ TEST_CASE("Trajectories under identical inputs agree with MuJoCo over seconds, w
           Approx(plant.model().base.mass_kg + plant.model().arm.total_mass_kg() + 0.35).epsilon(1e-14));
   }
 }
+
+TEST_CASE("Randomised models with wind: trajectories agree with MuJoCo (model sync at run time)",
+          "[sim][mujoco][dr]") {
+  // Stiffness, damping, scaled link offsets and the payload only enter through sync_model();
+  // M/h at random states cannot see the passive joint terms, a trajectory does.
+  PlantParams<double, 3> pp;
+  Plant<double, 3> plant(pp);
+  plant.reset(1);
+  MujocoPlant<3> mj(plant);
+  REQUIRE(mj.ok());
+  double worst = 0;
+  for (const std::uint64_t seed : {11u, 12u, 13u}) {
+    plant.reset(seed);
+    const Eigen::Vector3d wind_F(0.8, -0.5, 0.1), wind_M(0.01, 0.0, -0.02);
+    REQUIRE(plant.set_wind(wind_F, wind_M));
+    plant.step(plant.rotor_thrust_N(), Eigen::Vector3d::Zero());  // wind takes effect
+    mj.sync(plant);
+    REQUIRE(mj.model()->jnt_stiffness[1] == plant.joint_stiffness()(0));
+    const Eigen::Vector4d hover = plant.rotor_thrust_N();
+    for (int k = 0; k < 600; ++k) {  // 2 s
+      const double t = k / 300.0;
+      const Eigen::Vector4d thrust = hover * (1.0 + 0.02 * std::sin(3.0 * t));
+      const Eigen::Vector3d tau(0.1 * std::sin(2 * t), -0.08, 0.01 * std::cos(4 * t));
+      REQUIRE(plant.step(thrust, tau) == StepStatus::kOk);
+      mj.step(thrust, tau);
+      worst = std::max(worst, state_distance(plant.state(), mj.state()));
+    }
+  }
+  std::printf("[mujoco] randomised models (3 seeds), wind, 2 s each: max state difference %.3g\n",
+              worst);
+  // As above: identical discretisation, round-off amplified by open-loop flight.
+  CHECK(worst < 1e-8);
+}
