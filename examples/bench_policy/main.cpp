@@ -145,11 +145,11 @@ struct Weights {
   std::vector<std::vector<float>> w, b;  // PyTorch order
 };
 
-Weights random_weights() {
+Weights random_weights(const int* sizes = kSizes, int layers = kLayers) {
   std::mt19937 g(20261214u);
   Weights W;
-  for (int l = 0; l < kLayers; ++l) {
-    const int in = kSizes[l], out = kSizes[l + 1];
+  for (int l = 0; l < layers; ++l) {
+    const int in = sizes[l], out = sizes[l + 1];
     const float bound = 1.0f / std::sqrt(float(in));  // torch.nn.Linear default init range
     std::uniform_real_distribution<float> d(-bound, bound);
     std::vector<float> w(std::size_t(in) * std::size_t(out));
@@ -163,6 +163,9 @@ Weights random_weights() {
 }
 
 using OursF = aeromanip::Mlp<float, aeromanip::Activation::kElu, 33, 512, 256, 128, 10>;
+// The smaller actor of MACHINE_NOTES, reported in a second table.
+constexpr int kSmallSizes[] = {33, 128, 128, 64, 10};
+using OursSmall = aeromanip::Mlp<float, aeromanip::Activation::kElu, 33, 128, 128, 64, 10>;
 using OursD = aeromanip::Mlp<double, aeromanip::Activation::kElu, 33, 512, 256, 128, 10>;
 
 struct Naive {
@@ -387,12 +390,38 @@ int main(int argc, char** argv) {
                   }, 0.0, 0.0, {}});
 #endif
 
+  // Second table: the small actor 33-128-128-64-10 (ours vs libtorch), same harness.
+  const Weights Ws = random_weights(kSmallSizes, 4);
+  auto ours_small = std::make_unique<OursSmall>();
+  for (int l = 0; l < 4; ++l) {
+    ours_small->set_layer(l, Ws.w[std::size_t(l)].data(), Ws.b[std::size_t(l)].data());
+  }
+  const std::size_t first_small = rows.size();
+  rows.push_back({"small actor 33-128-128-64-10: ours f32", "small_ours_f32_ns", [&] {
+                    ours_small->forward(xf, yf);
+                    escape(yf);
+                  }, 0.0, 0.0, {}});
+#ifdef AEROMANIP_BENCH_HAVE_TORCH
+  std::vector<bench::LayerF32> tls;
+  for (int l = 0; l < 4; ++l) {
+    tls.push_back({kSmallSizes[l], kSmallSizes[l + 1], Ws.w[std::size_t(l)], Ws.b[std::size_t(l)]});
+  }
+  bench::TorchActor torch_small(tls);
+  rows.push_back({"small actor: libtorch nn::Sequential", "small_libtorch_ns", [&] {
+                    torch_small.forward_sequential(xf, yf);
+                    escape(yf);
+                  }, 0.0, 0.0, {}});
+#endif
+
   // Cross-check: every f32 variant computes the same network (max |diff| to ours f32).
   float ref[10];
   ours_f->forward(xf, ref);
   std::printf("output agreement with ours f32 (max |diff|):");
   for (std::size_t r = 1; r < rows.size(); ++r) {
-    if (rows[r].json_key == "policy_step_ns" || rows[r].json_key == "obs_decode_ns") continue;
+    if (rows[r].json_key == "policy_step_ns" || rows[r].json_key == "obs_decode_ns" ||
+        r >= first_small) {
+      continue;
+    }
     std::fill(yf, yf + 10, 0.0f);
     std::fill(yd, yd + 10, 0.0);
     rows[r].call();
@@ -517,7 +546,8 @@ int main(int argc, char** argv) {
               std::string(12, '-').c_str(), std::string(10, '-').c_str(),
               std::string(11, '-').c_str(), std::string(12, '-').c_str(),
               std::string(10, '-').c_str(), std::string(11, '-').c_str());
-  for (const Row& r : rows) {
+  for (std::size_t i = 0; i < first_small; ++i) {
+    const Row& r = rows[i];
     std::printf("| %-46s | %10.0f | %8.2f | %10.2f | %10.0f | %8.2f | %10.2f |\n", r.name.c_str(),
                 r.warm_ns, r.warm_ns / ours, r.warm_ns / roof_warm, r.cold_ns,
                 r.cold_ns / ours_cold, r.cold_ns / roof_cold);
@@ -526,6 +556,19 @@ int main(int argc, char** argv) {
   std::printf("| %-46s | %10s | %8s | %10s | %10s | %8s | %10s |\n", "libtorch", "null", "-", "-",
               "null", "-", "-");
 #endif
+  {
+    const double flops_s = double(OursSmall::flops());
+    const double bytes_s = double(OursSmall::parameter_count() * sizeof(float));
+    const double roof_s = std::max(flops_s / peak, bytes_s / bw_warm) * 1e9;
+    std::printf("\nsmall actor 33-128-128-64-10: %.0f FLOP, %.0f bytes, roofline (same peak and "
+                "bandwidth) %.0f ns\n", flops_s, bytes_s, roof_s);
+    for (std::size_t i = first_small; i < rows.size(); ++i) {
+      std::printf("| %-46s | %10.0f | %8.2f | %10.2f | %10.0f | %8.2f |\n", rows[i].name.c_str(),
+                  rows[i].warm_ns, rows[i].warm_ns / rows[first_small].warm_ns,
+                  rows[i].warm_ns / roof_s, rows[i].cold_ns,
+                  rows[i].cold_ns / rows[first_small].cold_ns);
+    }
+  }
   std::printf("(warm: median of %d rounds x 25 batches of ~50 us; cold: median of %d single calls "
               "after a 64 MiB flush)\n", rounds, cold_samples);
 

@@ -15,11 +15,14 @@
 // - Output (rl_games player, deterministic): a = clamp(mu, -1, 1); action = a * (high - low) / 2
 //   + (high + low) / 2 (rescale_actions). Defaults low = -1, high = 1: the identity.
 // - Storage: each layer's weights live in a 64-byte aligned std::array inside the object, in
-//   "panel" order: the outputs are grouped in panels of P = 4 cache lines (64 floats / 32
-//   doubles); panel p stores, for every input j, the P weights W(p*P + k, j), k = 0..P-1,
-//   contiguously. forward() therefore reads every weight exactly once, front to back, and each
-//   input x_j is broadcast into P independent FMA accumulators (no horizontal sums), which is
-//   what a memory-bound batch-1 matvec needs. Outputs are zero-padded to whole panels.
+//   "panel" order: the outputs are grouped in panels of P = 8 SIMD registers (128 floats with
+//   AVX-512, 64 with AVX2, 32 with SSE/NEON; AEROMANIP_MLP_PANEL_BYTES below); panel p stores,
+//   for every input j, the P weights W(p*P + k, j), k = 0..P-1, contiguously. forward()
+//   therefore reads every weight exactly once, front to back (with a software prefetch ahead),
+//   and each input x_j is broadcast into 8 independent FMA accumulators (no horizontal sums),
+//   which is what a memory-bound batch-1 matvec needs. Outputs are zero-padded to whole panels.
+// - Hidden ELU uses a vectorised expm1 (exp below -0.7, a Taylor polynomial above): <= 1.1 eps
+//   relative error, measured.
 // - No heap, no exceptions after construction: the object owns all its storage and may be a
 //   static (firmware) or heap object. A paper-size float actor is ~0.75 MB: keep it off the stack
 //   (static storage or std::unique_ptr). No Eigen fixed-size matrix larger than a vector is
