@@ -1,8 +1,10 @@
 #pragma once
 // Batch stepping for the trainer: many independent environments (sim::Plant) advanced by one
-// control period on a persistent pool of threads (the caller's thread takes part), contiguous
-// chunks per thread so each thread touches its own cache lines. Environments do not interact, so
-// the result is bit-identical to a serial loop whatever the thread count (tested).
+// control period on a persistent pool of threads (the caller's thread takes part). Work is
+// handed out in contiguous blocks of ~count / (8 threads) environments from an atomic counter,
+// so a thread that shares its core with another process (a laptop, a CI runner) does not hold
+// the others back, and each block is a run of neighbouring cache lines. Environments do not
+// interact, so the result is bit-identical to a serial loop whatever the thread count (tested).
 //
 // The pool is created once (init time: std::thread); parallel_for() does not allocate: the work
 // is passed as a function pointer + context, no std::function. Users link Threads::Threads
@@ -46,8 +48,8 @@ class BatchStepper {
 
   int threads() const noexcept { return threads_; }
 
-  /// Calls fn(ctx, begin, end) on contiguous chunks covering [0, count), one per thread, and
-  /// returns when all are done.
+  /// Calls fn(ctx, begin, end) on contiguous blocks covering [0, count) exactly once, on all
+  /// threads, and returns when all are done.
   void parallel_for(int count, void (*fn)(void*, int, int), void* ctx) {
     if (threads_ == 1 || count < 2) {
       fn(ctx, 0, count);
@@ -58,6 +60,8 @@ class BatchStepper {
       fn_ = fn;
       ctx_ = ctx;
       count_ = count;
+      block_ = count / (8 * threads_) > 0 ? count / (8 * threads_) : 1;
+      next_.store(0, std::memory_order_relaxed);
       pending_ = threads_ - 1;
       ++generation_;
     }
@@ -74,10 +78,13 @@ class BatchStepper {
   }
 
  private:
-  void run_chunk(int t) {
-    const int b = static_cast<int>(static_cast<std::int64_t>(count_) * t / threads_);
-    const int e = static_cast<int>(static_cast<std::int64_t>(count_) * (t + 1) / threads_);
-    if (e > b) fn_(ctx_, b, e);
+  void run_chunk(int /*thread*/) {
+    for (;;) {
+      const int b = next_.fetch_add(block_, std::memory_order_relaxed);
+      if (b >= count_) return;
+      const int e = b + block_ < count_ ? b + block_ : count_;
+      fn_(ctx_, b, e);
+    }
   }
   void worker(int t) {
     std::uint64_t seen = 0;
@@ -105,6 +112,8 @@ class BatchStepper {
   void (*fn_)(void*, int, int) = nullptr;
   void* ctx_ = nullptr;
   int count_ = 0;
+  int block_ = 1;
+  std::atomic<int> next_{0};
   int pending_ = 0;
 };
 
