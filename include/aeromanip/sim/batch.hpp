@@ -117,19 +117,18 @@ class BatchStepper {
   int pending_ = 0;
 };
 
-/// Step count environments by one control period: plants[i].step(thrust[i], torque[i]) with
+/// Step count environments (sim::Plant, sim::Environment or anything with
+/// step(thrust, torque) -> StepStatus) by one control period: envs[i].step(thrust[i], torque[i]),
 /// status[i] receiving the result (status may be nullptr).
-template <typename Scalar, int N>
-inline void step_batch(BatchStepper& pool, Plant<Scalar, N>* plants,
-                       const Eigen::Matrix<Scalar, 4, 1>* thrust_cmd_N,
-                       const Eigen::Matrix<Scalar, N, 1>* torque_cmd_Nm, StepStatus* status,
-                       int count) {
+template <typename Env, typename Thrust, typename Torque>
+inline void step_batch(BatchStepper& pool, Env* envs, const Thrust* thrust_cmd_N,
+                       const Torque* torque_cmd_Nm, StepStatus* status, int count) {
   struct Ctx {
-    Plant<Scalar, N>* p;
-    const Eigen::Matrix<Scalar, 4, 1>* t;
-    const Eigen::Matrix<Scalar, N, 1>* q;
+    Env* p;
+    const Thrust* t;
+    const Torque* q;
     StepStatus* s;
-  } ctx{plants, thrust_cmd_N, torque_cmd_Nm, status};
+  } ctx{envs, thrust_cmd_N, torque_cmd_Nm, status};
   pool.parallel_for(
       count,
       [](void* c, int b, int e) {
