@@ -210,7 +210,8 @@ class Plant {
     const ThrustVector start_thrust = motors_.thrust_N();
     const Scalar h = params_.control_dt_s / static_cast<Scalar>(params_.physics_substeps);
     for (int k = 0; k < params_.physics_substeps; ++k) {
-      if (physics_step(h) != StepStatus::kOk) {
+      advance(h);
+      if (!x_.finite()) {
         // Undo the whole control period: the state stays at its last finite value (the caller
         // should reset an environment that keeps reporting this).
         x_ = start;
@@ -222,19 +223,12 @@ class Plant {
     return status;
   }
 
-  /// One physics step of length h_s with the held commands (the motors advance first).
+  /// One physics step of length h_s with the held commands (the motors advance first); undone
+  /// (kStateRejected) when it produces a non-finite state.
   StepStatus physics_step(Scalar h_s) noexcept {
     const State saved = x_;
     const ThrustVector saved_thrust = motors_.thrust_N();
-    motors_.step(last_thrust_cmd_, h_s);
-    if (params_.integrator == Integrator::kSemiImplicitEuler) {
-      const VectorNv qacc = acceleration(x_, h_s);
-      const VectorNv v = velocity_vector(x_) + h_s * qacc;
-      set_velocity(x_, v);
-      integrate_position(x_, x_, v, h_s);
-    } else {
-      rk4(h_s, params_.integrator == Integrator::kRk4Lie);
-    }
+    advance(h_s);
     if (!x_.finite()) {
       x_ = saved;
       motors_.reset(saved_thrust);
@@ -384,6 +378,18 @@ class Plant {
   }
 
  private:
+  void advance(Scalar h_s) noexcept {
+    motors_.step(last_thrust_cmd_, h_s);
+    if (params_.integrator == Integrator::kSemiImplicitEuler) {
+      const VectorNv qacc = acceleration(x_, h_s);
+      const VectorNv v = velocity_vector(x_) + h_s * qacc;
+      set_velocity(x_, v);
+      integrate_position(x_, x_, v, h_s);
+    } else {
+      rk4(h_s, params_.integrator == Integrator::kRk4Lie);
+    }
+  }
+
   // Actuation (rotor force and moment in {W}, joint actuators, end stops) is held at its start-of-step
   // value over the four stages, as MuJoCo holds xfrc_applied/qfrc_applied; gravity, bias and the
   // passive springs/dampers are evaluated at every stage.
