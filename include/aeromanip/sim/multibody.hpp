@@ -203,7 +203,14 @@ inline bool compute_kinematics(const MultibodyModel<Scalar, N>& model,
     data.J[b] = R_BL * L.inertia_com_kgm2 * R_BL.transpose() +
                 m * (c.squaredNorm() * Matrix3<Scalar>::Identity() - c * c.transpose());
   };
-  put_inertia(0, model.base, Matrix3<Scalar>::Identity(), Vector3<Scalar>::Zero());
+  {  // base: already in {B}
+    const Vector3<Scalar>& c = model.base.com_m;
+    const Scalar m = model.base.mass_kg;
+    data.m[0] = m;
+    data.h[0] = m * c;
+    data.J[0] = model.base.inertia_com_kgm2 +
+                m * (c.squaredNorm() * Matrix3<Scalar>::Identity() - c * c.transpose());
+  }
   for (int i = 0; i < N; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     const auto& jnt = model.arm.joints[k];
