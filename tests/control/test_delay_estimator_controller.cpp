@@ -96,7 +96,9 @@ TEMPLATE_TEST_CASE("Mbar above twice the inertia chatters (and the helper predic
       InnerLoopMeasurement<S, 3> m;
       m.R_WB = plant.R.cast<S>();
       m.omega_B = plant.omega.cast<S>();
+      aeromanip_test::AllocationGuard guard;
       const auto cmd = c.update(ref, m, S(1) / S(300));
+      REQUIRE(guard.count() == 0);
       REQUIRE(cmd.torque_B_Nm.allFinite());
       const double dtau = static_cast<double>(cmd.torque_B_Nm.x() - prev);
       if (k >= 300) {
@@ -240,7 +242,9 @@ TEMPLATE_TEST_CASE("Estimator controller: yaw wrap, start-up, gimbal lock", "[td
     meas.R_WB = rotation_from_euler_zyx(Vector3<S>(S(0.2), kPi<S> / S(2), S(0.1)));
     meas.omega_B = Vector3<S>(S(0.1), S(0.2), S(0.3));
     for (int k = 0; k < 5; ++k) {
+      aeromanip_test::AllocationGuard guard;
       const auto out = c.update(ref, meas, dt);
+      REQUIRE(guard.count() == 0);
       REQUIRE(out.degenerate);
       REQUIRE(out.torque_B_Nm.allFinite());
       REQUIRE(out.valid);

@@ -245,7 +245,9 @@ TEMPLATE_TEST_CASE("Inner loops: bad input, dt faults, recovery", "[inner_loop]"
     REQUIRE(good.status == InnerLoopStatus::kOk);
     auto bad = meas;
     bad.R_WB(0, 0) = std::numeric_limits<S>::quiet_NaN();
+    aeromanip_test::AllocationGuard guard;
     const auto held = ctrl.update(ref, bad, dt);
+    REQUIRE(guard.count() == 0);
     REQUIRE_FALSE(held.valid);
     REQUIRE(held.status == InnerLoopStatus::kBadInput);
     REQUIRE(held.torque_B_Nm == good.torque_B_Nm);
