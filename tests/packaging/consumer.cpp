@@ -1,9 +1,13 @@
 // A downstream program: includes the umbrella header, runs forward kinematics of the default
-// platform at q = 0 and checks the gripper position against the documented geometry.
+// platform at q = 0 and checks the gripper position against the documented geometry; the
+// control headers come with the umbrella.
 #include <aeromanip/aeromanip.hpp>
 
 #include <cmath>
 #include <cstdio>
+
+static_assert(aeromanip::is_inner_loop<aeromanip::DelayEstimatorController<double, 3>>::value,
+              "the installed package exposes the paper's inner loop");
 
 int main() {
   const auto platform = aeromanip::default_platform<double>();
