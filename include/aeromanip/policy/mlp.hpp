@@ -153,6 +153,14 @@ class DenseLayer {
 
   /// y[0..kOutPadded) = W x + b (padding rows give 0). x needs In entries.
   void apply(const Scalar* __restrict x, Scalar* __restrict y) const noexcept {
+    if constexpr (Layout::kPanels == 1 && 4 * Layout::kPanel <= Layout::kMaxPanel && In >= 8) {
+      apply_narrow(x, y);
+    } else {
+      apply_panels(x, y);
+    }
+  }
+
+  void apply_panels(const Scalar* __restrict x, Scalar* __restrict y) const noexcept {
     constexpr std::size_t P = std::size_t(Layout::kPanel);
     constexpr std::size_t N = std::size_t(In);
     for (std::size_t p = 0; p < std::size_t(Layout::kPanels); ++p) {
@@ -176,6 +184,40 @@ class DenseLayer {
       }
       for (std::size_t k = 0; k < P; ++k) y[p * P + k] = acc[k];
     }
+  }
+
+  // A narrow layer (one panel of at most a quarter of the register budget, e.g. the 10 actions):
+  // one accumulator chain would be FMA-latency bound, so four interleaved chains over j.
+  void apply_narrow(const Scalar* __restrict x, Scalar* __restrict y) const noexcept {
+    constexpr std::size_t P = std::size_t(Layout::kPanel);
+    constexpr std::size_t N = std::size_t(In);
+    const Scalar* __restrict w = weights_.data();
+    alignas(64) Scalar a0[P], a1[P], a2[P], a3[P];
+    for (std::size_t k = 0; k < P; ++k) {
+      a0[k] = bias_[k];
+      a1[k] = Scalar(0);
+      a2[k] = Scalar(0);
+      a3[k] = Scalar(0);
+    }
+    constexpr std::size_t N4 = N - N % 4;
+    for (std::size_t j = 0; j < N4; j += 4) {
+      const Scalar x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
+      for (std::size_t k = 0; k < P; ++k) {
+        a0[k] += x0 * w[k];
+        a1[k] += x1 * w[P + k];
+        a2[k] += x2 * w[2 * P + k];
+        a3[k] += x3 * w[3 * P + k];
+      }
+      w += 4 * P;
+    }
+    if constexpr (N4 < N) {
+      for (std::size_t j = N4; j < N; ++j) {
+        const Scalar xj = x[j];
+        for (std::size_t k = 0; k < P; ++k) a0[k] += xj * w[k];
+        w += P;
+      }
+    }
+    for (std::size_t k = 0; k < P; ++k) y[k] = (a0[k] + a1[k]) + (a2[k] + a3[k]);
   }
 
  private:

@@ -111,6 +111,13 @@ TEMPLATE_TEST_CASE("Mlp forward matches a naive double reference", "[policy][mlp
     set_network(*net, d);
     check_against_reference(*net, d, 20);
   }
+  SECTION("narrow layers (interleaved accumulators) with input remainders: 33-9-3") {
+    using Net = aeromanip::Mlp<S, Activation::kElu, 33, 9, 3>;
+    const auto d = random_network<S>({33, 9, 3}, 3.0);
+    Net net;
+    set_network(net, d);
+    check_against_reference(net, d, 20);
+  }
   SECTION("one layer (linear map) and a single output") {
     using Net = aeromanip::Mlp<S, Activation::kElu, 7, 1>;
     const auto d = random_network<S>({7, 1});
