@@ -21,6 +21,8 @@
 //   therefore reads every weight exactly once, front to back (with a software prefetch ahead),
 //   and each input x_j is broadcast into 8 independent FMA accumulators (no horizontal sums),
 //   which is what a memory-bound batch-1 matvec needs. Outputs are zero-padded to whole panels.
+//   A narrow layer (one panel of at most a quarter of that width, e.g. 128 -> 10) runs four
+//   interleaved accumulator chains over the inputs instead, so it is not FMA-latency bound.
 // - Hidden ELU uses a vectorised expm1 (exp below -0.7, a Taylor polynomial above): <= 1.1 eps
 //   relative error, measured.
 // - No heap, no exceptions after construction: the object owns all its storage and may be a
