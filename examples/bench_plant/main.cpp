@@ -59,13 +59,20 @@ int main(int argc, char** argv) {
   int steps = 200000, reps = 5, envs = 512, pin = -1;
   const char* json = nullptr;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--envs") && i + 1 < argc) envs = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--json") && i + 1 < argc) json = argv[++i];
-    else if (!std::strcmp(argv[i], "--pin") && i + 1 < argc) pin = std::atoi(argv[++i]);
+    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
+      steps = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc)
+      reps = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--envs") && i + 1 < argc)
+      envs = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--json") && i + 1 < argc)
+      json = argv[++i];
+    else if (!std::strcmp(argv[i], "--pin") && i + 1 < argc)
+      pin = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--steps N] [--reps R] [--envs E] [--pin CPU] [--json FILE]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--steps N] [--reps R] [--envs E] [--pin CPU] [--json FILE]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -95,7 +102,8 @@ int main(int argc, char** argv) {
     cpu_set_t one;
     CPU_ZERO(&one);
     CPU_SET(static_cast<std::size_t>(pin), &one);
-    if (sched_setaffinity(0, sizeof(one), &one) != 0) std::fprintf(stderr, "cannot pin to CPU %d\n", pin);
+    if (sched_setaffinity(0, sizeof(one), &one) != 0)
+      std::fprintf(stderr, "cannot pin to CPU %d\n", pin);
   }
   std::vector<double> r_ours, r_ours_f, r_mj, r_adapter;
 #ifdef AEROMANIP_BENCH_WITH_MUJOCO
@@ -156,11 +164,13 @@ int main(int argc, char** argv) {
     BatchStepper pool(threads);
     std::vector<double> rr;
     for (int r = 0; r < reps; ++r) {
-      for (int i = 0; i < envs; ++i) batch[static_cast<std::size_t>(i)].reset(static_cast<std::uint64_t>(i + 1));
+      for (int i = 0; i < envs; ++i)
+        batch[static_cast<std::size_t>(i)].reset(static_cast<std::uint64_t>(i + 1));
       const auto t0 = Clock::now();
       for (int k = 0; k < batch_steps; ++k)
         step_batch(pool, batch.data(), thrust.data(), torque.data(), status.data(), envs);
-      rr.push_back(double(batch_steps) * envs / std::chrono::duration<double>(Clock::now() - t0).count());
+      rr.push_back(double(batch_steps) * envs /
+                   std::chrono::duration<double>(Clock::now() - t0).count());
     }
     batch_rate[threads] = median(rr);
   }
@@ -168,11 +178,14 @@ int main(int argc, char** argv) {
   const double ours_med = median(r_ours), ours_f_med = median(r_ours_f);
   const double mj_med = r_mj.empty() ? 0.0 : median(r_mj);
   const double ad_med = r_adapter.empty() ? 0.0 : median(r_adapter);
-  std::printf("bench_plant: quadrotor + 3-DoF arm + payload, nv = 9, Euler (implicit damping), "
-              "dt = 1/300 s, no contacts; %d steps x %d reps, medians; flags %s\n",
-              steps, reps, flags());
-  std::printf("| engine (single thread)                         | steps/s    | us/step | vs mj_step |\n");
-  std::printf("|------------------------------------------------|-----------:|--------:|-----------:|\n");
+  std::printf(
+      "bench_plant: quadrotor + 3-DoF arm + payload, nv = 9, Euler (implicit damping), "
+      "dt = 1/300 s, no contacts; %d steps x %d reps, medians; flags %s\n",
+      steps, reps, flags());
+  std::printf(
+      "| engine (single thread)                         | steps/s    | us/step | vs mj_step |\n");
+  std::printf(
+      "|------------------------------------------------|-----------:|--------:|-----------:|\n");
   const auto row = [&](const char* name, double rate) {
     if (rate <= 0) return;
     std::printf("| %-46s | %10.0f | %7.3f | %10s |\n", name, rate, 1e6 / rate,
@@ -182,12 +195,19 @@ int main(int argc, char** argv) {
   row("ours, float", ours_f_med);
   row("MuJoCo 2.2.2 mj_step (forces held)", mj_med);
   row("MuJoCo adapter (our motors/actuators + mj_step)", ad_med);
-  std::printf("\n| batch (float, 4 sub-steps per 300 Hz step, %d envs) | env-steps/s | physics steps/s |\n", envs);
-  std::printf("|---------------------------------------------------|------------:|----------------:|\n");
-  std::printf("| 1 thread                                          | %11.0f | %15.0f |\n", batch_rate[1], batch_rate[1] * pb.physics_substeps);
-  std::printf("| 2 threads                                         | %11.0f | %15.0f |\n", batch_rate[2], batch_rate[2] * pb.physics_substeps);
+  std::printf(
+      "\n| batch (float, 4 sub-steps per 300 Hz step, %d envs) | env-steps/s | physics steps/s |\n",
+      envs);
+  std::printf(
+      "|---------------------------------------------------|------------:|----------------:|\n");
+  std::printf("| 1 thread                                          | %11.0f | %15.0f |\n",
+              batch_rate[1], batch_rate[1] * pb.physics_substeps);
+  std::printf("| 2 threads                                         | %11.0f | %15.0f |\n",
+              batch_rate[2], batch_rate[2] * pb.physics_substeps);
   std::printf("2-thread speed-up: %.2fx\n", batch_rate[2] / batch_rate[1]);
-  if (mj_med > 0) std::printf("ratio ours / mj_step (double, single thread): %.2f (goal >= 3)\n", ours_med / mj_med);
+  if (mj_med > 0)
+    std::printf("ratio ours / mj_step (double, single thread): %.2f (goal >= 3)\n",
+                ours_med / mj_med);
 
   if (json) {
     std::FILE* f = std::fopen(json, "w");

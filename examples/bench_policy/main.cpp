@@ -10,6 +10,9 @@
 // on this CPU (AVX-512 / AVX2 FMA kernels, warm working set of the weights' size, cold = after a
 // 64 MiB cache flush). Warm = the same input, weights resident; cold = caches flushed before each
 // call.
+#include <dlfcn.h>
+
+#include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -23,10 +26,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#include <dlfcn.h>
-
-#include <Eigen/Core>
 
 #include "aeromanip/policy/mlp.hpp"
 #ifdef AEROMANIP_BENCH_HAVE_TORCH
@@ -196,9 +195,9 @@ struct EigenDynamic {
   explicit EigenDynamic(const Weights& W) : x(33) {
     for (int l = 0; l < kLayers; ++l) {
       const int in = kSizes[l], out = kSizes[l + 1];
-      w.push_back(Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic,
-                                                 Eigen::RowMajor>>(W.w[std::size_t(l)].data(),
-                                                                   out, in));
+      w.push_back(
+          Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+              W.w[std::size_t(l)].data(), out, in));
       b.push_back(Eigen::Map<const Eigen::VectorXf>(W.b[std::size_t(l)].data(), out));
       a.emplace_back(out);
     }
@@ -345,49 +344,90 @@ int main(int argc, char** argv) {
   alignas(64) double yd[10];
 
   std::vector<Row> rows;
-  rows.push_back({"ours f32 (aeromanip::Mlp)", "ours_f32_ns", [&] {
+  rows.push_back({"ours f32 (aeromanip::Mlp)",
+                  "ours_f32_ns",
+                  [&] {
                     ours_f->forward(xf, yf);
                     escape(yf);
-                  }, 0.0, 0.0, {}});
-  rows.push_back({"ours f64", "ours_f64_ns", [&] {
+                  },
+                  0.0,
+                  0.0,
+                  {}});
+  rows.push_back({"ours f64",
+                  "ours_f64_ns",
+                  [&] {
                     ours_d->forward(xd, yd);
                     escape(yd);
-                  }, 0.0, 0.0, {}});
-  rows.push_back({"naive loop f32", "naive_ns", [&] {
+                  },
+                  0.0,
+                  0.0,
+                  {}});
+  rows.push_back({"naive loop f32",
+                  "naive_ns",
+                  [&] {
                     naive.forward(xf, yf);
                     escape(yf);
-                  }, 0.0, 0.0, {}});
-  rows.push_back({"Eigen dynamic f32", "eigen_dynamic_ns", [&] {
+                  },
+                  0.0,
+                  0.0,
+                  {}});
+  rows.push_back({"Eigen dynamic f32",
+                  "eigen_dynamic_ns",
+                  [&] {
                     eig_dyn.forward(xf, yf);
                     escape(yf);
-                  }, 0.0, 0.0, {}});
-  rows.push_back({"Eigen fixed-size f32 (Map)", "eigen_fixed_ns", [&] {
+                  },
+                  0.0,
+                  0.0,
+                  {}});
+  rows.push_back({"Eigen fixed-size f32 (Map)",
+                  "eigen_fixed_ns",
+                  [&] {
                     eig_fix->forward(xf, yf);
                     escape(yf);
-                  }, 0.0, 0.0, {}});
+                  },
+                  0.0,
+                  0.0,
+                  {}});
 #ifdef AEROMANIP_BENCH_HAVE_TORCH
   std::vector<bench::LayerF32> tl;
   for (int l = 0; l < kLayers; ++l) {
     tl.push_back({kSizes[l], kSizes[l + 1], W.w[std::size_t(l)], W.b[std::size_t(l)]});
   }
   bench::TorchActor torch_actor(tl);
-  rows.push_back({"libtorch nn::Sequential", "libtorch_ns", [&] {
+  rows.push_back({"libtorch nn::Sequential",
+                  "libtorch_ns",
+                  [&] {
                     torch_actor.forward_sequential(xf, yf);
                     escape(yf);
-                  }, 0.0, 0.0, {}});
-  rows.push_back({"libtorch chained addmm_out", "libtorch_addmm_ns", [&] {
+                  },
+                  0.0,
+                  0.0,
+                  {}});
+  rows.push_back({"libtorch chained addmm_out",
+                  "libtorch_addmm_ns",
+                  [&] {
                     torch_actor.forward_addmm(xf, yf);
                     escape(yf);
-                  }, 0.0, 0.0, {}});
+                  },
+                  0.0,
+                  0.0,
+                  {}});
 #endif
 #ifdef AEROMANIP_BENCH_POLICY_STEP
   PolicyStepBench step(W);
-  rows.push_back({"100 Hz policy step f32 (obs+norm+MLP+decode)", "policy_step_ns", [&] {
-                    step.run();
-                  }, 0.0, 0.0, {}});
-  rows.push_back({"  of which observation (FK) + decode, no MLP", "obs_decode_ns", [&] {
-                    step.run_without_mlp();
-                  }, 0.0, 0.0, {}});
+  rows.push_back({"100 Hz policy step f32 (obs+norm+MLP+decode)",
+                  "policy_step_ns",
+                  [&] { step.run(); },
+                  0.0,
+                  0.0,
+                  {}});
+  rows.push_back({"  of which observation (FK) + decode, no MLP",
+                  "obs_decode_ns",
+                  [&] { step.run_without_mlp(); },
+                  0.0,
+                  0.0,
+                  {}});
 #endif
 
   // Second table: the small actor 33-128-128-64-10 (ours vs libtorch), same harness.
@@ -397,20 +437,30 @@ int main(int argc, char** argv) {
     ours_small->set_layer(l, Ws.w[std::size_t(l)].data(), Ws.b[std::size_t(l)].data());
   }
   const std::size_t first_small = rows.size();
-  rows.push_back({"small actor 33-128-128-64-10: ours f32", "small_ours_f32_ns", [&] {
+  rows.push_back({"small actor 33-128-128-64-10: ours f32",
+                  "small_ours_f32_ns",
+                  [&] {
                     ours_small->forward(xf, yf);
                     escape(yf);
-                  }, 0.0, 0.0, {}});
+                  },
+                  0.0,
+                  0.0,
+                  {}});
 #ifdef AEROMANIP_BENCH_HAVE_TORCH
   std::vector<bench::LayerF32> tls;
   for (int l = 0; l < 4; ++l) {
     tls.push_back({kSmallSizes[l], kSmallSizes[l + 1], Ws.w[std::size_t(l)], Ws.b[std::size_t(l)]});
   }
   bench::TorchActor torch_small(tls);
-  rows.push_back({"small actor: libtorch nn::Sequential", "small_libtorch_ns", [&] {
+  rows.push_back({"small actor: libtorch nn::Sequential",
+                  "small_libtorch_ns",
+                  [&] {
                     torch_small.forward_sequential(xf, yf);
                     escape(yf);
-                  }, 0.0, 0.0, {}});
+                  },
+                  0.0,
+                  0.0,
+                  {}});
 #endif
 
   // Cross-check: every f32 variant computes the same network (max |diff| to ours f32).
@@ -534,14 +584,15 @@ int main(int argc, char** argv) {
 #endif
   std::printf("network: %.0f FLOP (2 per multiply-add), %.0f bytes of f32 parameters\n", flops,
               bytes);
-  std::printf("CPU (measured now): FMA peak f32 (best of 10) AVX-512 %.1f GFLOP/s, AVX2 %.1f "
-              "GFLOP/s; read bandwidth of a %.0f KiB set warm (p90) %.1f GB/s, cold (after 64 MiB "
-              "flush, median) %.1f GB/s\n",
-              peak512 * 1e-9, peak256 * 1e-9, bytes / 1024.0, bw_warm * 1e-9, bw_cold * 1e-9);
+  std::printf(
+      "CPU (measured now): FMA peak f32 (best of 10) AVX-512 %.1f GFLOP/s, AVX2 %.1f "
+      "GFLOP/s; read bandwidth of a %.0f KiB set warm (p90) %.1f GB/s, cold (after 64 MiB "
+      "flush, median) %.1f GB/s\n",
+      peak512 * 1e-9, peak256 * 1e-9, bytes / 1024.0, bw_warm * 1e-9, bw_cold * 1e-9);
   std::printf("roofline = max(FLOP/peak, bytes/bandwidth): warm %.0f ns, cold %.0f ns\n\n",
               roof_warm, roof_cold);
-  std::printf("| %-46s | %10s | %8s | %9s | %10s | %8s | %9s |\n", "variant", "warm ns",
-              "x ours", "x roofline", "cold ns", "x ours", "x roofline");
+  std::printf("| %-46s | %10s | %8s | %9s | %10s | %8s | %9s |\n", "variant", "warm ns", "x ours",
+              "x roofline", "cold ns", "x ours", "x roofline");
   std::printf("|%s|%s|%s|%s|%s|%s|%s|\n", std::string(48, '-').c_str(),
               std::string(12, '-').c_str(), std::string(10, '-').c_str(),
               std::string(11, '-').c_str(), std::string(12, '-').c_str(),
@@ -560,8 +611,10 @@ int main(int argc, char** argv) {
     const double flops_s = double(OursSmall::flops());
     const double bytes_s = double(OursSmall::parameter_count() * sizeof(float));
     const double roof_s = std::max(flops_s / peak, bytes_s / bw_warm) * 1e9;
-    std::printf("\nsmall actor 33-128-128-64-10: %.0f FLOP, %.0f bytes, roofline (same peak and "
-                "bandwidth) %.0f ns\n", flops_s, bytes_s, roof_s);
+    std::printf(
+        "\nsmall actor 33-128-128-64-10: %.0f FLOP, %.0f bytes, roofline (same peak and "
+        "bandwidth) %.0f ns\n",
+        flops_s, bytes_s, roof_s);
     for (std::size_t i = first_small; i < rows.size(); ++i) {
       std::printf("| %-46s | %10.0f | %8.2f | %10.2f | %10.0f | %8.2f |\n", rows[i].name.c_str(),
                   rows[i].warm_ns, rows[i].warm_ns / rows[first_small].warm_ns,
@@ -569,8 +622,10 @@ int main(int argc, char** argv) {
                   rows[i].cold_ns / rows[first_small].cold_ns);
     }
   }
-  std::printf("(warm: median of %d rounds x 25 batches of ~50 us; cold: median of %d single calls "
-              "after a 64 MiB flush)\n", rounds, cold_samples);
+  std::printf(
+      "(warm: median of %d rounds x 25 batches of ~50 us; cold: median of %d single calls "
+      "after a 64 MiB flush)\n",
+      rounds, cold_samples);
 
   if (!json_path.empty()) {
     std::ofstream js(json_path);

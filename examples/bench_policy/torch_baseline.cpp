@@ -1,9 +1,9 @@
 // libtorch baselines (see torch_baseline.hpp). Compiled only when find_package(Torch) succeeds.
 #include "torch_baseline.hpp"
 
-#include <cstring>
-
 #include <torch/torch.h>
+
+#include <cstring>
 
 namespace bench {
 

@@ -16,8 +16,10 @@ int main(int argc, char** argv) {
   long seed = -1;
   const char* out = "aeromanip.xml";
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = std::atol(argv[++i]);
-    else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+    if (!std::strcmp(argv[i], "--seed") && i + 1 < argc)
+      seed = std::atol(argv[++i]);
+    else if (!std::strcmp(argv[i], "--out") && i + 1 < argc)
+      out = argv[++i];
     else {
       std::fprintf(stderr, "usage: %s [--seed S] [--out FILE]\n", argv[0]);
       return 2;

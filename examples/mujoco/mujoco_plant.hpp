@@ -17,14 +17,14 @@
 // qvel = (v_WB in {W}, omega_B in {B}), matching sim::PlantState.
 // Not for a control path: construction allocates (mjModel/mjData, an mjVFS on the heap).
 
+#include <mujoco/mujoco.h>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <array>
 #include <cstring>
 #include <memory>
 #include <string>
-
-#include <Eigen/Core>
-#include <Eigen/Eigenvalues>
-#include <mujoco/mujoco.h>
 
 #include "aeromanip/control/motor_model.hpp"
 #include "aeromanip/sim/actuators.hpp"
@@ -75,7 +75,8 @@ class MujocoPlant {
     base_ = mj_name2id(m_, mjOBJ_BODY, "base");
     payload_ = mj_name2id(m_, mjOBJ_BODY, "payload");
     for (int i = 0; i < N; ++i)
-      link_[static_cast<std::size_t>(i)] = mj_name2id(m_, mjOBJ_BODY, ("link" + std::to_string(i + 1)).c_str());
+      link_[static_cast<std::size_t>(i)] =
+          mj_name2id(m_, mjOBJ_BODY, ("link" + std::to_string(i + 1)).c_str());
     substeps_ = ref.params().physics_substeps;
     sync(ref);
   }
@@ -167,8 +168,14 @@ class MujocoPlant {
   /// are replaced by the last good ones (as sim::Plant) and reported.
   sim::StepStatus step(const ThrustVector& thrust_cmd_N, const JointVector& torque_cmd_Nm) {
     sim::StepStatus st = sim::StepStatus::kOk;
-    if (thrust_cmd_N.allFinite()) last_thrust_ = thrust_cmd_N; else st = sim::StepStatus::kInputRejected;
-    if (torque_cmd_Nm.allFinite()) last_torque_ = torque_cmd_Nm; else st = sim::StepStatus::kInputRejected;
+    if (thrust_cmd_N.allFinite())
+      last_thrust_ = thrust_cmd_N;
+    else
+      st = sim::StepStatus::kInputRejected;
+    if (torque_cmd_Nm.allFinite())
+      last_torque_ = torque_cmd_Nm;
+    else
+      st = sim::StepStatus::kInputRejected;
     const double h = m_->opt.timestep;
     for (int k = 0; k < substeps_; ++k) {
       motors_.step(last_thrust_, h);

@@ -37,7 +37,8 @@ int usage() {
 }
 
 // Double-precision forward of the file's policy (normalisation as rl_games, in double).
-std::vector<double> forward_double(const aeromanip::MlpFileData& d, const std::vector<double>& obs) {
+std::vector<double> forward_double(const aeromanip::MlpFileData& d,
+                                   const std::vector<double>& obs) {
   std::vector<double> x = obs;
   if (d.has_normalization) {
     for (std::size_t i = 0; i < x.size(); ++i) {
@@ -53,10 +54,17 @@ std::vector<double> forward_double(const aeromanip::MlpFileData& d, const std::v
       for (std::size_t k = 0; k < K; ++k) s += d.weights[l][r * K + k] * x[k];
       if (l + 2 < d.sizes.size()) {
         switch (d.activation) {
-          case aeromanip::Activation::kElu: s = s > 0 ? s : std::expm1(s); break;
-          case aeromanip::Activation::kRelu: s = s > 0 ? s : 0.0; break;
-          case aeromanip::Activation::kTanh: s = std::tanh(s); break;
-          case aeromanip::Activation::kIdentity: break;
+          case aeromanip::Activation::kElu:
+            s = s > 0 ? s : std::expm1(s);
+            break;
+          case aeromanip::Activation::kRelu:
+            s = s > 0 ? s : 0.0;
+            break;
+          case aeromanip::Activation::kTanh:
+            s = std::tanh(s);
+            break;
+          case aeromanip::Activation::kIdentity:
+            break;
         }
       }
       y[r] = s;
@@ -74,7 +82,8 @@ int info(const std::string& path) {
     return 1;
   }
   std::string sizes;
-  for (std::size_t i = 0; i < d.sizes.size(); ++i) sizes += (i ? "-" : "") + std::to_string(d.sizes[i]);
+  for (std::size_t i = 0; i < d.sizes.size(); ++i)
+    sizes += (i ? "-" : "") + std::to_string(d.sizes[i]);
   double worst = 0.0;
   for (std::size_t g = 0; g < d.golden_inputs.size(); ++g) {
     const auto y = forward_double(d, d.golden_inputs[g]);
@@ -83,13 +92,13 @@ int info(const std::string& path) {
                                   std::max(1.0, std::abs(d.golden_outputs[g][i])));
     }
   }
-  std::printf("%s: AEROMLP v1, %s, activation %u, %s, normalisation %s (eps %g, clip %g), "
-              "action scaling %s, %zu goldens (tolerance %g, double re-evaluation %.3g)\n",
-              path.c_str(), sizes.c_str(), unsigned(d.activation),
-              d.dtype == aeromanip::MlpDtype::kFloat32 ? "float32" : "float64",
-              d.has_normalization ? "yes" : "no", d.norm_eps, d.norm_clip,
-              d.has_action_scaling ? "yes" : "no", d.golden_inputs.size(), d.golden_tolerance,
-              worst);
+  std::printf(
+      "%s: AEROMLP v1, %s, activation %u, %s, normalisation %s (eps %g, clip %g), "
+      "action scaling %s, %zu goldens (tolerance %g, double re-evaluation %.3g)\n",
+      path.c_str(), sizes.c_str(), unsigned(d.activation),
+      d.dtype == aeromanip::MlpDtype::kFloat32 ? "float32" : "float64",
+      d.has_normalization ? "yes" : "no", d.norm_eps, d.norm_clip,
+      d.has_action_scaling ? "yes" : "no", d.golden_inputs.size(), d.golden_tolerance, worst);
   return 0;
 }
 
@@ -100,7 +109,8 @@ int export_header(const std::string& in, const std::string& out, const std::stri
     std::fprintf(stderr, "%s\n", r.message.c_str());
     return 1;
   }
-  const std::string base = in.substr(in.find_last_of('/') == std::string::npos ? 0 : in.find_last_of('/') + 1);
+  const std::string base =
+      in.substr(in.find_last_of('/') == std::string::npos ? 0 : in.find_last_of('/') + 1);
   const std::string text = aeromanip::export_cpp_header(d, ns, base);
   std::ofstream f(out, std::ios::binary);
   f << text;
@@ -128,11 +138,16 @@ int import_onnx(int argc, char** argv) {
   std::vector<double> low, high;
   for (int i = 4; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--golden-io" && i + 1 < argc) golden_io = argv[++i];
-    else if (a == "--goldens" && i + 1 < argc) n_golden = std::size_t(std::atoi(argv[++i]));
-    else if (a == "--action-low" && i + 1 < argc) low = parse_list(argv[++i]);
-    else if (a == "--action-high" && i + 1 < argc) high = parse_list(argv[++i]);
-    else return usage();
+    if (a == "--golden-io" && i + 1 < argc)
+      golden_io = argv[++i];
+    else if (a == "--goldens" && i + 1 < argc)
+      n_golden = std::size_t(std::atoi(argv[++i]));
+    else if (a == "--action-low" && i + 1 < argc)
+      low = parse_list(argv[++i]);
+    else if (a == "--action-high" && i + 1 < argc)
+      high = parse_list(argv[++i]);
+    else
+      return usage();
   }
   aeromanip::MlpFileData d;
   auto r = policy_tools::import_onnx_mlp(argv[2], d);

@@ -1,13 +1,13 @@
 // ONNX -> AEROMLP import (see onnx_import.hpp).
 #include "onnx_import.hpp"
 
+#include <onnx/onnx_pb.h>
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <map>
 #include <vector>
-
-#include <onnx/onnx_pb.h>
 
 namespace policy_tools {
 namespace {
@@ -74,13 +74,15 @@ MlpLoadResult import_onnx_mlp(const std::string& path, aeromanip::MlpFileData& o
   std::ifstream f(path, std::ios::binary);
   if (!f) return fail(MlpLoadError::kCannotOpen, path);
   onnx::ModelProto model;
-  if (!model.ParseFromIstream(&f)) return fail(MlpLoadError::kBadHeader, "not an ONNX model: " + path);
+  if (!model.ParseFromIstream(&f))
+    return fail(MlpLoadError::kBadHeader, "not an ONNX model: " + path);
   const onnx::GraphProto& g = model.graph();
 
   std::map<std::string, Tensor> consts;
   for (const auto& t : g.initializer()) {
     Tensor x;
-    if (!to_tensor(t, x)) return fail(MlpLoadError::kBadHeader, "unsupported initializer " + t.name());
+    if (!to_tensor(t, x))
+      return fail(MlpLoadError::kBadHeader, "unsupported initializer " + t.name());
     consts[t.name()] = x;
   }
   std::vector<std::string> inputs;

@@ -6,7 +6,8 @@
 // writes them for an nn.Sequential actor, optionally preceded by the rl_games normaliser:
 //   [Sub(x, mean)] [Div(., denom) | Mul(., 1/denom)] [Clip(., -c, c)]      normalisation
 //   (Gemm(., W, b) | MatMul(., W) Add(., b)) [Elu | Relu | Tanh]  ...       layers
-//   [Clip(., -1, 1)]                                                       ignored: MlpPolicy clamps
+//   [Clip(., -1, 1)]                                                       ignored: MlpPolicy
+//   clamps
 // Gemm needs alpha = beta = 1 (transB 0 or 1); Elu needs alpha = 1; every hidden layer must use
 // the same activation and the last layer none. Constants come from initializers or Constant
 // nodes, float32 or float64 (raw_data or typed fields). The normaliser's variance is recovered

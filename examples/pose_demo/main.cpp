@@ -3,7 +3,6 @@
 // demo prints the gripper pose, its twist under a base rotation, and the goal-pose error of the
 // paper's reward (position error and geodesic angle) against a fixed goal.
 #include <aeromanip/aeromanip.hpp>
-
 #include <cstdio>
 
 int main() {
@@ -23,8 +22,9 @@ int main() {
 
   std::printf("aeromanip pose_demo: default platform, %.2f kg, arm reach %.2f m\n",
               platform.total_mass_kg(), 0.13 + 0.13 + 0.10);
-  std::printf("base at (0, 0, 1) m, rpy = (0, 5, 30) deg; goal p = (0.30, 0.17, 0.80) m, "
-              "rpy = (10, 20, 30) deg\n\n");
+  std::printf(
+      "base at (0, 0, 1) m, rpy = (0, 5, 30) deg; goal p = (0.30, 0.17, 0.80) m, "
+      "rpy = (10, 20, 30) deg\n\n");
   std::printf("%-22s %-26s %-22s %-22s %8s %8s\n", "q [deg]", "p_WE [m]", "rpy_WE [deg]",
               "v_WE [m/s]", "|e_p| m", "e_R deg");
   const double configs[][3] = {{0, 0, 0}, {30, 0, 0}, {30, 30, 10}, {45, -20, -10}, {20, 15, 10}};
@@ -35,10 +35,11 @@ int main() {
     const Eigen::Vector3d rpy = euler_zyx_from_rotation(f.T_WE.rotation()) / deg;
     const auto e = pose_error(f.T_WE, T_WG);
     const Eigen::Vector3d& p = f.T_WE.translation();
-    std::printf("(%5.1f %5.1f %5.1f)    (%6.3f %6.3f %6.3f)     (%5.1f %5.1f %6.1f)    "
-                "(%5.2f %5.2f %5.2f)   %8.3f %8.2f\n",
-                c[0], c[1], c[2], p.x(), p.y(), p.z(), rpy.x(), rpy.y(), rpy.z(), tw.v_WE.x(),
-                tw.v_WE.y(), tw.v_WE.z(), e.position_norm, e.angle / deg);
+    std::printf(
+        "(%5.1f %5.1f %5.1f)    (%6.3f %6.3f %6.3f)     (%5.1f %5.1f %6.1f)    "
+        "(%5.2f %5.2f %5.2f)   %8.3f %8.2f\n",
+        c[0], c[1], c[2], p.x(), p.y(), p.z(), rpy.x(), rpy.y(), rpy.z(), tw.v_WE.x(), tw.v_WE.y(),
+        tw.v_WE.z(), e.position_norm, e.angle / deg);
   }
   return 0;
 }

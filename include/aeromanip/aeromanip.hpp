@@ -5,21 +5,6 @@
 //    std::string and std::vector, which firmware without a file system does not want);
 //  - aeromanip/sim/, the plant: a flight stack never links the simulation.
 
-#include "aeromanip/core/config.hpp"
-
-#include "aeromanip/geometry/euler.hpp"
-#include "aeromanip/geometry/rotation.hpp"
-#include "aeromanip/geometry/se3.hpp"
-#include "aeromanip/geometry/so3.hpp"
-
-#include "aeromanip/kinematics/arm_model.hpp"
-#include "aeromanip/kinematics/forward_kinematics.hpp"
-#include "aeromanip/kinematics/platform.hpp"
-
-#include "aeromanip/filters/delay_line.hpp"
-#include "aeromanip/filters/differentiator.hpp"
-#include "aeromanip/filters/low_pass.hpp"
-
 #include "aeromanip/control/allocation.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/indi.hpp"
@@ -27,7 +12,17 @@
 #include "aeromanip/control/mellinger.hpp"
 #include "aeromanip/control/motor_model.hpp"
 #include "aeromanip/control/pid.hpp"
-
+#include "aeromanip/core/config.hpp"
+#include "aeromanip/filters/delay_line.hpp"
+#include "aeromanip/filters/differentiator.hpp"
+#include "aeromanip/filters/low_pass.hpp"
+#include "aeromanip/geometry/euler.hpp"
+#include "aeromanip/geometry/rotation.hpp"
+#include "aeromanip/geometry/se3.hpp"
+#include "aeromanip/geometry/so3.hpp"
+#include "aeromanip/kinematics/arm_model.hpp"
+#include "aeromanip/kinematics/forward_kinematics.hpp"
+#include "aeromanip/kinematics/platform.hpp"
 #include "aeromanip/policy/action.hpp"
 #include "aeromanip/policy/mlp.hpp"
 #include "aeromanip/policy/observation.hpp"

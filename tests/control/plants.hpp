@@ -3,10 +3,9 @@
 // the controllers' code): a rigid body with a first-order torque lag, unknown inertia and an
 // unknown disturbance torque, plus decoupled joints; and a planar two-link arm whose Lagrangian
 // dynamics are written out below, so the true lumped term Hbar is known in closed form.
+#include <Eigen/Core>
 #include <cmath>
 #include <functional>
-
-#include <Eigen/Core>
 
 #include "aeromanip/geometry/so3.hpp"
 
@@ -100,7 +99,9 @@ struct TwoLinkPlant {
   }
   /// RK4 substep with tau held; returns nothing, updates q, qd.
   void substep(const Eigen::Vector2d& tau, double h) {
-    const auto f = [&](const Eigen::Vector2d& x, const Eigen::Vector2d& xd) { return qdd(x, xd, tau); };
+    const auto f = [&](const Eigen::Vector2d& x, const Eigen::Vector2d& xd) {
+      return qdd(x, xd, tau);
+    };
     const Eigen::Vector2d a1 = f(q, qd);
     const Eigen::Vector2d v1 = qd;
     const Eigen::Vector2d a2 = f(q + 0.5 * h * v1, qd + 0.5 * h * a1);

@@ -1,7 +1,6 @@
 // Tests for control/allocation.hpp: effectiveness against hand-derived quad-X values, mixer /
 // inverse round trip, saturation priorities, bad input.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <limits>
 
@@ -21,7 +20,7 @@ TEMPLATE_TEST_CASE("Quad-X effectiveness and round trip", "[allocation]", float,
   const S k = plat.rotor.kappa_m;
   // Hand-derived: rotor 0 front-right (d, -d) CCW: +T, tau_x = -d T, tau_y = -d T, tau_z = -k T.
   Eigen::Matrix<S, 4, 4> B;
-  B << 1, 1, 1, 1,  //
+  B << 1, 1, 1, 1,   //
       -d, d, d, -d,  //
       -d, d, -d, d,  //
       -k, -k, k, k;
@@ -34,7 +33,7 @@ TEMPLATE_TEST_CASE("Quad-X effectiveness and round trip", "[allocation]", float,
     // Random thrusts inside the limits -> wrench -> mixer must return them exactly (nothing
     // saturates because the inputs are feasible by construction).
     const V4 t = aeromanip_test::uniform_vector<S, 4>(plat.rotor.thrust_min_N + S(0.01),
-                                                       plat.rotor.thrust_max_N - S(0.01));
+                                                      plat.rotor.thrust_max_N - S(0.01));
     const V4 w = a.wrench_from_thrusts(t);
     aeromanip_test::AllocationGuard guard;
     const auto& r = a.allocate(w);

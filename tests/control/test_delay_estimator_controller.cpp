@@ -3,7 +3,6 @@
 // Lagrangian dynamics with a bound derived from L, the Mbar stability helper and the chattering
 // it predicts, yaw wrapping, gimbal lock, start-up.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -116,19 +115,20 @@ TEMPLATE_TEST_CASE("Mbar above twice the inertia chatters (and the helper predic
   run(0.8, &good, &alt_good);
   run(3.0, &bad, &alt_bad);
   using V3 = Eigen::Matrix<S, 3, 1>;
-  REQUIRE(check_mbar_stability<S, 3>(V3((0.8 * J).cast<S>()), V3(J.cast<S>()), V3(J.cast<S>())).stable);
+  REQUIRE(
+      check_mbar_stability<S, 3>(V3((0.8 * J).cast<S>()), V3(J.cast<S>()), V3(J.cast<S>())).stable);
   REQUIRE_FALSE(
       check_mbar_stability<S, 3>(V3((3.0 * J).cast<S>()), V3(J.cast<S>()), V3(J.cast<S>())).stable);
   if (std::getenv("AEROMANIP_VERBOSE"))
     std::printf("chatter: Mbar 0.8J mean|dtau| %.3g N m (%d sign flips), Mbar 3J %.3g N m (%d)\n",
                 good, alt_good, bad, alt_bad);
-  REQUIRE(bad > 1.0);          // saturating torque flips: ~2 x limit per step
-  REQUIRE(bad > 1e3 * good);   // the stable choice is quiet
-  REQUIRE(alt_bad > 250);      // nearly every step of the last 300 flips sign
+  REQUIRE(bad > 1.0);         // saturating torque flips: ~2 x limit per step
+  REQUIRE(bad > 1e3 * good);  // the stable choice is quiet
+  REQUIRE(alt_bad > 250);     // nearly every step of the last 300 flips sign
 }
 
-TEMPLATE_TEST_CASE("Lumped estimate tracks the true term of a coupled two-link arm", "[tde]",
-                   float, double) {
+TEMPLATE_TEST_CASE("Lumped estimate tracks the true term of a coupled two-link arm", "[tde]", float,
+                   double) {
   using S = TestType;
   // Bound (docs/inner_loop.md): with ZOH torque and no filter, Hhat(t_k) is the MEAN of
   // Hbar(t) = tau - Mbar q_dd(t) over the period (t_{k-L}, t_{k-L+1}], so
@@ -179,8 +179,10 @@ TEMPLATE_TEST_CASE("Lumped estimate tracks the true term of a coupled two-link a
       const Eigen::Vector2d H_true = arm.lumped(tau_prev, Mbar);  // Hbar(t_k^-)
       if (k >= L + 1) {
         double V = 0;
-        for (int j = 0; j < L; ++j) V += variation[variation.size() - 1 - static_cast<std::size_t>(j)];
-        const Eigen::Vector2d H_hat = c.lumped_estimate().template tail<2>().template cast<double>();
+        for (int j = 0; j < L; ++j)
+          V += variation[variation.size() - 1 - static_cast<std::size_t>(j)];
+        const Eigen::Vector2d H_hat =
+            c.lumped_estimate().template tail<2>().template cast<double>();
         const double err = (H_hat - H_true).cwiseAbs().maxCoeff();
         // Round-off: float carries ~1e-7 relative on torques of ~1 N m and on rate differences
         // divided by dt (~1e-7 * 10 rad/s / 3.3e-3 s * Mbar ~ 1e-5 N m): allow 1e-4 in float.
@@ -206,10 +208,11 @@ TEMPLATE_TEST_CASE("Lumped estimate tracks the true term of a coupled two-link a
       tau_prev = tau;
     }
     if (std::getenv("AEROMANIP_VERBOSE"))
-      std::printf("two-link L=%d: max |Hhat - Hbar| %.4g N m, max |Hbar| %.4g N m, worst err/bound %.3f\n",
-                  L, max_err, max_H, worst_ratio);
+      std::printf(
+          "two-link L=%d: max |Hhat - Hbar| %.4g N m, max |Hbar| %.4g N m, worst err/bound %.3f\n",
+          L, max_err, max_H, worst_ratio);
     REQUIRE(checked > 800);
-    REQUIRE(max_H > 0.2);                     // gravity and coupling are really exercised
+    REQUIRE(max_H > 0.2);                              // gravity and coupling are really exercised
     REQUIRE(max_err < (L == 1 ? 0.02 : 0.4) * max_H);  // measured 0.004 and 0.29
   }
 }
@@ -235,8 +238,7 @@ TEMPLATE_TEST_CASE("Estimator controller: yaw wrap, start-up, gimbal lock", "[td
     const auto out = c.update(ref, meas, dt);
     // e_yaw = wrap(-pi + 0.05 - (pi - 0.05)) = +0.1: torque -Mbar Kp 0.1 (turn through -pi).
     REQUIRE(out.torque_B_Nm.z() < S(0));
-    REQUIRE(out.torque_B_Nm.z() ==
-            Approx(-p.Mbar(2) * p.kp(2) * S(0.1)).epsilon(S(1e-3)));
+    REQUIRE(out.torque_B_Nm.z() == Approx(-p.Mbar(2) * p.kp(2) * S(0.1)).epsilon(S(1e-3)));
   }
   SECTION("pitch at gimbal lock: finite, flagged degenerate") {
     meas.R_WB = rotation_from_euler_zyx(Vector3<S>(S(0.2), kPi<S> / S(2), S(0.1)));

@@ -3,7 +3,6 @@
 // disturbance and inertia-mismatch rejection (estimator vs PID with the same Kp/Kd), defaults
 // that fly, bad-input behaviour, bit-identical replay after reset(), no heap in update().
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -51,9 +50,9 @@ struct Scenario {
 };
 
 struct Metrics {
-  double rms_att_rad = 0;    ///< geodesic attitude error, RMS over the whole run
+  double rms_att_rad = 0;  ///< geodesic attitude error, RMS over the whole run
   double rms_joint_rad = 0;
-  double rms_att_late_rad = 0;    ///< RMS over t >= 2.25 s (onset transient over)
+  double rms_att_late_rad = 0;  ///< RMS over t >= 2.25 s (onset transient over)
   double rms_joint_late_rad = 0;
   double final_att_rad = 0;
   double max_torque_Nm = 0;
@@ -83,7 +82,7 @@ Metrics run(Ctrl& ctrl, const Scenario& sc) {
   };
   plant.disturbance_B_Nm = [dc, da, w, onset](double t) -> Vec3d {
     return onset(t) * Vec3d(dc + Vec3d(da.x() * std::sin(w * t), da.y() * std::sin(1.3 * w * t + 1),
-                            da.z() * std::sin(0.7 * w * t + 2)));
+                                       da.z() * std::sin(0.7 * w * t + 2)));
   };
   plant.joint_disturbance_Nm = [djc, onset](double t) -> Vec3d { return onset(t) * djc; };
   InnerLoopReference<S, 3> ref;
@@ -106,7 +105,8 @@ Metrics run(Ctrl& ctrl, const Scenario& sc) {
     m.allocations += guard.count();
     m.all_finite = m.all_finite && c.torque_B_Nm.allFinite() && c.joint_torque_Nm.allFinite();
     m.any_invalid = m.any_invalid || !c.valid;
-    m.max_torque_Nm = std::max(m.max_torque_Nm, static_cast<double>(c.torque_B_Nm.cwiseAbs().maxCoeff()));
+    m.max_torque_Nm =
+        std::max(m.max_torque_Nm, static_cast<double>(c.torque_B_Nm.cwiseAbs().maxCoeff()));
     m.trace.push_back(static_cast<double>(c.torque_B_Nm.x()));
     plant.step(c.torque_B_Nm.template cast<double>(), c.joint_torque_Nm.template cast<double>(),
                sc.dt_s, sc.substeps);
@@ -148,18 +148,24 @@ Metrics run_command_feedback_variant(const Scenario& sc) {
 
 void report_variant(const Metrics& v) {
   if (!verbose()) return;
-  std::printf("%-40s  TDE, command fed back (no actuator model): RMS %8.3f mrad, t>=2.25s %8.3f mrad, final %8.4f mrad\n",
-              "", 1e3 * v.rms_att_rad, 1e3 * v.rms_att_late_rad, 1e3 * v.final_att_rad);
+  std::printf(
+      "%-40s  TDE, command fed back (no actuator model): RMS %8.3f mrad, t>=2.25s %8.3f mrad, "
+      "final %8.4f mrad\n",
+      "", 1e3 * v.rms_att_rad, 1e3 * v.rms_att_late_rad, 1e3 * v.final_att_rad);
 }
 
 void report(const char* name, const Metrics& a, const Metrics& b, const Metrics& c) {
   if (!verbose()) return;
-  std::printf("%-40s RMS att [mrad]  TDE %8.3f  PID %8.3f  INDI %8.3f | joint TDE %7.3f PID %7.3f INDI %7.3f\n",
-              name, 1e3 * a.rms_att_rad, 1e3 * b.rms_att_rad, 1e3 * c.rms_att_rad,
-              1e3 * a.rms_joint_rad, 1e3 * b.rms_joint_rad, 1e3 * c.rms_joint_rad);
-  std::printf("%-40s  t>=2.25s [mrad]  TDE %8.3f  PID %8.3f  INDI %8.3f | joint TDE %7.3f PID %7.3f INDI %7.3f\n",
-              "", 1e3 * a.rms_att_late_rad, 1e3 * b.rms_att_late_rad, 1e3 * c.rms_att_late_rad,
-              1e3 * a.rms_joint_late_rad, 1e3 * b.rms_joint_late_rad, 1e3 * c.rms_joint_late_rad);
+  std::printf(
+      "%-40s RMS att [mrad]  TDE %8.3f  PID %8.3f  INDI %8.3f | joint TDE %7.3f PID %7.3f INDI "
+      "%7.3f\n",
+      name, 1e3 * a.rms_att_rad, 1e3 * b.rms_att_rad, 1e3 * c.rms_att_rad, 1e3 * a.rms_joint_rad,
+      1e3 * b.rms_joint_rad, 1e3 * c.rms_joint_rad);
+  std::printf(
+      "%-40s  t>=2.25s [mrad]  TDE %8.3f  PID %8.3f  INDI %8.3f | joint TDE %7.3f PID %7.3f INDI "
+      "%7.3f\n",
+      "", 1e3 * a.rms_att_late_rad, 1e3 * b.rms_att_late_rad, 1e3 * c.rms_att_late_rad,
+      1e3 * a.rms_joint_late_rad, 1e3 * b.rms_joint_late_rad, 1e3 * c.rms_joint_late_rad);
 }
 
 }  // namespace

@@ -1,7 +1,6 @@
 // Tests for control/mellinger.hpp: exact reproduction of the commanded acceleration for random
 // commands inside the limits, the documented edge cases, and the attitude errors.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <limits>
 

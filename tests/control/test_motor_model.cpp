@@ -1,7 +1,6 @@
 // Tests for control/motor_model.hpp: exact ZOH against the closed-form step response,
 // asymmetric time constants, saturation, bad-input hold.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "aeromanip/control/motor_model.hpp"

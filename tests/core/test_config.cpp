@@ -1,7 +1,7 @@
-#include "aeromanip/core/config.hpp"
-
 #include <catch2/catch.hpp>
 #include <limits>
+
+#include "aeromanip/core/config.hpp"
 
 using namespace aeromanip;
 

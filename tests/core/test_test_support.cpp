@@ -1,10 +1,9 @@
 // The allocation guard is the evidence behind every "allocation-free" claim, so it is tested
 // itself: it must see operator new, std containers and Eigen's dynamic allocations.
-#include <memory>
-#include <vector>
-
 #include <Eigen/Core>
 #include <catch2/catch.hpp>
+#include <memory>
+#include <vector>
 
 #include "support/alloc_counter.hpp"
 

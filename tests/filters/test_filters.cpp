@@ -1,7 +1,6 @@
 // Tests for filters/: low-pass responses against closed forms, steady-state reset, NaN
 // rejection; delay line semantics; backward difference and filtered derivative.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <limits>
 
@@ -87,8 +86,8 @@ TEMPLATE_TEST_CASE("First-order low-pass is the exact ZOH step response", "[filt
   REQUIRE(g.output()(0) == Approx(S(1) - std::exp(-S(2) * kPi<S> * fc * dt)));
 }
 
-TEMPLATE_TEST_CASE("Delay line returns the sample pushed d pushes ago, never a NaN",
-                   "[filters]", float, double) {
+TEMPLATE_TEST_CASE("Delay line returns the sample pushed d pushes ago, never a NaN", "[filters]",
+                   float, double) {
   using S = TestType;
   using V = Eigen::Matrix<S, 2, 1>;
   DelayLine<S, 2, 4> d;

@@ -67,7 +67,8 @@ extern "C" int fw_policy_io(const float* in, float* out) {
   const Eigen::Matrix<float, ActionLayout<3>::kSize, 1> raw =
       Eigen::Map<const Eigen::Matrix<float, ActionLayout<3>::kSize, 1>>(in + 25);
   const Action<float, 3> a = decode_action(action_params, raw);
-  for (int i = 0; i < ActionLayout<3>::kSize; ++i) out[ObservationLayout<3>::kSize + i] = a.physical(i);
+  for (int i = 0; i < ActionLayout<3>::kSize; ++i)
+    out[ObservationLayout<3>::kSize + i] = a.physical(i);
   return (ob.valid ? 1 : 0) | (a.valid ? 2 : 0) | (a.clipped ? 4 : 0);
 }
 
@@ -138,7 +139,8 @@ extern "C" int fw_control_step(const float* in, float* out) {
   const auto& r = alloc.allocate(w);
   const auto& t = motors.step(r.thrust_N, dt);
   for (int i = 0; i < 4; ++i) out[i] = t(i);
-  for (int i = 0; i < 3; ++i) out[4 + i] = c.joint_torque_Nm(i) + 0.0f * (c_pid.torque_B_Nm(i) + c_indi.torque_B_Nm(i));
+  for (int i = 0; i < 3; ++i)
+    out[4 + i] = c.joint_torque_Nm(i) + 0.0f * (c_pid.torque_B_Nm(i) + c_indi.torque_B_Nm(i));
   return static_cast<int>(c.status) + (c.valid ? 0 : 16) + (r.saturated ? 32 : 0);
 }
 }  // namespace fw_control

@@ -1,10 +1,9 @@
 // ZYX Euler angles: against an AngleAxis product, round trips over random and near-gimbal-lock
 // rotations, the documented lock behaviour, and the Euler-rate maps against finite differences.
-#include "aeromanip/geometry/euler.hpp"
-
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "aeromanip/geometry/euler.hpp"
 #include "aeromanip/geometry/rotation.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/matchers.hpp"
@@ -16,11 +15,10 @@ TEMPLATE_TEST_CASE("rotation_from_euler_zyx is Rz(yaw) Ry(pitch) Rx(roll)", "[eu
   using S = TestType;
   for (int i = 0; i < 1000; ++i) {
     const Vector3<S> rpy = aeromanip_test::uniform_vector<S, 3>(S(-4), S(4));
-    const Matrix3<S> expected =
-        (Eigen::AngleAxis<S>(rpy(2), Vector3<S>::UnitZ()) *
-         Eigen::AngleAxis<S>(rpy(1), Vector3<S>::UnitY()) *
-         Eigen::AngleAxis<S>(rpy(0), Vector3<S>::UnitX()))
-            .toRotationMatrix();
+    const Matrix3<S> expected = (Eigen::AngleAxis<S>(rpy(2), Vector3<S>::UnitZ()) *
+                                 Eigen::AngleAxis<S>(rpy(1), Vector3<S>::UnitY()) *
+                                 Eigen::AngleAxis<S>(rpy(0), Vector3<S>::UnitX()))
+                                    .toRotationMatrix();
     CHECK_NEAR_MAT(rotation_from_euler_zyx(rpy), expected, 16 * std::numeric_limits<S>::epsilon());
   }
 }
@@ -40,8 +38,8 @@ TEMPLATE_TEST_CASE("Euler angles round-trip away from the lock", "[euler]", floa
   }
 }
 
-TEMPLATE_TEST_CASE("euler_zyx_from_rotation reproduces R everywhere, including the lock",
-                   "[euler]", float, double) {
+TEMPLATE_TEST_CASE("euler_zyx_from_rotation reproduces R everywhere, including the lock", "[euler]",
+                   float, double) {
   using S = TestType;
   const S eps = std::numeric_limits<S>::epsilon();
   SECTION("random rotations") {
@@ -73,7 +71,7 @@ TEMPLATE_TEST_CASE("euler_zyx_from_rotation reproduces R everywhere, including t
   SECTION("exactly at the lock roll is 0 and yaw carries the vertical rotation") {
     Matrix3<S> R;
     // pitch = +pi/2: R = [0, sin(r - y), cos(r - y); 0, cos(r - y), -sin(r - y); -1, 0, 0]
-    const S d = S(0.3);  // roll - yaw
+    const S d = S(0.3);                   // roll - yaw
     R << S(0), std::sin(d), std::cos(d),  //
         S(0), std::cos(d), -std::sin(d),  //
         S(-1), S(0), S(0);
@@ -117,7 +115,8 @@ TEST_CASE("E(rpy) maps Euler rates to body rates (finite differences)", "[euler]
   // h = 1e-6: truncation ~h^2 = 1e-12, round-off eps/h ~ 2e-10: tolerance 1e-8.
   const double h = 1e-6;
   for (int i = 0; i < 500; ++i) {
-    const Eigen::Vector3d rpy(aeromanip_test::uniform(-3.0, 3.0), aeromanip_test::uniform(-1.4, 1.4),
+    const Eigen::Vector3d rpy(aeromanip_test::uniform(-3.0, 3.0),
+                              aeromanip_test::uniform(-1.4, 1.4),
                               aeromanip_test::uniform(-3.0, 3.0));
     const Eigen::Vector3d rpy_dot = aeromanip_test::uniform_vector<double, 3>(-2.0, 2.0);
     const Eigen::Matrix3d Rp = rotation_from_euler_zyx(Eigen::Vector3d(rpy + h * rpy_dot));
@@ -131,9 +130,10 @@ TEST_CASE("E(rpy) maps Euler rates to body rates (finite differences)", "[euler]
     REQUIRE(back.valid);
     CHECK_NEAR_MAT(back.rpy_dot, rpy_dot, 1e-12 / std::cos(rpy(1)));
     // E_dot along rpy_dot by central differences of E
-    const Eigen::Matrix3d Ed_fd = (euler_rates_to_body_rates_matrix(Eigen::Vector3d(rpy + h * rpy_dot)) -
-                                   euler_rates_to_body_rates_matrix(Eigen::Vector3d(rpy - h * rpy_dot))) /
-                                  (2 * h);
+    const Eigen::Matrix3d Ed_fd =
+        (euler_rates_to_body_rates_matrix(Eigen::Vector3d(rpy + h * rpy_dot)) -
+         euler_rates_to_body_rates_matrix(Eigen::Vector3d(rpy - h * rpy_dot))) /
+        (2 * h);
     CHECK_NEAR_MAT(euler_rates_to_body_rates_matrix_dot(rpy, rpy_dot), Ed_fd, 1e-8);
   }
 }
@@ -148,14 +148,15 @@ TEMPLATE_TEST_CASE("body_rates_to_euler_rates flags the singularity and bad inpu
   const auto near = body_rates_to_euler_rates(
       Vector3<S>(S(0.2), kPi<S> / S(2) - S(0.5) * euler_singularity_threshold<S>(), S(0.1)), w);
   CHECK_FALSE(near.valid);
-  const auto nan = body_rates_to_euler_rates(
-      Vector3<S>(std::numeric_limits<S>::quiet_NaN(), S(0), S(0)), w);
+  const auto nan =
+      body_rates_to_euler_rates(Vector3<S>(std::numeric_limits<S>::quiet_NaN(), S(0), S(0)), w);
   CHECK_FALSE(nan.valid);
   const auto ok = body_rates_to_euler_rates(Vector3<S>(S(0.2), S(0.5), S(0.1)), w);
   CHECK(ok.valid);
   aeromanip_test::AllocationGuard guard;
   const auto again = body_rates_to_euler_rates(Vector3<S>(S(0.2), S(0.5), S(0.1)), w);
-  const Vector3<S> rpy = euler_zyx_from_rotation(rotation_from_euler_zyx(Vector3<S>(S(0.1), S(0.2), S(0.3))));
+  const Vector3<S> rpy =
+      euler_zyx_from_rotation(rotation_from_euler_zyx(Vector3<S>(S(0.1), S(0.2), S(0.3))));
   CHECK(guard.count() == 0);
   CHECK(again.valid);
   CHECK(rpy.allFinite());

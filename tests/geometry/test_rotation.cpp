@@ -1,10 +1,9 @@
 // Quaternion/rotation utilities: checked normalisation, the paper's geodesic angle, and the
 // 6-/9-number vectorisations (column order pinned).
-#include "aeromanip/geometry/rotation.hpp"
-
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "aeromanip/geometry/rotation.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/matchers.hpp"
 
@@ -37,7 +36,8 @@ TEMPLATE_TEST_CASE("normalize_quaternion rejects zero, tiny and non-finite input
       REQUIRE(r.valid);
       CHECK(r.q.norm() == Approx(S(1)).epsilon(4 * std::numeric_limits<S>::epsilon()));
       CHECK(r.q.w() >= S(0));
-      CHECK_NEAR_MAT(r.q.toRotationMatrix(), u.toRotationMatrix(), 16 * std::numeric_limits<S>::epsilon());
+      CHECK_NEAR_MAT(r.q.toRotationMatrix(), u.toRotationMatrix(),
+                     16 * std::numeric_limits<S>::epsilon());
     }
   }
 }
@@ -55,7 +55,8 @@ TEMPLATE_TEST_CASE("geodesic_angle equals 2 acos(|q1.q2|) and the AngleAxis angl
     // well-conditioned, |dot| < 0.99, and with a bound of eps / sqrt(1 - dot^2).
     if (std::abs(a.dot(b)) < S(0.99)) CHECK(ang == Approx(acos_form).epsilon(64 * eps));
     const Eigen::AngleAxis<S> aa(a.conjugate() * b);
-    CHECK(ang == Approx(aa.angle() > kPi<S> ? S(2) * kPi<S> - aa.angle() : aa.angle()).epsilon(64 * eps));
+    CHECK(ang ==
+          Approx(aa.angle() > kPi<S> ? S(2) * kPi<S> - aa.angle() : aa.angle()).epsilon(64 * eps));
     CHECK(ang >= S(0));
     CHECK(ang <= kPi<S> + 4 * eps);
     // symmetric, and sign-invariant in both arguments
@@ -76,7 +77,8 @@ TEMPLATE_TEST_CASE("geodesic_angle keeps relative accuracy for tiny angles", "[r
   for (S delta : {S(1e-7), S(1e-5), S(1e-3), S(1e-2)}) {
     for (int i = 0; i < 100; ++i) {
       const Quaternion<S> a = aeromanip_test::random_quaternion<S>();
-      const Quaternion<S> b = a * so3_exp_quat(Vector3<S>(aeromanip_test::random_axis<S>() * delta));
+      const Quaternion<S> b =
+          a * so3_exp_quat(Vector3<S>(aeromanip_test::random_axis<S>() * delta));
       INFO("delta " << delta);
       // Each quaternion carries ~eps absolute rounding, so the angle is known to ~4 eps absolute:
       // the atan2 form reaches that bound; the acos form would be off by ~sqrt(eps).
@@ -128,7 +130,8 @@ TEMPLATE_TEST_CASE("rotation_from_6d inverts rotation_to_6d and rejects degenera
     noisy += aeromanip_test::uniform_vector<S, 6>(S(-0.2), S(0.2));
     const auto g = rotation_from_6d(noisy);
     REQUIRE(g.valid);
-    CHECK_NEAR_MAT(Matrix3<S>(g.R.transpose() * g.R), Matrix3<S>::Identity(), 16 * std::numeric_limits<S>::epsilon());
+    CHECK_NEAR_MAT(Matrix3<S>(g.R.transpose() * g.R), Matrix3<S>::Identity(),
+                   16 * std::numeric_limits<S>::epsilon());
     CHECK(g.R.determinant() == Approx(S(1)).epsilon(16 * std::numeric_limits<S>::epsilon()));
   }
   Vector6<S> parallel;
@@ -149,7 +152,8 @@ TEMPLATE_TEST_CASE("orthonormalize projects to SO(3)", "[rotation]", float, doub
   M(0, 1) += S(1e-3);
   const auto o = orthonormalize(M);
   REQUIRE(o.valid);
-  CHECK_NEAR_MAT(Matrix3<S>(o.R.transpose() * o.R), Matrix3<S>::Identity(), 16 * std::numeric_limits<S>::epsilon());
+  CHECK_NEAR_MAT(Matrix3<S>(o.R.transpose() * o.R), Matrix3<S>::Identity(),
+                 16 * std::numeric_limits<S>::epsilon());
   CHECK(geodesic_angle(o.R, R) < S(2e-3));
   M(2, 2) = std::numeric_limits<S>::infinity();
   CHECK_FALSE(orthonormalize(M).valid);

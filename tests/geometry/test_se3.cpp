@@ -1,12 +1,11 @@
 // SE(3): group identities, the exponential against Eigen's general matrix exponential of the 4x4
 // twist matrix (unsupported/MatrixFunctions, an independent algorithm), log round trips, adjoint,
 // and the pose error.
-#include "aeromanip/geometry/se3.hpp"
-
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "aeromanip/geometry/se3.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/matchers.hpp"
 
@@ -15,7 +14,8 @@ using namespace aeromanip;
 namespace {
 template <typename S>
 SE3<S> random_pose(S max_angle = kPi<S>) {
-  const Vector3<S> phi = aeromanip_test::random_axis<S>() * aeromanip_test::uniform<S>(S(0), max_angle);
+  const Vector3<S> phi =
+      aeromanip_test::random_axis<S>() * aeromanip_test::uniform<S>(S(0), max_angle);
   return SE3<S>(so3_exp(phi), aeromanip_test::uniform_vector<S, 3>(S(-2), S(2)));
 }
 }  // namespace
@@ -40,7 +40,8 @@ TEST_CASE("SE3::exp equals the 4x4 matrix exponential", "[se3]") {
   for (double angle : {0.0, 1e-9, 1e-4, 0.03, 0.5, 2.0, 3.1}) {
     for (int i = 0; i < 100; ++i) {
       Vector6<double> xi;
-      xi << aeromanip_test::uniform_vector<double, 3>(-2, 2), aeromanip_test::random_axis<double>() * angle;
+      xi << aeromanip_test::uniform_vector<double, 3>(-2, 2),
+          aeromanip_test::random_axis<double>() * angle;
       Eigen::Matrix4d X = Eigen::Matrix4d::Zero();
       X.topLeftCorner<3, 3>() = hat(xi.tail<3>());
       X.topRightCorner<3, 1>() = xi.head<3>();
@@ -57,7 +58,8 @@ TEMPLATE_TEST_CASE("SE3 log inverts exp", "[se3]", float, double) {
   for (S angle : {S(0), S(1e-7), S(1e-3), S(0.5), S(2), S(3)}) {
     for (int i = 0; i < 200; ++i) {
       Vector6<S> xi;
-      xi << aeromanip_test::uniform_vector<S, 3>(S(-2), S(2)), aeromanip_test::random_axis<S>() * angle;
+      xi << aeromanip_test::uniform_vector<S, 3>(S(-2), S(2)),
+          aeromanip_test::random_axis<S>() * angle;
       INFO("angle " << angle);
       // Jl^-1 amplifies the translation error by up to ~1/(2 pi - t): bound 512 eps at t = 3.
       CHECK_NEAR_MAT(SE3<S>::exp(xi).log(), xi, 512 * eps);
@@ -75,7 +77,8 @@ TEMPLATE_TEST_CASE("adjoint transports twists: T exp(xi) T^-1 = exp(Ad(T) xi)", 
   for (int i = 0; i < 500; ++i) {
     const SE3<S> T = random_pose<S>();
     Vector6<S> xi;
-    xi << aeromanip_test::uniform_vector<S, 3>(S(-1), S(1)), aeromanip_test::uniform_vector<S, 3>(S(-1), S(1));
+    xi << aeromanip_test::uniform_vector<S, 3>(S(-1), S(1)),
+        aeromanip_test::uniform_vector<S, 3>(S(-1), S(1));
     const Vector6<S> xi_A = T.adjoint() * xi;
     CHECK_NEAR_MAT((T * SE3<S>::exp(xi) * T.inverse()).matrix(), SE3<S>::exp(xi_A).matrix(),
                    256 * std::numeric_limits<S>::epsilon());
@@ -88,7 +91,8 @@ TEMPLATE_TEST_CASE("pose_error", "[se3]", float, double) {
   const Vector3<S> d_local(S(0.1), S(-0.2), S(0.05));
   const SE3<S> G(C.rotation() * so3_exp(d_local), Vector3<S>(S(1.3), S(1.6), S(3.0)));
   const auto e = pose_error(C, G);
-  CHECK_NEAR_MAT(e.position, Vector3<S>(S(0.3), S(-0.4), S(0)), 8 * std::numeric_limits<S>::epsilon());
+  CHECK_NEAR_MAT(e.position, Vector3<S>(S(0.3), S(-0.4), S(0)),
+                 8 * std::numeric_limits<S>::epsilon());
   CHECK(e.position_norm == Approx(S(0.5)));
   CHECK_NEAR_MAT(e.rotation, d_local, 64 * std::numeric_limits<S>::epsilon());
   CHECK(e.angle == Approx(d_local.norm()));

@@ -1,10 +1,9 @@
 // SO(3): hat/vee, exp/log against Eigen::AngleAxis (an independent implementation), round trips
 // over random, tiny and near-pi angles, and the Jacobians against central differences.
-#include "aeromanip/geometry/so3.hpp"
-
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "aeromanip/geometry/so3.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/matchers.hpp"
 
@@ -17,8 +16,8 @@ namespace {
 // branch switch, generic, and just below / at pi.
 template <typename S>
 std::vector<S> test_angles() {
-  return {S(0),    S(1e-12), S(1e-8), S(1e-5), S(1e-3), S(0.02), S(0.3),  S(0.4), S(1),
-          S(2),    S(3),     kPi<S> - S(1e-3), kPi<S> - S(1e-5), kPi<S>};
+  return {S(0),   S(1e-12), S(1e-8), S(1e-5), S(1e-3),          S(0.02),          S(0.3),
+          S(0.4), S(1),     S(2),    S(3),    kPi<S> - S(1e-3), kPi<S> - S(1e-5), kPi<S>};
 }
 
 template <typename S>
@@ -28,8 +27,7 @@ Vector3<S> random_rotation_vector(S angle) {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("hat and vee are inverse and hat is the cross product", "[so3]", float,
-                   double) {
+TEMPLATE_TEST_CASE("hat and vee are inverse and hat is the cross product", "[so3]", float, double) {
   using S = TestType;
   for (int i = 0; i < 1000; ++i) {
     const Vector3<S> w = aeromanip_test::uniform_vector<S, 3>(S(-3), S(3));
@@ -49,7 +47,8 @@ TEMPLATE_TEST_CASE("so3_exp matches Eigen::AngleAxis at every angle regime", "[s
       const Matrix3<S> expected = Eigen::AngleAxis<S>(angle, axis).toRotationMatrix();
       INFO("angle " << angle);
       // Both are O(1) entries built from sin/cos: a few ulps apart.
-      CHECK_NEAR_MAT(so3_exp(Vector3<S>(axis * angle)), expected, 8 * std::numeric_limits<S>::epsilon());
+      CHECK_NEAR_MAT(so3_exp(Vector3<S>(axis * angle)), expected,
+                     8 * std::numeric_limits<S>::epsilon());
       const Quaternion<S> q = so3_exp_quat(Vector3<S>(axis * angle));
       CHECK(q.norm() == Approx(S(1)).epsilon(8 * std::numeric_limits<S>::epsilon()));
       CHECK_NEAR_MAT(q.toRotationMatrix(), expected, 8 * std::numeric_limits<S>::epsilon());
@@ -57,8 +56,7 @@ TEMPLATE_TEST_CASE("so3_exp matches Eigen::AngleAxis at every angle regime", "[s
   }
 }
 
-TEMPLATE_TEST_CASE("so3_log inverts so3_exp, accurate near 0 and near pi", "[so3]", float,
-                   double) {
+TEMPLATE_TEST_CASE("so3_log inverts so3_exp, accurate near 0 and near pi", "[so3]", float, double) {
   using S = TestType;
   const S eps = std::numeric_limits<S>::epsilon();
   for (S angle : test_angles<S>()) {
@@ -112,7 +110,8 @@ TEMPLATE_TEST_CASE("so3_log_quat treats q and -q alike", "[so3]", float, double)
 }
 
 namespace {
-// Central-difference right Jacobian: column i = Log(Exp(w)^T Exp(w + h e_i)) - Log(Exp(w)^T Exp(w - h e_i)) / 2h.
+// Central-difference right Jacobian: column i = Log(Exp(w)^T Exp(w + h e_i)) - Log(Exp(w)^T Exp(w -
+// h e_i)) / 2h.
 Eigen::Matrix3d fd_right_jacobian(const Eigen::Vector3d& w, double h) {
   Eigen::Matrix3d J;
   const Eigen::Matrix3d Rt = so3_exp(w).transpose();
@@ -193,8 +192,7 @@ TEST_CASE("Taylor branches join the closed forms continuously", "[so3]") {
   CHECK(bf.c == Approx(af.c).epsilon(1e-5));
 }
 
-TEMPLATE_TEST_CASE("SO(3) maps do not allocate and propagate NaN visibly", "[so3]", float,
-                   double) {
+TEMPLATE_TEST_CASE("SO(3) maps do not allocate and propagate NaN visibly", "[so3]", float, double) {
   using S = TestType;
   const Vector3<S> w(S(0.1), S(-0.2), S(0.3));
   aeromanip_test::AllocationGuard guard;

@@ -1,9 +1,8 @@
 // ArmModel: validation of bad descriptions, length scaling (lengths x s, inertias x s^2, masses
 // kept), limits, and the float cast.
-#include "aeromanip/kinematics/arm_model.hpp"
-
 #include <catch2/catch.hpp>
 
+#include "aeromanip/kinematics/arm_model.hpp"
 #include "aeromanip/kinematics/forward_kinematics.hpp"
 #include "aeromanip/kinematics/platform.hpp"
 #include "support/alloc_counter.hpp"
@@ -68,17 +67,20 @@ TEMPLATE_TEST_CASE("scaled() scales lengths by s and inertias by s^2, keeps mass
     for (std::size_t i = 0; i < 3; ++i) {
       CHECK(b.joints[i].link.mass_kg == a.joints[i].link.mass_kg);
       CHECK_NEAR_MAT(b.joints[i].link.com_m, a.joints[i].link.com_m * s, 1e-7);
-      CHECK_NEAR_MAT(b.joints[i].link.inertia_com_kgm2, a.joints[i].link.inertia_com_kgm2 * s * s, 1e-9);
+      CHECK_NEAR_MAT(b.joints[i].link.inertia_com_kgm2, a.joints[i].link.inertia_com_kgm2 * s * s,
+                     1e-9);
     }
     // Geometric similarity: every frame's offset from the mount scales by s for any q.
     for (int k = 0; k < 100; ++k) {
       const Eigen::Matrix<S, 3, 1> q = aeromanip_test::uniform_vector<S, 3>(S(-1.5), S(1.5));
-      const SE3<S> T_WB(aeromanip_test::random_quaternion<S>(), aeromanip_test::uniform_vector<S, 3>(S(-1), S(1)));
+      const SE3<S> T_WB(aeromanip_test::random_quaternion<S>(),
+                        aeromanip_test::uniform_vector<S, 3>(S(-1), S(1)));
       const auto fa = forward_kinematics(a, T_WB, q);
       const auto fb = forward_kinematics(b, T_WB, q);
       const Vector3<S> mount = (T_WB * a.T_B_mount).translation();
       CHECK_NEAR_MAT(Vector3<S>(fb.T_WE.translation() - mount),
-                     Vector3<S>((fa.T_WE.translation() - mount) * s), 32 * aeromanip_test::tol<S>());
+                     Vector3<S>((fa.T_WE.translation() - mount) * s),
+                     32 * aeromanip_test::tol<S>());
       CHECK_NEAR_MAT(fb.T_WE.rotation(), fa.T_WE.rotation(), 0);
     }
   }

@@ -1,11 +1,10 @@
 // Forward kinematics and Jacobians: hand-computed configurations of the default arm, an
 // independent chain built from Eigen::Transform/AngleAxis, central-difference Jacobian checks on
 // the default arm and on random 2- and 5-joint arms, and the documented bad-input behaviour.
-#include "aeromanip/kinematics/forward_kinematics.hpp"
-
 #include <catch2/catch.hpp>
 
 #include "aeromanip/geometry/euler.hpp"
+#include "aeromanip/kinematics/forward_kinematics.hpp"
 #include "aeromanip/kinematics/platform.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/matchers.hpp"
@@ -17,14 +16,17 @@ namespace {
 template <typename S, int N>
 ArmModel<S, N> random_arm() {
   ArmModel<S, N> a;
-  a.T_B_mount = SE3<S>(aeromanip_test::random_quaternion<S>(), aeromanip_test::uniform_vector<S, 3>(S(-0.1), S(0.1)));
+  a.T_B_mount = SE3<S>(aeromanip_test::random_quaternion<S>(),
+                       aeromanip_test::uniform_vector<S, 3>(S(-0.1), S(0.1)));
   for (auto& j : a.joints) {
-    j.T_parent_joint = SE3<S>(aeromanip_test::random_quaternion<S>(), aeromanip_test::uniform_vector<S, 3>(S(-0.2), S(0.2)));
+    j.T_parent_joint = SE3<S>(aeromanip_test::random_quaternion<S>(),
+                              aeromanip_test::uniform_vector<S, 3>(S(-0.2), S(0.2)));
     j.axis = aeromanip_test::random_axis<S>();
     j.link.mass_kg = S(0.1);
     j.link.inertia_com_kgm2 = Matrix3<S>::Identity() * S(1e-4);
   }
-  a.T_last_E = SE3<S>(aeromanip_test::random_quaternion<S>(), aeromanip_test::uniform_vector<S, 3>(S(-0.1), S(0.1)));
+  a.T_last_E = SE3<S>(aeromanip_test::random_quaternion<S>(),
+                      aeromanip_test::uniform_vector<S, 3>(S(-0.1), S(0.1)));
   return a;
 }
 
@@ -135,20 +137,21 @@ TEMPLATE_TEST_CASE("default arm: hand-computed configurations", "[fk]", float, d
   }
 }
 
-TEMPLATE_TEST_CASE("forward kinematics equals an independent Eigen::Transform chain", "[fk]",
-                   float, double) {
+TEMPLATE_TEST_CASE("forward kinematics equals an independent Eigen::Transform chain", "[fk]", float,
+                   double) {
   using S = TestType;
   const ArmModel<S, 3> arm = default_arm<S>();
   const ArmModel<S, 5> arm5 = random_arm<S, 5>();
   for (int i = 0; i < 500; ++i) {
-    const SE3<S> T_WB(aeromanip_test::random_quaternion<S>(), aeromanip_test::uniform_vector<S, 3>(S(-5), S(5)));
+    const SE3<S> T_WB(aeromanip_test::random_quaternion<S>(),
+                      aeromanip_test::uniform_vector<S, 3>(S(-5), S(5)));
     const Eigen::Matrix<S, 3, 1> q = aeromanip_test::uniform_vector<S, 3>(S(-2), S(2));
     const auto f = forward_kinematics(arm, T_WB, q);
     const auto X = reference_chain(arm, T_WB, q);
     CHECK_NEAR_MAT(f.T_WE.matrix(), X.matrix(), 16 * aeromanip_test::tol<S>());
     const Eigen::Matrix<S, 5, 1> q5 = aeromanip_test::uniform_vector<S, 5>(S(-3), S(3));
-    CHECK_NEAR_MAT(forward_kinematics(arm5, T_WB, q5).T_WE.matrix(), reference_chain(arm5, T_WB, q5).matrix(),
-                   16 * aeromanip_test::tol<S>());
+    CHECK_NEAR_MAT(forward_kinematics(arm5, T_WB, q5).T_WE.matrix(),
+                   reference_chain(arm5, T_WB, q5).matrix(), 16 * aeromanip_test::tol<S>());
   }
 }
 
@@ -160,7 +163,8 @@ TEST_CASE("Jacobians match central differences (default, 2- and 5-joint arms)", 
   const ArmModel<double, 2> arm2 = random_arm<double, 2>();
   const ArmModel<double, 5> arm5 = random_arm<double, 5>();
   for (int i = 0; i < 200; ++i) {
-    const SE3d T_WB(aeromanip_test::random_quaternion<double>(), aeromanip_test::uniform_vector<double, 3>(-2, 2));
+    const SE3d T_WB(aeromanip_test::random_quaternion<double>(),
+                    aeromanip_test::uniform_vector<double, 3>(-2, 2));
     const Eigen::Vector3d q = aeromanip_test::uniform_vector<double, 3>(-2, 2);
     const auto J = end_effector_jacobians(forward_kinematics(arm, T_WB, q));
     REQUIRE(J.valid);
@@ -182,7 +186,8 @@ TEMPLATE_TEST_CASE("end_effector_twist = J_E_q q_dot + J_E_base [v_WB; omega_B]"
   using S = TestType;
   const ArmModel<S, 3> arm = default_arm<S>();
   for (int i = 0; i < 500; ++i) {
-    const SE3<S> T_WB(aeromanip_test::random_quaternion<S>(), aeromanip_test::uniform_vector<S, 3>(S(-2), S(2)));
+    const SE3<S> T_WB(aeromanip_test::random_quaternion<S>(),
+                      aeromanip_test::uniform_vector<S, 3>(S(-2), S(2)));
     const Eigen::Matrix<S, 3, 1> q = aeromanip_test::uniform_vector<S, 3>(S(-2), S(2));
     const Eigen::Matrix<S, 3, 1> qd = aeromanip_test::uniform_vector<S, 3>(S(-3), S(3));
     const Vector3<S> v = aeromanip_test::uniform_vector<S, 3>(S(-2), S(2));

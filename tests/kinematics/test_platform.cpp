@@ -1,9 +1,8 @@
 // The default platform: valid, the documented masses and geometry, hover feasible, and bad
 // parameters rejected by valid().
-#include "aeromanip/kinematics/platform.hpp"
-
 #include <catch2/catch.hpp>
 
+#include "aeromanip/kinematics/platform.hpp"
 #include "support/matchers.hpp"
 
 using namespace aeromanip;
@@ -26,7 +25,8 @@ TEMPLATE_TEST_CASE("default platform matches docs/platform.md", "[platform]", fl
   // diagonal pairs spin the same way; the four reaction torques cancel at equal thrust
   CHECK(p.rotor_yaw_sign[0] == p.rotor_yaw_sign[1]);
   CHECK(p.rotor_yaw_sign[2] == p.rotor_yaw_sign[3]);
-  CHECK(p.rotor_yaw_sign[0] + p.rotor_yaw_sign[1] + p.rotor_yaw_sign[2] + p.rotor_yaw_sign[3] == S(0));
+  CHECK(p.rotor_yaw_sign[0] + p.rotor_yaw_sign[1] + p.rotor_yaw_sign[2] + p.rotor_yaw_sign[3] ==
+        S(0));
   // 13" props do not overlap: adjacent hub distance >= prop diameter
   CHECK((p.rotor_position_B[0] - p.rotor_position_B[2]).norm() >= p.rotor.prop_diameter_m);
   // hover with the heaviest paper payload (0.5 kg) is inside the thrust range with margin

@@ -2,7 +2,6 @@
 // platform at q = 0 and checks the gripper position against the documented geometry; the
 // control headers come with the umbrella.
 #include <aeromanip/aeromanip.hpp>
-
 #include <cmath>
 #include <cstdio>
 
@@ -12,8 +11,8 @@ static_assert(aeromanip::is_inner_loop<aeromanip::DelayEstimatorController<doubl
 int main() {
   const auto platform = aeromanip::default_platform<double>();
   if (!platform.valid()) return 1;
-  const auto f = aeromanip::forward_kinematics(platform.arm, aeromanip::SE3d(),
-                                               Eigen::Vector3d::Zero());
+  const auto f =
+      aeromanip::forward_kinematics(platform.arm, aeromanip::SE3d(), Eigen::Vector3d::Zero());
   const Eigen::Vector3d expected(0.13 + 0.13 + 0.10, 0.0, -0.08);
   const double err = (f.T_WE.translation() - expected).norm();
   std::printf("p_WE = (%.3f, %.3f, %.3f), error %.2e\n", f.T_WE.translation().x(),

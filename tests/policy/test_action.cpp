@@ -1,7 +1,5 @@
 // Action decoding (policy/action.hpp): hand-computed rescaling, clipping and NaN/Inf handling,
 // joint limits honoured, encode/decode round trip, parameter validation, no allocation.
-#include "aeromanip/policy/action.hpp"
-
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
@@ -9,6 +7,7 @@
 #include <string>
 
 #include "aeromanip/kinematics/platform.hpp"
+#include "aeromanip/policy/action.hpp"
 #include "support/alloc_counter.hpp"
 
 using namespace aeromanip;
@@ -61,10 +60,10 @@ TEMPLATE_TEST_CASE("action: default ranges and hand-computed decoding", "[policy
   REQUIRE(p.valid_for(arm));
   // Documented defaults: |a| <= 4 m/s^2 per axis, |omega| <= (3, 3, 2) rad/s, yaw [-pi, pi],
   // joints = the arm's limits (shoulder +-1.57, elbow +-2, wrist +-2).
-  CHECK(act_max_abs_diff(p.low, act_vector<S>({-4, -4, -4, -3, -3, -2, -3.14159265358979, -1.57,
-                                                -2, -2})) <= 1e-6);
-  CHECK(act_max_abs_diff(p.high, act_vector<S>({4, 4, 4, 3, 3, 2, 3.14159265358979, 1.57, 2,
-                                                 2})) <= 1e-6);
+  CHECK(act_max_abs_diff(p.low, act_vector<S>({-4, -4, -4, -3, -3, -2, -3.14159265358979, -1.57, -2,
+                                               -2})) <= 1e-6);
+  CHECK(act_max_abs_diff(p.high, act_vector<S>({4, 4, 4, 3, 3, 2, 3.14159265358979, 1.57, 2, 2})) <=
+        1e-6);
   const RawAction<S> raw = act_vector<S>({0.5, -0.25, 1, 0.1, -0.2, 0.3, 0.5, 0, 1, -1});
   const Action<S, 3> a = decode_action(p, raw);
   CHECK(a.valid);
@@ -153,8 +152,8 @@ TEMPLATE_TEST_CASE("action: clipping, NaN and Inf", "[policy][action]", float, d
     CHECK_FALSE(a.clipped);
     CHECK(a.physical.allFinite());
     CHECK(a.omega_d_B_rad_s(1) == S(0));
-    CHECK(a.theta_d_rad(0) == S(0));            // mid of [-1.57, 1.57]
-    CHECK(a.a_d_W_m_s2(0) == Approx(S(2)));     // untouched neighbours
+    CHECK(a.theta_d_rad(0) == S(0));         // mid of [-1.57, 1.57]
+    CHECK(a.a_d_W_m_s2(0) == Approx(S(2)));  // untouched neighbours
     ActionParams<S, 3> p_low = p;
     p_low.nan_substitute = S(-1);
     const Action<S, 3> b = decode_action(p_low, raw);
@@ -193,7 +192,8 @@ TEMPLATE_TEST_CASE("action: any input gives a finite command inside the ranges a
     if (k % 7 == 0) raw(k % 10) = specials[(k / 7) % 5];
     const Action<S, 3> a = decode_action(p, raw);
     REQUIRE(a.physical.allFinite());
-    REQUIRE(((a.physical.array() >= p.low.array()) && (a.physical.array() <= p.high.array())).all());
+    REQUIRE(
+        ((a.physical.array() >= p.low.array()) && (a.physical.array() <= p.high.array())).all());
     REQUIRE(arm.within_limits(a.theta_d_rad));
     REQUIRE((a.normalized.array().abs() <= S(1)).all());
     const bool any_out = (raw.array().abs() > S(1)).any();
@@ -215,8 +215,8 @@ TEMPLATE_TEST_CASE("action: encode/decode round trip", "[policy][action]", float
     CHECK_FALSE(a.clipped);
     // Tolerance: two affine maps on values up to pi: a few eps relative to the range.
     INFO(act_str(x) << "\n" << act_str(a.physical));
-    CHECK(act_max_abs_diff(a.physical, x) <= 8 * 4 * static_cast<double>(
-                                                 std::numeric_limits<S>::epsilon()));
+    CHECK(act_max_abs_diff(a.physical, x) <=
+          8 * 4 * static_cast<double>(std::numeric_limits<S>::epsilon()));
   }
   // Hover (zero acceleration, zero rates, yaw 0, joints mid-range) encodes to zeros.
   RawAction<S> hover = RawAction<S>::Zero();

@@ -1,8 +1,6 @@
 // Observation o(t) (policy/observation.hpp): index order, the column-major vectorisation (with
 // a test that fails if rows were taken), hand-computed values from the paper's eq. obs_vec,
 // consistency with the forward kinematics, genericity in N, NaN handling, no allocation.
-#include "aeromanip/policy/observation.hpp"
-
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
@@ -11,6 +9,7 @@
 #include <type_traits>
 
 #include "aeromanip/kinematics/platform.hpp"
+#include "aeromanip/policy/observation.hpp"
 #include "support/alloc_counter.hpp"
 
 using namespace aeromanip;
@@ -69,8 +68,8 @@ TEMPLATE_TEST_CASE("observation: hand-computed values at q = 0", "[policy][obser
   s.theta_rad.setZero();
   s.theta_dot_rad_s = Vector3<S>(S(0.4), S(0.5), S(0.6));
   // Goal G = [p_g = (4, 6, 3), (roll, pitch, yaw) = (0, 0, pi/2)].
-  const SE3<S> T_WG = goal_from_position_rpy(Vector3<S>(S(4), S(6), S(3)),
-                                            Vector3<S>(S(0), S(0), kPi<S> / S(2)));
+  const SE3<S> T_WG =
+      goal_from_position_rpy(Vector3<S>(S(4), S(6), S(3)), Vector3<S>(S(0), S(0), kPi<S> / S(2)));
   const Observation<S, 3> ob = build_observation(arm, s, T_WG);
   REQUIRE(ob.valid);
   // Arm at q = 0 points along +x_B: p_WE = p_WB + mount (0, 0, -0.08) + (0.13 + 0.13 + 0.10, 0, 0)
@@ -81,14 +80,14 @@ TEMPLATE_TEST_CASE("observation: hand-computed values at q = 0", "[policy][obser
   // (p_g - p_e)/10 = (2.64, 4, 0.08)/10 = (0.264, 0.4, 0.008)
   // R_E^T R_G = Rz(90 deg) = [[0 -1 0], [1 0 0], [0 0 1]]; columns: (0 1 0) (-1 0 0) (0 0 1)
   // theta = (0, 0, 0); theta_dot = (0.4, 0.5, 0.6)
-  const auto expected = obs_vector<S>({0.3, 0.4, 0.0,                       //
-                                       1, 0, 0, 0, 1, 0,                    //
-                                       0.05, -0.1, 0.2,                     //
-                                       0.1, 0.2, 0.3,                       //
-                                       0.264, 0.4, 0.008,                   //
-                                       0, 1, 0, -1, 0, 0, 0, 0, 1,          //
-                                       0, 0, 0,                             //
-                                       0.4, 0.5, 0.6});
+  const auto expected = obs_vector<S>({0.3,   0.4,  0.0,                       //
+                                       1,     0,    0,     0,  1, 0,           //
+                                       0.05,  -0.1, 0.2,                       //
+                                       0.1,   0.2,  0.3,                       //
+                                       0.264, 0.4,  0.008,                     //
+                                       0,     1,    0,     -1, 0, 0, 0, 0, 1,  //
+                                       0,     0,    0,                         //
+                                       0.4,   0.5,  0.6});
   INFO(obs_both(ob.o, expected));
   // Tolerance: a handful of round-offs on O(1) numbers (~8 eps) plus cos(pi/2) = -4.4e-8 in
   // float: 1e-6 in float, 1e-12 in double.
@@ -165,8 +164,8 @@ TEMPLATE_TEST_CASE("observation: rotations are vectorised by COLUMNS (PyTorch/py
       for (int c = 0; c < 2; ++c)
         for (int r = 0; r < 3; ++r) {
           CHECK(ob.o(3 + 3 * c + r) == R(r, c));
-          row_major_err = std::max(row_major_err, std::abs(static_cast<double>(
-                                                      ob.o(3 + 3 * c + r) - R(c, r))));
+          row_major_err =
+              std::max(row_major_err, std::abs(static_cast<double>(ob.o(3 + 3 * c + r) - R(c, r))));
         }
       for (int c = 0; c < 3; ++c)
         for (int r = 0; r < 3; ++r) CHECK(std::abs(ob.o(18 + 3 * c + r) - M(r, c)) <= tol<S>());
@@ -206,10 +205,8 @@ TEMPLATE_TEST_CASE("observation: consistent with the kinematics (round trip)",
     // Tolerance: positions up to ~10 m scaled by 1/10 and back, a few round-offs each -> 1e3 eps
     // relative to 10 m.
     const double tp = 10 * static_cast<double>(tol<S>());
-    CHECK(obs_max_abs_diff(T_WG.translation() - u.p_goal_minus_base_W, s.T_WB.translation()) <=
-          tp);
-    CHECK(obs_max_abs_diff(T_WG.translation() - u.p_goal_minus_ee_W, f.T_WE.translation()) <=
-          tp);
+    CHECK(obs_max_abs_diff(T_WG.translation() - u.p_goal_minus_base_W, s.T_WB.translation()) <= tp);
+    CHECK(obs_max_abs_diff(T_WG.translation() - u.p_goal_minus_ee_W, f.T_WE.translation()) <= tp);
     CHECK(obs_max_abs_diff(u.v_WB, s.v_WB) <= tp);
     CHECK(u.omega_B == s.omega_B);
     CHECK(obs_max_abs_diff(u.R_WB, s.T_WB.rotation()) <= static_cast<double>(tol<S>()));
@@ -223,8 +220,8 @@ TEMPLATE_TEST_CASE("observation: consistent with the kinematics (round trip)",
   }
 }
 
-TEMPLATE_TEST_CASE("observation: end_effector_state matches the kinematics", "[policy][observation]",
-                   float, double) {
+TEMPLATE_TEST_CASE("observation: end_effector_state matches the kinematics",
+                   "[policy][observation]", float, double) {
   using S = TestType;
   const ArmModel<S, 3> arm = default_arm<S>();
   aeromanip_test::rng(11);
@@ -340,8 +337,8 @@ TEMPLATE_TEST_CASE("observation: no heap allocation", "[policy][observation]", f
   s.T_WB = SE3<S>(aeromanip_test::random_quaternion<S>().toRotationMatrix(),
                   Vector3<S>(S(0.1), S(0.2), S(1)));
   s.theta_rad = Vector3<S>(S(0.1), S(0.2), S(0.3));
-  const SE3<S> goal = goal_from_position_rpy(Vector3<S>(S(1), S(0), S(1)),
-                                             Vector3<S>(S(0.1), S(0.2), S(0.3)));
+  const SE3<S> goal =
+      goal_from_position_rpy(Vector3<S>(S(1), S(0), S(1)), Vector3<S>(S(0.1), S(0.2), S(0.3)));
   S sink = S(0);
   aeromanip_test::AllocationGuard guard;
   for (int k = 0; k < 10; ++k) {
@@ -370,37 +367,36 @@ TEMPLATE_TEST_CASE("observation: matches the PyTorch trainer recipe of docs/poli
       S(0.74456096634075308), S(0.56063584688622814), S(-0.36237606790168364),
       S(0.60590291518206096), S(-0.7954093321900535), S(0.014340559223864013);
   R_WG << S(-0.52906804582413924), S(-0.35335991432641989), S(0.77150746842467544),
-      S(0.82916719515065695), S(-0.40862638965405895), S(0.381452796770821),
-      S(0.18046818382700758), S(0.84152316939316307), S(0.50918561448716049);
+      S(0.82916719515065695), S(-0.40862638965405895), S(0.381452796770821), S(0.18046818382700758),
+      S(0.84152316939316307), S(0.50918561448716049);
   PolicyState<S, 3> s;
-  s.T_WB = SE3<S>(R_WB, Vector3<S>(S(-0.080942931174530594), S(0.051263897969363606),
-                                   S(-0.86875655982792799)));
-  const SE3<S> T_WE(R_WE, Vector3<S>(S(-0.27574613646950302), S(-1.2717220168249534),
-                                     S(0.8816379301214663)));
-  const SE3<S> T_WG(R_WG, Vector3<S>(S(-0.66396894441442678), S(0.26389747114876122),
-                                     S(0.16104624644020532)));
+  s.T_WB = SE3<S>(
+      R_WB, Vector3<S>(S(-0.080942931174530594), S(0.051263897969363606), S(-0.86875655982792799)));
+  const SE3<S> T_WE(
+      R_WE, Vector3<S>(S(-0.27574613646950302), S(-1.2717220168249534), S(0.8816379301214663)));
+  const SE3<S> T_WG(
+      R_WG, Vector3<S>(S(-0.66396894441442678), S(0.26389747114876122), S(0.16104624644020532)));
   s.v_WB = Vector3<S>(S(1.1758316541158109), S(-0.36151340850032876), S(0.46814496688152207));
-  s.omega_B = Vector3<S>(S(-0.72893842717113444), S(-0.9131688216613062),
-                         S(-0.051331128665746212));
+  s.omega_B = Vector3<S>(S(-0.72893842717113444), S(-0.9131688216613062), S(-0.051331128665746212));
   s.theta_rad = Vector3<S>(S(0.10714673734558125), S(1.1335047461482648), S(-0.2715340914691674));
   s.theta_dot_rad_s =
       Vector3<S>(S(0.3098215512751229), S(0.47019075256549669), S(-1.2045162968042058));
   const auto expected = obs_vector<S>(
-      {-0.058302601323989622, 0.021263357317939761, 0.10298028062681333, -0.37102621626637999,
-       -0.20067279926962489,  0.90668074561906642,  0.44965431954422874, 0.81545137140624213,
-       0.36448601315674029,   0.11758316541158109,  -0.036151340850032875, 0.046814496688152206,
-       -0.72893842717113444,  -0.9131688216613062,  -0.051331128665746212, -0.038822280794492375,
-       0.15356194879737145,   -0.072059168368126092, 0.87495525709249855, 0.44312853234427957,
-       0.19516762515490063,   0.30464463759667593,  -0.81708764256143951, 0.48944808627369157,
-       0.37635746687130989,   -0.36878840572311078, -0.8499118595092181,  0.10714673734558125,
-       1.1335047461482648,    -0.2715340914691674,  0.3098215512751229,   0.47019075256549669,
+      {-0.058302601323989622, 0.021263357317939761,  0.10298028062681333,   -0.37102621626637999,
+       -0.20067279926962489,  0.90668074561906642,   0.44965431954422874,   0.81545137140624213,
+       0.36448601315674029,   0.11758316541158109,   -0.036151340850032875, 0.046814496688152206,
+       -0.72893842717113444,  -0.9131688216613062,   -0.051331128665746212, -0.038822280794492375,
+       0.15356194879737145,   -0.072059168368126092, 0.87495525709249855,   0.44312853234427957,
+       0.19516762515490063,   0.30464463759667593,   -0.81708764256143951,  0.48944808627369157,
+       0.37635746687130989,   -0.36878840572311078,  -0.8499118595092181,   0.10714673734558125,
+       1.1335047461482648,    -0.2715340914691674,   0.3098215512751229,    0.47019075256549669,
        -1.2045162968042058});
   const Observation<S, 3> ob = build_observation(s, T_WE, T_WG);
   REQUIRE(ob.valid);
   INFO(obs_both(ob.o, expected));
   // Tolerance: inputs rounded to S, then a 3x3 product (3 terms of O(1)): ~10 eps.
-  CHECK(obs_max_abs_diff(ob.o, expected) <= 10 * static_cast<double>(
-                                                std::numeric_limits<S>::epsilon()));
+  CHECK(obs_max_abs_diff(ob.o, expected) <=
+        10 * static_cast<double>(std::numeric_limits<S>::epsilon()));
   // torch's plain R[..., :, :2].reshape(-1, 6) (row-major) gives
   // [-0.371, 0.450, -0.201, 0.815, 0.907, 0.364]: a policy trained on it sees other numbers.
   Eigen::Matrix<S, 6, 1> wrong6;

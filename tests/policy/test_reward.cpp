@@ -2,14 +2,13 @@
 // every term, r_prog, r_general, r_near and r_total against values computed by hand from the
 // paper's formulas (arithmetic in the comments, numbers from a calculator), the first-step and
 // history rules, yaw wrap, non-finite input, termination, goal sampling, no allocation.
-#include "aeromanip/policy/reward.hpp"
-
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <random>
 
 #include "aeromanip/kinematics/platform.hpp"
+#include "aeromanip/policy/reward.hpp"
 #include "support/alloc_counter.hpp"
 
 using namespace aeromanip;
@@ -180,7 +179,8 @@ TEMPLATE_TEST_CASE("reward: every term of a worked example by hand", "[policy][r
   CHECK(static_cast<double>(t.pos) == Approx(2.0339113056642546).epsilon(r));
   // R_WE = I, R_WG = Rz(0.2): angle 0.2, x^2 = 0.04
   // r_ori = 20 e^(-5*0.04) + 4 e^(-0.04) = 16.3746150 + 3.8431578 = 20.2177728
-  CHECK(static_cast<double>(t.angle_rad) == Approx(0.2).epsilon(std::is_same<S, float>::value ? 1e-5 : 1e-12));
+  CHECK(static_cast<double>(t.angle_rad) ==
+        Approx(0.2).epsilon(std::is_same<S, float>::value ? 1e-5 : 1e-12));
   CHECK(static_cast<double>(t.ori) == Approx(20.217772818168932).epsilon(r));
   // r_linvel: |v_WB|^2 = 0.04 -> e^(-0.2) = 0.8187308
   CHECK(static_cast<double>(t.linvel) == Approx(0.8187307530779818).epsilon(r));
@@ -263,9 +263,9 @@ TEMPLATE_TEST_CASE("reward: first step takes previous = current", "[policy][rewa
   CHECK(t.progress_m == S(0));
   CHECK(t.prog == S(0));
   // Magnitude penalties still apply: -2.5284822 - 0.7250770 - 0.7247437 = -3.9783029
-  CHECK(static_cast<double>(t.penalties) ==
-        Approx(-2.5284822353142307 - 0.7250769876880727 - 0.7247436967564533)
-            .epsilon(rtol<S>() * 5));
+  CHECK(
+      static_cast<double>(t.penalties) ==
+      Approx(-2.5284822353142307 - 0.7250769876880727 - 0.7247436967564533).epsilon(rtol<S>() * 5));
 }
 
 TEMPLATE_TEST_CASE("reward: yaw difference wraps; normalised-action mode", "[policy][reward]",
@@ -286,8 +286,7 @@ TEMPLATE_TEST_CASE("reward: yaw difference wraps; normalised-action mode", "[pol
     const RewardTerms<S> t = compute_reward(p, ex.in, ex.h);
     REQUIRE(t.valid);
     // a_d = (1, 0, 0) m/s^2 is n = (0.25, 0, 0): x^2 = 0.0625 -> 4 (e^-0.0625 - 1) = -0.2423477
-    CHECK(static_cast<double>(t.pen_accel) ==
-          Approx(-0.24234774874609677).epsilon(rtol<S>() * 10));
+    CHECK(static_cast<double>(t.pen_accel) == Approx(-0.24234774874609677).epsilon(rtol<S>() * 10));
     // psi_d = 0.3 rad is n = 0.3/pi: x^2 = 0.0091189 -> 2 (e^(-5 x^2) - 1)
     const double n = 0.3 / 3.141592653589793;
     CHECK(static_cast<double>(t.pen_yaw) ==
@@ -393,8 +392,7 @@ TEMPLATE_TEST_CASE("reward: the tracker carries the history and resets", "[polic
   CHECK(tr.update(in2).total == second.total);
 }
 
-TEMPLATE_TEST_CASE("termination: 500 steps or more than 5.5 m", "[policy][reward]", float,
-                   double) {
+TEMPLATE_TEST_CASE("termination: 500 steps or more than 5.5 m", "[policy][reward]", float, double) {
   using S = TestType;
   const RewardParams<S> p;
   CHECK_FALSE(check_termination(1, S(0.5), p).done);
@@ -434,8 +432,7 @@ TEMPLATE_TEST_CASE("goal sampling: the paper's orientation ranges", "[policy][re
              (g.p_WG.array() <= gp.position_max_m.array()))
                 .all());
     // T_WG is the paper's G through the ZYX convention.
-    REQUIRE((g.T_WG.rotation() - rotation_from_euler_zyx(g.rpy_rad)).cwiseAbs().maxCoeff() ==
-            S(0));
+    REQUIRE((g.T_WG.rotation() - rotation_from_euler_zyx(g.rpy_rad)).cwiseAbs().maxCoeff() == S(0));
     REQUIRE(g.T_WG.translation() == g.p_WG);
     lo = lo.cwiseMin(rpy);
     hi = hi.cwiseMax(rpy);

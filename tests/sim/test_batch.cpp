@@ -1,6 +1,5 @@
 // sim::BatchStepper / step_batch: two threads give bit-identical results to a serial loop.
 #include <catch2/catch.hpp>
-
 #include <vector>
 
 #include "aeromanip/sim/batch.hpp"
@@ -20,8 +19,10 @@ TEST_CASE("Batch stepping on 2 threads equals serial stepping bit for bit", "[si
   for (int i = 0; i < n; ++i) {
     par[static_cast<std::size_t>(i)].reset(static_cast<std::uint64_t>(100 + i));
     ser[static_cast<std::size_t>(i)].reset(static_cast<std::uint64_t>(100 + i));
-    thrust[static_cast<std::size_t>(i)] = Eigen::Vector4f::Constant(7.0f + 0.05f * static_cast<float>(i));
-    tau[static_cast<std::size_t>(i)] = Eigen::Vector3f(0.1f, -0.05f, 0.01f * static_cast<float>(i % 3));
+    thrust[static_cast<std::size_t>(i)] =
+        Eigen::Vector4f::Constant(7.0f + 0.05f * static_cast<float>(i));
+    tau[static_cast<std::size_t>(i)] =
+        Eigen::Vector3f(0.1f, -0.05f, 0.01f * static_cast<float>(i % 3));
   }
   BatchStepper pool(2);
   REQUIRE(pool.threads() == 2);

@@ -3,7 +3,6 @@
 // states of randomised models, trajectories under identical input sequences (seconds), and the
 // grasp/release mass changes. Also pins MuJoCo's free-joint conventions that the plant relies on.
 #include <catch2/catch.hpp>
-
 #include <cstdio>
 
 #include "mujoco_plant.hpp"
@@ -75,7 +74,8 @@ TEST_CASE("MuJoCo free joint: qvel = (v in world, omega in body), qpos quat (w,x
   for (int k = 0; k < 3; ++k) CHECK(vel6[k] == Approx(omega_W(k)).margin(1e-14));
   // Position integration: q <- q * exp(h omega_B) with (w, x, y, z) storage.
   mj_step(m, d);
-  const Eigen::Quaterniond expect = s.q_WB * so3_exp_quat(Eigen::Vector3d(m->opt.timestep * mj.state().omega_B));
+  const Eigen::Quaterniond expect =
+      s.q_WB * so3_exp_quat(Eigen::Vector3d(m->opt.timestep * mj.state().omega_B));
   CHECK(geodesic_angle(mj.state().q_WB, expect) < 1e-9);
 }
 
@@ -103,8 +103,9 @@ TEST_CASE("Mass matrix and bias forces equal MuJoCo's at random states", "[sim][
       const double eh = (h - hm).cwiseAbs().maxCoeff() / hm.cwiseAbs().maxCoeff();
       worst_M = std::max(worst_M, eM);
       worst_h = std::max(worst_h, eh);
-      INFO("model " << model_seed << " trial " << trial << "\nours\n" << M << "\nmujoco\n" << Mm
-                    << "\nh ours " << h.transpose() << "\nh mujoco " << hm.transpose());
+      INFO("model " << model_seed << " trial " << trial << "\nours\n"
+                    << M << "\nmujoco\n"
+                    << Mm << "\nh ours " << h.transpose() << "\nh mujoco " << hm.transpose());
       // Same quantities through two different recursions in double: round-off only. 1e-11
       // relative to the largest entry leaves ~1e4 eps for MuJoCo's subtree-CoM reference and
       // the principal-axis inertia it stores (eigen-decomposed in the compiler/adapter).
@@ -115,8 +116,10 @@ TEST_CASE("Mass matrix and bias forces equal MuJoCo's at random states", "[sim][
   std::printf("[mujoco] M and h at %d states: max rel err M %.3g, h %.3g\n", n, worst_M, worst_h);
 }
 
-TEST_CASE("Trajectories under identical inputs agree with MuJoCo over seconds, with grasp and "
-          "release", "[sim][mujoco]") {
+TEST_CASE(
+    "Trajectories under identical inputs agree with MuJoCo over seconds, with grasp and "
+    "release",
+    "[sim][mujoco]") {
   for (const Integrator integ : {Integrator::kSemiImplicitEuler, Integrator::kRk4}) {
     PlantParams<double, 3> pp;
     pp.integrator = integ;
@@ -137,7 +140,8 @@ TEST_CASE("Trajectories under identical inputs agree with MuJoCo over seconds, w
       // Smooth, rich input: differential thrust and joint torques inside the actuator limits.
       Eigen::Vector4d thrust;
       for (int i = 0; i < 4; ++i) thrust(i) = hover * (1.0 + 0.03 * std::sin(2.0 * t + i));
-      const Eigen::Vector3d tau(0.15 * std::sin(3 * t), 0.1 * std::cos(2 * t), 0.02 * std::sin(5 * t));
+      const Eigen::Vector3d tau(0.15 * std::sin(3 * t), 0.1 * std::cos(2 * t),
+                                0.02 * std::sin(5 * t));
       if (k == 300) {  // release at 1 s, grasp a 0.35 kg payload at 2 s
         plant.release();
         mj.release();
@@ -162,7 +166,8 @@ TEST_CASE("Trajectories under identical inputs agree with MuJoCo over seconds, w
     CHECK(worst < 1e-8);
     // The payload change itself is visible: mass differs by the payload in both engines.
     CHECK(mj_getTotalmass(mj.model()) ==
-          Approx(plant.model().base.mass_kg + plant.model().arm.total_mass_kg() + 0.35).epsilon(1e-14));
+          Approx(plant.model().base.mass_kg + plant.model().arm.total_mass_kg() + 0.35)
+              .epsilon(1e-14));
   }
 }
 

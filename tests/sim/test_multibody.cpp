@@ -1,14 +1,13 @@
 // CRBA vs RNEA (the two algorithms of sim/multibody.hpp against each other), closed forms for
 // the base block and gravity, and kinetic energy against finite differences of
 // kinematics/forward_kinematics (an independent implementation of the link poses).
+#include <Eigen/Cholesky>
 #include <catch2/catch.hpp>
 
 #include "aeromanip/kinematics/forward_kinematics.hpp"
 #include "aeromanip/sim/multibody.hpp"
 #include "aeromanip/sim/plant.hpp"
 #include "support/alloc_counter.hpp"
-
-#include <Eigen/Cholesky>
 
 using namespace aeromanip;
 using namespace aeromanip::sim;
@@ -54,13 +53,15 @@ TEMPLATE_TEST_CASE("CRBA mass matrix equals RNEA columns", "[sim][multibody]", f
       INFO("trial " << trial << " column " << k << "\nCRBA " << data.M.col(k).transpose()
                     << "\nRNEA " << col.transpose());
       // Both are O(10) flops chains on O(1) numbers: a few hundred eps of the largest entry.
-      CHECK((col - data.M.col(k)).cwiseAbs().maxCoeff() <= S(50) * aeromanip_test::tol<S>() * scale);
+      CHECK((col - data.M.col(k)).cwiseAbs().maxCoeff() <=
+            S(50) * aeromanip_test::tol<S>() * scale);
     }
     // Linearity in qacc: rnea(v, a) = M a + h.
     const V9 a = aeromanip_test::uniform_vector<S, 9>(S(-5), S(5));
     const V9 lhs = rnea(model, data, v, a);
     const V9 rhs = data.M * a + h;
-    CHECK((lhs - rhs).cwiseAbs().maxCoeff() <= S(50) * aeromanip_test::tol<S>() * (S(1) + rhs.cwiseAbs().maxCoeff()));
+    CHECK((lhs - rhs).cwiseAbs().maxCoeff() <=
+          S(50) * aeromanip_test::tol<S>() * (S(1) + rhs.cwiseAbs().maxCoeff()));
     // Symmetric positive definite.
     CHECK((data.M - data.M.transpose()).cwiseAbs().maxCoeff() <= aeromanip_test::tol<S>() * scale);
     Eigen::LLT<Eigen::Matrix<S, 9, 9>> llt(data.M);
@@ -119,11 +120,13 @@ TEST_CASE("Kinetic energy equals finite differences of forward kinematics", "[si
     const auto fm = forward_kinematics(model.arm, SE3<S>(xm.q_WB, xm.p_WB), xm.q);
     const auto body_T = [&](const SE3<S>& Tp, const SE3<S>& Tm, const LinkInertia<S>& L) {
       const Vector3<S> vc = (Tp * L.com_m - Tm * L.com_m) / (2 * eps);
-      const Vector3<S> w_local = so3_log(Matrix3<S>(Tm.rotation().transpose() * Tp.rotation())) / (2 * eps);
+      const Vector3<S> w_local =
+          so3_log(Matrix3<S>(Tm.rotation().transpose() * Tp.rotation())) / (2 * eps);
       return 0.5 * L.mass_kg * vc.squaredNorm() + 0.5 * w_local.dot(L.inertia_com_kgm2 * w_local);
     };
     S T = body_T(SE3<S>(xp.q_WB, xp.p_WB), SE3<S>(xm.q_WB, xm.p_WB), model.base);
-    for (std::size_t i = 0; i < 3; ++i) T += body_T(fp.T_W_link[i], fm.T_W_link[i], model.link_inertia[i]);
+    for (std::size_t i = 0; i < 3; ++i)
+      T += body_T(fp.T_W_link[i], fm.T_W_link[i], model.link_inertia[i]);
     // Central differences: O(eps^2) ~ 1e-12 relative, plus roundoff eps_mach/eps ~ 1e-10.
     CHECK(kinetic_energy(data, v) == Approx(T).epsilon(1e-8));
   }

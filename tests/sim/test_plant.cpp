@@ -2,7 +2,6 @@
 // the CoM in free fall, energy drift vs step size), actuators and motor lag against closed forms,
 // domain randomisation ranges and replay, grasp/release, bad input, allocation-free stepping.
 #include <catch2/catch.hpp>
-
 #include <cstdio>
 
 #include "aeromanip/sim/plant.hpp"
@@ -51,7 +50,8 @@ void momenta(Plant<S, 3>& plant, Vector3<S>& P_W, Vector3<S>& L_com_W) {
 }
 }  // namespace
 
-TEST_CASE("Linear momentum rate equals the external force (thrust, gravity, wind)", "[sim][plant]") {
+TEST_CASE("Linear momentum rate equals the external force (thrust, gravity, wind)",
+          "[sim][plant]") {
   auto pp = conservative_params<double>(Integrator::kRk4, 1);
   pp.control_dt_s = 1e-4;
   pp.wind.mean_force_W = Eigen::Vector3d(1.5, -0.7, 0.3);
@@ -72,8 +72,8 @@ TEST_CASE("Linear momentum rate equals the external force (thrust, gravity, wind
   // RK4 holds the rotor force in {W} over a physics step at the thrust after the motor update.
   (void)T0;
   (void)R1;
-  const Eigen::Vector3d F = R0 * Eigen::Vector3d(0, 0, T1.sum()) + m * plant.model().gravity_W +
-                            pp.wind.mean_force_W;
+  const Eigen::Vector3d F =
+      R0 * Eigen::Vector3d(0, 0, T1.sum()) + m * plant.model().gravity_W + pp.wind.mean_force_W;
   const Eigen::Vector3d dP = (P1 - P0) / pp.control_dt_s;
   INFO("dP/dt " << dP.transpose() << "\nF " << F.transpose());
   // The force is constant over the step and joint torques are internal, so P advances by h F
@@ -108,11 +108,13 @@ TEST_CASE("Free fall with internal joint torques conserves angular momentum abou
 
 TEST_CASE("Energy drift with actuation and damping off shrinks with the step size",
           "[sim][plant][integrator]") {
-  std::printf("[energy] max |E(t) - E(0)| over 2 s (sampled at 60 Hz) / max kinetic energy; free fall, arm "
-              "swinging, springs on, damping/actuation/stops off:\n");
+  std::printf(
+      "[energy] max |E(t) - E(0)| over 2 s (sampled at 60 Hz) / max kinetic energy; free fall, arm "
+      "swinging, springs on, damping/actuation/stops off:\n");
   for (const Integrator integ :
        {Integrator::kSemiImplicitEuler, Integrator::kRk4, Integrator::kRk4Lie}) {
-    const char* name = integ == Integrator::kRk4 ? "RK4" : (integ == Integrator::kRk4Lie ? "RK4-Lie" : "Euler");
+    const char* name =
+        integ == Integrator::kRk4 ? "RK4" : (integ == Integrator::kRk4Lie ? "RK4-Lie" : "Euler");
     double prev = 0;
     for (const int sub : {1, 2, 4, 8}) {
       Plant<double, 3> plant(conservative_params<double>(integ, sub));
@@ -132,7 +134,9 @@ TEST_CASE("Energy drift with actuation and damping off shrinks with the step siz
       if (sub > 1) {
         // Order p: halving dt divides the drift by ~2^p. Euler p = 1 (bound 1.6x), MuJoCo's RK4
         // p = 2 on the attitude (bound 3x), RK4-Lie p = 4 (bound 10x) until round-off.
-        const double factor = integ == Integrator::kSemiImplicitEuler ? 1.6 : (integ == Integrator::kRk4 ? 3.0 : 10.0);
+        const double factor = integ == Integrator::kSemiImplicitEuler
+                                  ? 1.6
+                                  : (integ == Integrator::kRk4 ? 3.0 : 10.0);
         if (rel > 1e-13) CHECK(rel < prev / factor);
       }
       prev = rel;
@@ -154,18 +158,21 @@ TEMPLATE_TEST_CASE("Motor lag and joint actuator limits follow their closed form
   using std::exp;
   const S expect = target + (T0 - target) * exp(-pp.control_dt_s / pp.platform.rotor.tau_up_s);
   // Exact ZOH solution composed over 4 sub-steps: round-off only.
-  CHECK(plant.rotor_thrust_N()(0) == Approx(expect).epsilon(S(100) * std::numeric_limits<S>::epsilon()));
+  CHECK(plant.rotor_thrust_N()(0) ==
+        Approx(expect).epsilon(S(100) * std::numeric_limits<S>::epsilon()));
   // Thrust command beyond kT w_max^2 saturates there (16.07 N) and at thrust_max (16 N).
   CHECK(plant.motor_params().thrust_max_N <= pp.platform.rotor.thrust_max_N);
   const auto& a = pp.platform.joint_actuators[0];
   CHECK(joint_actuator_torque(a, S(5), S(0)) == a.torque_limit_Nm);
   CHECK(joint_actuator_torque(a, S(-5), S(0)) == -a.torque_limit_Nm);
   // Droop: at 6 rad/s, stall * (1 - 6 / 8.06) = 0.7667 Nm available in the direction of motion.
-  CHECK(joint_actuator_torque(a, S(1.5), S(6)) == Approx(a.stall_torque_Nm * (S(1) - S(6) / a.no_load_speed_rad_s)));
+  CHECK(joint_actuator_torque(a, S(1.5), S(6)) ==
+        Approx(a.stall_torque_Nm * (S(1) - S(6) / a.no_load_speed_rad_s)));
   CHECK(joint_actuator_torque(a, S(-1.5), S(6)) == -a.torque_limit_Nm);  // braking keeps the limit
   CHECK(joint_actuator_torque(a, S(1), S(9)) == S(0));                   // beyond no-load speed
   CHECK(joint_actuator_torque(a, std::numeric_limits<S>::quiet_NaN(), S(0)) == S(0));
-  CHECK(joint_limit_torque(S(1.6), S(1), S(-1.57), S(1.57), S(20), S(0.2)) == Approx(-S(20) * S(0.03) - S(0.2)));
+  CHECK(joint_limit_torque(S(1.6), S(1), S(-1.57), S(1.57), S(20), S(0.2)) ==
+        Approx(-S(20) * S(0.03) - S(0.2)));
   CHECK(joint_limit_torque(S(0), S(1), S(-1.57), S(1.57), S(20), S(0.2)) == S(0));
 }
 
@@ -180,8 +187,8 @@ TEST_CASE("Domain randomisation draws the paper's ranges and replays by seed", "
     const auto& s = plant.sample();
     REQUIRE(plant.holding_payload());
     const double m = plant.model().payload.mass_kg;
-    const double scale = plant.model().arm.T_last_E.translation().norm() /
-                         nominal.arm.T_last_E.translation().norm();
+    const double scale =
+        plant.model().arm.T_last_E.translation().norm() / nominal.arm.T_last_E.translation().norm();
     const double tau = plant.motor_params().tau_up_s / nominal.rotor.tau_up_s;
     CHECK(plant.motor_params().tau_down_s / nominal.rotor.tau_down_s == Approx(tau));
     CHECK(scale == Approx(s.link_length_scale));
@@ -201,11 +208,26 @@ TEST_CASE("Domain randomisation draws the paper's ranges and replays by seed", "
     CHECK(plant.model().arm.within_limits(plant.state().q));
   }
   // 400 uniform draws (1200 for the per-joint factors): extremes within 2 % of the range ends.
-  CHECK(lo_m >= 0.1); CHECK(lo_m < 0.108); CHECK(hi_m <= 0.5); CHECK(hi_m > 0.492);
-  CHECK(lo_s >= 0.8); CHECK(lo_s < 0.808); CHECK(hi_s <= 1.2); CHECK(hi_s > 1.192);
-  CHECK(lo_t >= 0.95 - 1e-12); CHECK(lo_t < 0.952); CHECK(hi_t <= 1.05 + 1e-12); CHECK(hi_t > 1.048);
-  CHECK(lo_k >= 0.5); CHECK(lo_k < 0.51); CHECK(hi_k <= 1.5); CHECK(hi_k > 1.49);
-  CHECK(lo_d >= 0.9); CHECK(lo_d < 0.902); CHECK(hi_d <= 1.1); CHECK(hi_d > 1.098);
+  CHECK(lo_m >= 0.1);
+  CHECK(lo_m < 0.108);
+  CHECK(hi_m <= 0.5);
+  CHECK(hi_m > 0.492);
+  CHECK(lo_s >= 0.8);
+  CHECK(lo_s < 0.808);
+  CHECK(hi_s <= 1.2);
+  CHECK(hi_s > 1.192);
+  CHECK(lo_t >= 0.95 - 1e-12);
+  CHECK(lo_t < 0.952);
+  CHECK(hi_t <= 1.05 + 1e-12);
+  CHECK(hi_t > 1.048);
+  CHECK(lo_k >= 0.5);
+  CHECK(lo_k < 0.51);
+  CHECK(hi_k <= 1.5);
+  CHECK(hi_k > 1.49);
+  CHECK(lo_d >= 0.9);
+  CHECK(lo_d < 0.902);
+  CHECK(hi_d <= 1.1);
+  CHECK(hi_d > 1.098);
 
   // Same seed: bit-identical replay (including the wind gust process).
   pp.wind.gust_std_N = 0.5;
@@ -320,7 +342,8 @@ TEMPLATE_TEST_CASE("Plant reset and step do not allocate", "[sim][plant][alloc]"
     Plant<S, 3> plant(pp);
     AllocationGuard guard;
     plant.reset(9);
-    for (int k = 0; k < 30; ++k) plant.step(Eigen::Matrix<S, 4, 1>::Constant(S(8)), Vector3<S>(S(0.1), S(0), S(0)));
+    for (int k = 0; k < 30; ++k)
+      plant.step(Eigen::Matrix<S, 4, 1>::Constant(S(8)), Vector3<S>(S(0.1), S(0), S(0)));
     plant.grasp(S(0.2));
     plant.release();
     const auto pose = plant.end_effector_pose();

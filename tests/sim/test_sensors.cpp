@@ -1,7 +1,6 @@
 // sim::SensorSuite: 120 Hz mocap rate, latency, quantisation, noise statistics, gyro fusion,
 // encoder delay, bad input.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "aeromanip/geometry/rotation.hpp"
@@ -26,8 +25,8 @@ SensorParams<S> noiseless() {
 }
 }  // namespace
 
-TEMPLATE_TEST_CASE("Mocap at 120 Hz with latency, gyro propagation between frames", "[sim][sensors]",
-                   float, double) {
+TEMPLATE_TEST_CASE("Mocap at 120 Hz with latency, gyro propagation between frames",
+                   "[sim][sensors]", float, double) {
   using S = TestType;
   const S dt = S(1) / S(300);
   auto p = noiseless<S>();
@@ -86,7 +85,9 @@ TEST_CASE("Encoders quantise and delay, noise has the configured statistics", "[
     sum2 += g * g;
     if (k >= 2) {
       // Angle: the value two updates ago, rounded to 2 pi / 4096.
-      const double expect = p.joint_angle_quantum_rad * std::round(q_hist[static_cast<std::size_t>((k - 2) % 3)] / p.joint_angle_quantum_rad);
+      const double expect =
+          p.joint_angle_quantum_rad *
+          std::round(q_hist[static_cast<std::size_t>((k - 2) % 3)] / p.joint_angle_quantum_rad);
       CHECK(r.q(0) == Approx(expect).margin(1e-12));
       const double steps = r.q_dot(1) / p.joint_rate_quantum_rad_s;
       CHECK(std::abs(steps - std::round(steps)) < 1e-9);

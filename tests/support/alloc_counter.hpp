@@ -7,13 +7,12 @@
 // REQUIRE(guard.count() == 0) proves a call is heap-free. Under AddressSanitizer counting is
 // off (allocation_counting_enabled() is false) because the sanitizer owns malloc.
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <random>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 namespace aeromanip_test {
 

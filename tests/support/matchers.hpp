@@ -1,10 +1,9 @@
 #pragma once
 // Matrix comparison for Catch2 v2 that prints both sides and the largest deviation on failure.
-#include <sstream>
-#include <string>
-
 #include <Eigen/Core>
 #include <catch2/catch.hpp>
+#include <sstream>
+#include <string>
 
 namespace aeromanip_test {
 
@@ -20,9 +19,7 @@ inline bool near_abs(const Eigen::MatrixBase<DerivedA>& a, const Eigen::MatrixBa
   if (msg) {
     std::ostringstream os;
     os.precision(17);
-    os << "max |a - b| = " << err << " > tol " << tol << "\na =\n"
-       << a << "\nb =\n"
-       << b;
+    os << "max |a - b| = " << err << " > tol " << tol << "\na =\n" << a << "\nb =\n" << b;
     *msg = os.str();
   }
   return false;
@@ -31,19 +28,21 @@ inline bool near_abs(const Eigen::MatrixBase<DerivedA>& a, const Eigen::MatrixBa
 }  // namespace aeromanip_test
 
 /// CHECK that two Eigen expressions agree element-wise within an absolute tolerance.
-#define CHECK_NEAR_MAT(a, b, tol)                                        \
-  do {                                                                   \
-    std::string aeromanip_msg_;                                          \
-    const bool aeromanip_ok_ = aeromanip_test::near_abs((a), (b), static_cast<double>(tol), &aeromanip_msg_); \
-    INFO(aeromanip_msg_);                                                \
-    CHECK(aeromanip_ok_);                                                \
+#define CHECK_NEAR_MAT(a, b, tol)                                                      \
+  do {                                                                                 \
+    std::string aeromanip_msg_;                                                        \
+    const bool aeromanip_ok_ =                                                         \
+        aeromanip_test::near_abs((a), (b), static_cast<double>(tol), &aeromanip_msg_); \
+    INFO(aeromanip_msg_);                                                              \
+    CHECK(aeromanip_ok_);                                                              \
   } while (false)
 
 /// REQUIRE variant.
-#define REQUIRE_NEAR_MAT(a, b, tol)                                      \
-  do {                                                                   \
-    std::string aeromanip_msg_;                                          \
-    const bool aeromanip_ok_ = aeromanip_test::near_abs((a), (b), static_cast<double>(tol), &aeromanip_msg_); \
-    INFO(aeromanip_msg_);                                                \
-    REQUIRE(aeromanip_ok_);                                              \
+#define REQUIRE_NEAR_MAT(a, b, tol)                                                    \
+  do {                                                                                 \
+    std::string aeromanip_msg_;                                                        \
+    const bool aeromanip_ok_ =                                                         \
+        aeromanip_test::near_abs((a), (b), static_cast<double>(tol), &aeromanip_msg_); \
+    INFO(aeromanip_msg_);                                                              \
+    REQUIRE(aeromanip_ok_);                                                            \
   } while (false)

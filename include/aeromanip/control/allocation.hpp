@@ -19,11 +19,10 @@
 // Bad input (non-finite wrench): the last good thrusts are held and valid = false.
 // No heap, no exceptions.
 
-#include <array>
-#include <cmath>
-
 #include <Eigen/Core>
 #include <Eigen/LU>
+#include <array>
+#include <cmath>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/kinematics/platform.hpp"
@@ -68,7 +67,7 @@ struct AllocationResult {
   Eigen::Matrix<Scalar, 4, 1> thrust_N = Eigen::Matrix<Scalar, 4, 1>::Zero();
   Eigen::Matrix<Scalar, 4, 1> wrench_achieved = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< B t
   bool valid = true;
-  bool saturated = false;          ///< any of the three below
+  bool saturated = false;  ///< any of the three below
   bool rp_reduced = false;
   bool collective_shifted = false;
   bool yaw_reduced = false;
@@ -97,8 +96,8 @@ class QuadXAllocator {
     if (invertible_) {
       B_inv_ = B_.inverse();
       const Scalar err = (B_ * B_inv_ - Matrix4::Identity()).cwiseAbs().maxCoeff();
-      invertible_ = B_inv_.allFinite() &&
-                    err < Scalar(1000) * std::numeric_limits<Scalar>::epsilon();
+      invertible_ =
+          B_inv_.allFinite() && err < Scalar(1000) * std::numeric_limits<Scalar>::epsilon();
     }
     if (!invertible_) B_inv_.setZero();
     reset();
@@ -166,8 +165,10 @@ class QuadXAllocator {
       }
     }
     Scalar shift = Scalar(0);
-    if (c_lo > Scalar(0)) shift = c_lo;
-    else if (c_hi < Scalar(0)) shift = c_hi;
+    if (c_lo > Scalar(0))
+      shift = c_lo;
+    else if (c_hi < Scalar(0))
+      shift = c_hi;
     if (c_lo > c_hi) shift = Scalar(0.5) * (c_lo + c_hi);  // round-off guard only
     if (shift != Scalar(0)) {
       t += shift * u;
@@ -176,8 +177,10 @@ class QuadXAllocator {
     // 3. yaw: largest k in [0, 1] with lo <= t + k t_y <= hi.
     Scalar k = Scalar(1);
     for (int i = 0; i < 4; ++i) {
-      if (t_y(i) > Scalar(0) && t(i) + t_y(i) > hi) k = min(k, max(Scalar(0), (hi - t(i)) / t_y(i)));
-      if (t_y(i) < Scalar(0) && t(i) + t_y(i) < lo) k = min(k, max(Scalar(0), (lo - t(i)) / t_y(i)));
+      if (t_y(i) > Scalar(0) && t(i) + t_y(i) > hi)
+        k = min(k, max(Scalar(0), (hi - t(i)) / t_y(i)));
+      if (t_y(i) < Scalar(0) && t(i) + t_y(i) < lo)
+        k = min(k, max(Scalar(0), (lo - t(i)) / t_y(i)));
     }
     if (k < Scalar(1)) r.yaw_reduced = true;
     t += k * t_y;

@@ -34,11 +34,10 @@
 // gives the classic TDE chattering (tests/control/test_delay_estimator_controller.cpp).
 // No heap, no exceptions, no clocks.
 
-#include <array>
-#include <cmath>
-
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
+#include <array>
+#include <cmath>
 
 #include "aeromanip/control/inner_loop.hpp"
 #include "aeromanip/control/motor_model.hpp"
@@ -53,8 +52,8 @@ namespace aeromanip {
 /// Result of the ||I - M^-1 Mbar|| < 1 check over an inertia range.
 template <typename Scalar>
 struct MbarStability {
-  bool stable;          ///< max over axes and over the range < 1
-  Scalar worst_norm;    ///< max_i max(|1 - Mbar_i / M_min_i|, |1 - Mbar_i / M_max_i|)
+  bool stable;        ///< max over axes and over the range < 1
+  Scalar worst_norm;  ///< max_i max(|1 - Mbar_i / M_min_i|, |1 - Mbar_i / M_max_i|)
   int worst_axis;
 };
 
@@ -112,8 +111,10 @@ inline CoupledMbarStability<Scalar> check_mbar_stability_coupled(
 template <typename Scalar>
 inline Scalar wrap_angle_difference(Scalar d) noexcept {
   const Scalar pi = kPi<Scalar>, two_pi = Scalar(2) * kPi<Scalar>;
-  if (d > pi) d -= two_pi;
-  else if (d <= -pi) d += two_pi;
+  if (d > pi)
+    d -= two_pi;
+  else if (d <= -pi)
+    d += two_pi;
   if (d > pi || d <= -pi) return wrap_angle(d);  // only for out-of-range input
   return d;
 }
@@ -131,19 +132,19 @@ class DelayEstimatorController {
   using Command = InnerLoopCommand<Scalar, N>;
 
   struct Params {
-    VectorD Mbar = VectorD::Ones();  ///< constant diagonal inertia [kg m^2]
+    VectorD Mbar = VectorD::Ones();               ///< constant diagonal inertia [kg m^2]
     VectorD kp = VectorD::Constant(Scalar(100));  ///< [1/s^2]
     VectorD kd = VectorD::Constant(Scalar(14));   ///< [1/s]
     Vector3<Scalar> torque_limit_B_Nm = Vector3<Scalar>::Constant(Scalar(4));
     VectorN joint_torque_limit_Nm = VectorN::Constant(Scalar(1.5));
-    int delay_steps = 1;                 ///< L in inner-loop periods, 1..MaxDelay
+    int delay_steps = 1;                            ///< L in inner-loop periods, 1..MaxDelay
     Scalar dt_nominal_s = Scalar(1) / Scalar(300);  ///< filters are designed for this period
     LowPassKind filter_kind = LowPassKind::kButterworth2;
-    Scalar accel_cutoff_Hz = Scalar(15);  ///< eta_dd AND tau(t-L) filter; 0 = no filter
+    Scalar accel_cutoff_Hz = Scalar(15);      ///< eta_dd AND tau(t-L) filter; 0 = no filter
     Scalar reference_cutoff_Hz = Scalar(10);  ///< differenced references; 0 = raw difference
-    Scalar base_actuator_tau_s = Scalar(0);   ///< first-order model of the torque response; 0 = none
+    Scalar base_actuator_tau_s = Scalar(0);  ///< first-order model of the torque response; 0 = none
     Scalar joint_actuator_tau_s = Scalar(0);
-    Scalar max_dt_s = Scalar(0.05);       ///< larger dt: history restart (kTimeJump)
+    Scalar max_dt_s = Scalar(0.05);  ///< larger dt: history restart (kTimeJump)
 
     bool valid() const {
       const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
@@ -364,8 +365,8 @@ class DelayEstimatorController {
 /// Mbar = mbar_scale x nominal diagonal inertia, Kp = wn^2, Kd = 2 zeta wn per axis.
 template <typename Scalar, int N>
 inline typename DelayEstimatorController<Scalar, N>::Params default_delay_estimator_params(
-    const PlatformParams<Scalar, N>& p, const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>(),
-    Scalar mbar_scale = Scalar(1)) {
+    const PlatformParams<Scalar, N>& p,
+    const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>(), Scalar mbar_scale = Scalar(1)) {
   typename DelayEstimatorController<Scalar, N>::Params q;
   q.Mbar = mbar_scale * nominal_inertia_diagonal(p);
   for (int i = 0; i < 3 + N; ++i) {

@@ -16,9 +16,8 @@
 // the pure feedback J o alpha_ref (status kStarting). Bad dt / non-finite input: the last
 // command is held, valid = false, filters restart when data is sane. No heap, no exceptions.
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 #include "aeromanip/control/inner_loop.hpp"
 #include "aeromanip/control/mellinger.hpp"
@@ -42,11 +41,11 @@ class IndiController {
 
   struct Params {
     V3 inertia_kgm2 = V3(Scalar(0.02), Scalar(0.02), Scalar(0.035));  ///< nominal J (diag)
-    V3 kp = V3(Scalar(100), Scalar(100), Scalar(25));   ///< [1/s^2]
-    V3 kd = V3(Scalar(14), Scalar(14), Scalar(7));      ///< [1/s]
+    V3 kp = V3(Scalar(100), Scalar(100), Scalar(25));                 ///< [1/s^2]
+    V3 kd = V3(Scalar(14), Scalar(14), Scalar(7));                    ///< [1/s]
     V3 torque_limit_B_Nm = V3::Constant(Scalar(4));
     LowPassKind filter_kind = LowPassKind::kButterworth2;
-    Scalar filter_cutoff_Hz = Scalar(15);   ///< gyro derivative AND actuator feedback
+    Scalar filter_cutoff_Hz = Scalar(15);  ///< gyro derivative AND actuator feedback
     Scalar reference_cutoff_Hz = Scalar(10);
     Scalar actuator_tau_s = Scalar(0.035);  ///< 0 = the command is applied at once
     Scalar dt_nominal_s = Scalar(1) / Scalar(300);
@@ -99,8 +98,8 @@ class IndiController {
     }
     const auto err = mellinger_attitude_errors(meas.R_WB, ref.R_WB_d, meas.omega_B, ref.omega_B_d);
     omega_d_dot_.update(ref.omega_B_d, dt_s);
-    const V3 alpha_ref = -p_.kp.cwiseProduct(err.e_R) - p_.kd.cwiseProduct(err.e_omega) +
-                         omega_d_dot_.derivative();
+    const V3 alpha_ref =
+        -p_.kp.cwiseProduct(err.e_R) - p_.kd.cwiseProduct(err.e_omega) + omega_d_dot_.derivative();
     gyro_diff_.update(meas.omega_B, dt_s);
     V3 tau;
     if (gyro_diff_.valid() && have_cmd_) {
@@ -190,7 +189,8 @@ class IndiController {
 /// wn, J = nominal inertia, filter = the estimator controller's, actuator model = rotor tau_up).
 template <typename Scalar, int N>
 inline typename IndiController<Scalar, N>::Params default_indi_params(
-    const PlatformParams<Scalar, N>& p, const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>()) {
+    const PlatformParams<Scalar, N>& p,
+    const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>()) {
   typename IndiController<Scalar, N>::Params q;
   q.inertia_kgm2 = nominal_inertia_diagonal(p).template head<3>();
   for (int i = 0; i < 3; ++i) {

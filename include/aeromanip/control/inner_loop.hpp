@@ -20,11 +20,10 @@
 // InnerLoopMeasurement&, Scalar dt_s) noexcept`. static_assert(is_inner_loop_v<C>) checks it;
 // a pipeline takes the controller as a template parameter and static_asserts the same trait.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <type_traits>
 #include <utility>
-
-#include <Eigen/Core>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/euler.hpp"
@@ -37,8 +36,8 @@ namespace aeromanip {
 /// What the outer loop asks of the inner loop (held between outer-loop steps).
 template <typename Scalar, int N>
 struct InnerLoopReference {
-  Matrix3<Scalar> R_WB_d = Matrix3<Scalar>::Identity();   ///< desired attitude (Mellinger)
-  Vector3<Scalar> omega_B_d = Vector3<Scalar>::Zero();    ///< desired body rates (feedforward)
+  Matrix3<Scalar> R_WB_d = Matrix3<Scalar>::Identity();  ///< desired attitude (Mellinger)
+  Vector3<Scalar> omega_B_d = Vector3<Scalar>::Zero();   ///< desired body rates (feedforward)
   Eigen::Matrix<Scalar, N, 1> theta_d = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< joint angles
 };
 
@@ -60,10 +59,10 @@ struct InnerLoopMeasurement {
 /// Why a command is what it is.
 enum class InnerLoopStatus : std::uint8_t {
   kOk = 0,
-  kStarting,     ///< no history yet (first step after reset or after a hold): no estimate used
-  kBadInput,     ///< non-finite reference or measurement: last good command held
-  kBadDt,        ///< dt_s not finite or <= 0: last good command held
-  kTimeJump,     ///< dt_s above Params::max_dt_s: history dropped, restarting
+  kStarting,  ///< no history yet (first step after reset or after a hold): no estimate used
+  kBadInput,  ///< non-finite reference or measurement: last good command held
+  kBadDt,     ///< dt_s not finite or <= 0: last good command held
+  kTimeJump,  ///< dt_s above Params::max_dt_s: history dropped, restarting
 };
 
 /// Torques for the base and the arm, with status flags.
@@ -71,9 +70,9 @@ template <typename Scalar, int N>
 struct InnerLoopCommand {
   Vector3<Scalar> torque_B_Nm = Vector3<Scalar>::Zero();
   Eigen::Matrix<Scalar, N, 1> joint_torque_Nm = Eigen::Matrix<Scalar, N, 1>::Zero();
-  bool valid = true;       ///< false when this step's inputs were rejected (command held)
-  bool saturated = false;  ///< some channel hit its torque limit
-  bool degenerate = false; ///< Euler map near gimbal lock (delay-estimator controller only)
+  bool valid = true;        ///< false when this step's inputs were rejected (command held)
+  bool saturated = false;   ///< some channel hit its torque limit
+  bool degenerate = false;  ///< Euler map near gimbal lock (delay-estimator controller only)
   InnerLoopStatus status = InnerLoopStatus::kStarting;
 };
 
@@ -95,15 +94,14 @@ struct inner_loop_check<
                   std::declval<typename C::Scalar>()))>> {
   using S = typename C::Scalar;
   static constexpr int N = C::kJoints;
-  using Ret = decltype(std::declval<C&>().update(
-      std::declval<const InnerLoopReference<S, N>&>(),
-      std::declval<const InnerLoopMeasurement<S, N>&>(), std::declval<S>()));
+  using Ret = decltype(std::declval<C&>().update(std::declval<const InnerLoopReference<S, N>&>(),
+                                                 std::declval<const InnerLoopMeasurement<S, N>&>(),
+                                                 std::declval<S>()));
   static constexpr bool value =
-      std::is_same<typename std::decay<Ret>::type, InnerLoopCommand<S, N>>::value &&
-      noexcept(std::declval<C&>().update(std::declval<const InnerLoopReference<S, N>&>(),
-                                         std::declval<const InnerLoopMeasurement<S, N>&>(),
-                                         std::declval<S>())) &&
-      noexcept(std::declval<C&>().reset()) &&
+      std::is_same<typename std::decay<Ret>::type, InnerLoopCommand<S, N>>::value&& noexcept(
+          std::declval<C&>().update(std::declval<const InnerLoopReference<S, N>&>(),
+                                    std::declval<const InnerLoopMeasurement<S, N>&>(),
+                                    std::declval<S>()))&& noexcept(std::declval<C&>().reset()) &&
       std::is_same<decltype(std::declval<const typename C::Params&>().valid()), bool>::value &&
       std::is_constructible<C, const typename C::Params&>::value;
 };
@@ -126,8 +124,8 @@ struct InnerLoopTuning {
   Scalar wn_yaw_rad_s = Scalar(5);          ///< yaw is torque-poor on a quad (kappa * T)
   Scalar wn_joint_rad_s = Scalar(12);       ///< below the XM430 servo loop (~20 Hz)
   Scalar zeta = Scalar(0.7);
-  Scalar accel_cutoff_Hz = Scalar(15);      ///< PLATFORM.md tde_inner_loop (10-20 Hz)
-  Scalar dt_s = Scalar(1) / Scalar(300);    ///< inner-loop period (paper: 300 Hz)
+  Scalar accel_cutoff_Hz = Scalar(15);    ///< PLATFORM.md tde_inner_loop (10-20 Hz)
+  Scalar dt_s = Scalar(1) / Scalar(300);  ///< inner-loop period (paper: 300 Hz)
 
   bool valid() const {
     const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
@@ -184,8 +182,8 @@ inline Eigen::Matrix<Scalar, 3 + N, 1> nominal_inertia_diagonal(
 /// we keep ~15 % for the collective.
 template <typename Scalar, int N>
 inline Vector3<Scalar> default_body_torque_limit(const PlatformParams<Scalar, N>& p) {
-  using std::sqrt;
   using std::min;
+  using std::sqrt;
   const Scalar hover = p.total_mass_kg() * kGravity<Scalar> / Scalar(4);
   const Scalar headroom = min(p.rotor.thrust_max_N - hover, hover - p.rotor.thrust_min_N);
   const Scalar d = p.base.arm_length_m / sqrt(Scalar(2));
@@ -200,9 +198,9 @@ constexpr Scalar kEulerTorqueMinCosPitch = Scalar(0.1);
 /// Pitch clamped so that |cos(pitch)| >= kEulerTorqueMinCosPitch (NaN passes through).
 template <typename Scalar>
 inline Scalar clamp_pitch_for_euler_map(Scalar pitch, bool* clamped) {
+  using std::abs;
   using std::acos;
   using std::cos;
-  using std::abs;
   *clamped = false;
   if (abs(cos(pitch)) < kEulerTorqueMinCosPitch<Scalar>) {
     const Scalar lim = acos(kEulerTorqueMinCosPitch<Scalar>);

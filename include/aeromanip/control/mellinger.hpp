@@ -26,9 +26,8 @@
 // Attitude errors (M&K eq. 8-9): e_R = 1/2 vee(R_d^T R - R^T R_d), e_omega = omega_B -
 // R^T R_d omega_d. All pure functions; no heap, no exceptions.
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/so3.hpp"
@@ -38,8 +37,8 @@ namespace aeromanip {
 template <typename Scalar>
 struct MellingerParams {
   Scalar mass_kg = Scalar(3.0);
-  Scalar thrust_min_N = Scalar(2.0);    ///< collective floor (4 x 0.5 N idle)
-  Scalar thrust_max_N = Scalar(64.0);   ///< collective ceiling (4 x 16 N)
+  Scalar thrust_min_N = Scalar(2.0);                 ///< collective floor (4 x 0.5 N idle)
+  Scalar thrust_max_N = Scalar(64.0);                ///< collective ceiling (4 x 16 N)
   Scalar max_tilt_rad = Scalar(0.7853981633974483);  ///< 45 deg
   bool valid() const {
     return is_finite(mass_kg) && mass_kg > Scalar(0) && is_finite(thrust_min_N) &&

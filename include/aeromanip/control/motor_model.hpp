@@ -21,9 +21,8 @@
 // last_step_valid() = false; dt_s <= 0 or non-finite holds all rotors (same flag). The state is
 // therefore always finite and inside the limits. No heap, no exceptions.
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/kinematics/platform.hpp"

@@ -18,9 +18,8 @@
 // anti-windup). Bad dt / non-finite input: the last command is held, valid = false; dt above
 // max_dt_s: integrators kept, differentiators restarted. No heap, no exceptions.
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 #include "aeromanip/control/inner_loop.hpp"
 #include "aeromanip/control/mellinger.hpp"
@@ -37,9 +36,9 @@ class JointPid {
   using VectorN = Eigen::Matrix<Scalar, N, 1>;
   struct Params {
     VectorN inertia_kgm2 = VectorN::Constant(Scalar(0.01));  ///< nominal Mj
-    VectorN kp = VectorN::Constant(Scalar(144));              ///< [1/s^2]
-    VectorN kd = VectorN::Constant(Scalar(16.8));             ///< [1/s]
-    VectorN ki = VectorN::Constant(Scalar(3));                ///< [1/s]: I += Mj kp ki e dt
+    VectorN kp = VectorN::Constant(Scalar(144));             ///< [1/s^2]
+    VectorN kd = VectorN::Constant(Scalar(16.8));            ///< [1/s]
+    VectorN ki = VectorN::Constant(Scalar(3));               ///< [1/s]: I += Mj kp ki e dt
     VectorN integrator_limit_Nm = VectorN::Constant(Scalar(1.0));
     VectorN torque_limit_Nm = VectorN::Constant(Scalar(1.5));
     Scalar reference_cutoff_Hz = Scalar(10);
@@ -105,10 +104,10 @@ class CascadedPidController {
 
   struct Params {
     V3 inertia_kgm2 = V3(Scalar(0.02), Scalar(0.02), Scalar(0.035));  ///< nominal J (diag)
-    V3 k_att = V3::Constant(Scalar(100) / Scalar(14));  ///< [1/s] = Kp / Kd
-    V3 k_rate = V3::Constant(Scalar(14));               ///< [1/s] = Kd
-    V3 k_rate_i = V3::Constant(Scalar(2.5));            ///< [1/s] integral of the rate loop
-    V3 k_rate_d = V3::Constant(Scalar(0.01));           ///< [s] derivative on measurement
+    V3 k_att = V3::Constant(Scalar(100) / Scalar(14));                ///< [1/s] = Kp / Kd
+    V3 k_rate = V3::Constant(Scalar(14));                             ///< [1/s] = Kd
+    V3 k_rate_i = V3::Constant(Scalar(2.5));   ///< [1/s] integral of the rate loop
+    V3 k_rate_d = V3::Constant(Scalar(0.01));  ///< [s] derivative on measurement
     V3 integrator_limit_Nm = V3::Constant(Scalar(1.0));
     V3 torque_limit_B_Nm = V3::Constant(Scalar(4));
     Scalar rate_d_cutoff_Hz = Scalar(30);
@@ -220,7 +219,8 @@ inline typename JointPid<Scalar, N>::Params default_joint_pid_params(
 /// Cascaded PID parameters: k_rate = Kd, k_att = Kp / Kd, rate integral at wn / 4 (docs).
 template <typename Scalar, int N>
 inline typename CascadedPidController<Scalar, N>::Params default_pid_params(
-    const PlatformParams<Scalar, N>& p, const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>()) {
+    const PlatformParams<Scalar, N>& p,
+    const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>()) {
   typename CascadedPidController<Scalar, N>::Params q;
   q.inertia_kgm2 = nominal_inertia_diagonal(p).template head<3>();
   for (int i = 0; i < 3; ++i) {

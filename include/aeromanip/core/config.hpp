@@ -8,10 +8,9 @@
 // fault handler). Numerical trouble (NaN input, degenerate geometry) is never an assertion: it
 // is handled inside the algorithm and reported through a `valid` / `degenerate` flag.
 
+#include <Eigen/Core>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Core>
 
 #ifndef AEROMANIP_ASSERT
 #ifdef NDEBUG

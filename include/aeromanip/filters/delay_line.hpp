@@ -5,10 +5,9 @@
 // unchanged), so nothing non-finite can ever come back out of it. size() counts valid samples
 // since reset(); callers check has(delay) before trusting a delayed value. No heap.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstddef>
-
-#include <Eigen/Core>
 
 #include "aeromanip/core/config.hpp"
 

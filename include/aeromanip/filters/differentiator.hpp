@@ -43,7 +43,10 @@ class BackwardDifference {
   /// True once derivative() is an actual difference (two samples seen).
   bool valid() const noexcept { return have_prev_; }
   /// Forget the previous sample (e.g. after a time jump) without clearing the output.
-  void restart() noexcept { ready_ = false; have_prev_ = false; }
+  void restart() noexcept {
+    ready_ = false;
+    have_prev_ = false;
+  }
 
  private:
   Vector x_prev_ = Vector::Zero();

@@ -10,14 +10,13 @@
 // configure() at set-up time. cutoff_Hz <= 0 means "pass-through" (no filtering). The
 // second-order filter is a Butterworth (Q = 1/sqrt(2)) discretised by the bilinear transform
 // with frequency pre-warping, in direct form II transposed; the first-order filter is the exact
-// ZOH discretisation y += (1 - exp(-2 pi fc dt)) (u - y). configure() zeroes the state; reset(x) sets the state to the steady
-// state for a constant input x (no start-up transient). A non-finite input is rejected: the
-// state and the output are kept, update() returns false. The caller decides what that means.
-// No heap, no exceptions.
-
-#include <cmath>
+// ZOH discretisation y += (1 - exp(-2 pi fc dt)) (u - y). configure() zeroes the state; reset(x)
+// sets the state to the steady state for a constant input x (no start-up transient). A non-finite
+// input is rejected: the state and the output are kept, update() returns false. The caller decides
+// what that means. No heap, no exceptions.
 
 #include <Eigen/Core>
+#include <cmath>
 
 #include "aeromanip/core/config.hpp"
 
@@ -40,8 +39,8 @@ class FirstOrderLowPass {
       alpha_ = Scalar(1);
       return false;
     }
-    alpha_ = cutoff_Hz > Scalar(0) ? -expm1(-Scalar(2) * kPi<Scalar> * cutoff_Hz * dt_s)
-                                   : Scalar(1);
+    alpha_ =
+        cutoff_Hz > Scalar(0) ? -expm1(-Scalar(2) * kPi<Scalar> * cutoff_Hz * dt_s) : Scalar(1);
     return true;
   }
   void reset(const Vector& x = Vector::Zero()) noexcept { y_ = x; }

@@ -105,8 +105,8 @@ inline Matrix3<typename DerivedA::Scalar> euler_rates_to_body_rates_matrix_dot(
   const Scalar cp = cos(rpy(1)), sp = sin(rpy(1));
   const Scalar dr = rpy_dot(0), dp = rpy_dot(1);
   Matrix3<Scalar> Ed;
-  Ed << Scalar(0), Scalar(0), -cp * dp,                   //
-      Scalar(0), -sr * dr, cr * cp * dr - sr * sp * dp,   //
+  Ed << Scalar(0), Scalar(0), -cp * dp,                  //
+      Scalar(0), -sr * dr, cr * cp * dr - sr * sp * dp,  //
       Scalar(0), -cr * dr, -sr * cp * dr - cr * sp * dp;
   return Ed;
 }
@@ -129,7 +129,8 @@ inline EulerRates<typename DerivedA::Scalar> body_rates_to_euler_rates(
   using std::sin;
   const Scalar cr = cos(rpy(0)), sr = sin(rpy(0));
   const Scalar cp = cos(rpy(1)), sp = sin(rpy(1));
-  if (!rpy.allFinite() || !omega_B.allFinite() || !(abs(cp) >= euler_singularity_threshold<Scalar>())) {
+  if (!rpy.allFinite() || !omega_B.allFinite() ||
+      !(abs(cp) >= euler_singularity_threshold<Scalar>())) {
     return {Vector3<Scalar>::Zero(), false};
   }
   const Scalar p = omega_B(0), q = omega_B(1), r = omega_B(2);

@@ -42,8 +42,7 @@ template <typename Derived>
 inline Vector3<typename Derived::Scalar> vee(const Eigen::MatrixBase<Derived>& W) {
   using Scalar = typename Derived::Scalar;
   const Scalar h = Scalar(0.5);
-  return Vector3<Scalar>(h * (W(2, 1) - W(1, 2)), h * (W(0, 2) - W(2, 0)),
-                         h * (W(1, 0) - W(0, 1)));
+  return Vector3<Scalar>(h * (W(2, 1) - W(1, 2)), h * (W(0, 2) - W(2, 0)), h * (W(1, 0) - W(0, 1)));
 }
 
 namespace detail {

@@ -15,10 +15,9 @@
 // inertias about the centres of mass by s^2, which is what a geometric similarity with
 // unchanged mass gives (I = sum m_k r_k^2). The mount transform on the base is not scaled.
 
-#include <array>
-
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
+#include <array>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/se3.hpp"
@@ -29,8 +28,8 @@ namespace aeromanip {
 template <typename Scalar>
 struct LinkInertia {
   Scalar mass_kg = Scalar(0);
-  Vector3<Scalar> com_m = Vector3<Scalar>::Zero();                  ///< centre of mass in {L_i}
-  Matrix3<Scalar> inertia_com_kgm2 = Matrix3<Scalar>::Zero();       ///< about the CoM, {L_i} axes
+  Vector3<Scalar> com_m = Vector3<Scalar>::Zero();             ///< centre of mass in {L_i}
+  Matrix3<Scalar> inertia_com_kgm2 = Matrix3<Scalar>::Zero();  ///< about the CoM, {L_i} axes
 
   /// Mass positive and finite, CoM finite, inertia symmetric positive definite and satisfying
   /// the triangle inequalities of principal moments (physically realisable).
@@ -52,11 +51,11 @@ struct LinkInertia {
 /// One revolute joint and the link it moves.
 template <typename Scalar>
 struct JointSpec {
-  SE3<Scalar> T_parent_joint;                         ///< joint frame in the parent link frame at q = 0
-  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();    ///< unit axis in the joint frame
-  Scalar lower_rad = -kPi<Scalar>;                    ///< joint limits, lower < upper
+  SE3<Scalar> T_parent_joint;  ///< joint frame in the parent link frame at q = 0
+  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();  ///< unit axis in the joint frame
+  Scalar lower_rad = -kPi<Scalar>;                  ///< joint limits, lower < upper
   Scalar upper_rad = kPi<Scalar>;
-  LinkInertia<Scalar> link;                           ///< the child link
+  LinkInertia<Scalar> link;  ///< the child link
 };
 
 /// Serial arm with N revolute joints (N = 3 for the paper's platform).
@@ -66,10 +65,10 @@ struct ArmModel {
   static constexpr int kJoints = N;
   using JointVector = Eigen::Matrix<Scalar, N, 1>;
 
-  SE3<Scalar> T_B_mount;                  ///< mount frame {M} in the base frame {B}
+  SE3<Scalar> T_B_mount;  ///< mount frame {M} in the base frame {B}
   std::array<JointSpec<Scalar>, static_cast<std::size_t>(N)> joints;
-  SE3<Scalar> T_last_E;                   ///< gripper centre {E} in the last link frame
-  Scalar length_scale = Scalar(1);        ///< product of all scaled() factors applied so far
+  SE3<Scalar> T_last_E;             ///< gripper centre {E} in the last link frame
+  Scalar length_scale = Scalar(1);  ///< product of all scaled() factors applied so far
 
   /// Every axis unit length (within 1e-4), limits ordered, transforms finite with orthonormal
   /// rotations, link inertias physically valid, scale positive.

@@ -14,9 +14,8 @@
 // gives a result with valid = false in which every frame is the identity and every Jacobian and
 // velocity is zero.
 
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/se3.hpp"
@@ -28,10 +27,10 @@ namespace aeromanip {
 /// Poses of every frame of the chain for one configuration.
 template <typename Scalar, int N>
 struct ArmFrames {
-  std::array<SE3<Scalar>, static_cast<std::size_t>(N)> T_W_link;   ///< link frames {L_i} in {W}
-  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> axis_W; ///< joint axes in {W}
-  SE3<Scalar> T_WB;                       ///< base pose (copied from the input)
-  SE3<Scalar> T_WE;                       ///< gripper centre in {W}
+  std::array<SE3<Scalar>, static_cast<std::size_t>(N)> T_W_link;    ///< link frames {L_i} in {W}
+  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> axis_W;  ///< joint axes in {W}
+  SE3<Scalar> T_WB;  ///< base pose (copied from the input)
+  SE3<Scalar> T_WE;  ///< gripper centre in {W}
   bool valid = false;
 };
 
@@ -116,10 +115,10 @@ struct EndEffectorTwist {
 
 /// End-effector velocity from the base twist (v_WB in {W}, omega_B in {B}) and joint rates.
 template <typename Scalar, int N, typename Derived>
-inline EndEffectorTwist<Scalar> end_effector_twist(const ArmFrames<Scalar, N>& f,
-                                                   const typename detail::NonDeduced<Vector3<Scalar>>::type& v_WB,
-                                                   const typename detail::NonDeduced<Vector3<Scalar>>::type& omega_B,
-                                                   const Eigen::MatrixBase<Derived>& q_dot) {
+inline EndEffectorTwist<Scalar> end_effector_twist(
+    const ArmFrames<Scalar, N>& f, const typename detail::NonDeduced<Vector3<Scalar>>::type& v_WB,
+    const typename detail::NonDeduced<Vector3<Scalar>>::type& omega_B,
+    const Eigen::MatrixBase<Derived>& q_dot) {
   detail::check_joint_vector_size<Derived, N>();
   EndEffectorTwist<Scalar> t;
   t.v_WE.setZero();

@@ -15,9 +15,8 @@
 // (wrist) rolls about the link axis +x. With base yaw this reaches the paper's goal set:
 // EE yaw = base yaw, EE pitch = q1 + q2 (base level), EE roll = q3.
 
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/se3.hpp"
@@ -38,25 +37,25 @@ struct BaseParams {
 template <typename Scalar>
 struct RotorParams {
   Scalar prop_diameter_m;
-  Scalar kT_N_per_rad2_s2;     ///< thrust coefficient [N / (rad/s)^2]
-  Scalar kappa_m;              ///< yaw moment per unit thrust [N m / N]
+  Scalar kT_N_per_rad2_s2;  ///< thrust coefficient [N / (rad/s)^2]
+  Scalar kappa_m;           ///< yaw moment per unit thrust [N m / N]
   Scalar omega_max_rad_s;
-  Scalar thrust_min_N;         ///< idle thrust (armed)
+  Scalar thrust_min_N;  ///< idle thrust (armed)
   Scalar thrust_max_N;
-  Scalar tau_up_s;             ///< first-order motor time constant, spinning up
-  Scalar tau_down_s;           ///< first-order motor time constant, spinning down
+  Scalar tau_up_s;    ///< first-order motor time constant, spinning up
+  Scalar tau_down_s;  ///< first-order motor time constant, spinning down
   Scalar rotor_inertia_kgm2;
 };
 
 /// One arm joint's actuator (XM430-W210-T at 12 V) and passive joint properties.
 template <typename Scalar>
 struct JointActuatorParams {
-  Scalar torque_limit_Nm;          ///< usable continuous torque (commands saturate here)
+  Scalar torque_limit_Nm;  ///< usable continuous torque (commands saturate here)
   Scalar stall_torque_Nm;
-  Scalar no_load_speed_rad_s;      ///< torque available falls linearly to 0 at this speed
-  Scalar stiffness_Nm_per_rad;     ///< passive stiffness (cables, gear compliance), about q = 0
-  Scalar damping_Nms_per_rad;      ///< passive viscous damping (gear train)
-  Scalar encoder_resolution_rad;   ///< 2 pi / 4096
+  Scalar no_load_speed_rad_s;     ///< torque available falls linearly to 0 at this speed
+  Scalar stiffness_Nm_per_rad;    ///< passive stiffness (cables, gear compliance), about q = 0
+  Scalar damping_Nms_per_rad;     ///< passive viscous damping (gear train)
+  Scalar encoder_resolution_rad;  ///< 2 pi / 4096
 };
 
 /// The whole platform.

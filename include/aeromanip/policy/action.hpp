@@ -64,8 +64,7 @@ struct ActionParams {
     if (!low.allFinite() || !high.allFinite()) return false;
     for (int i = 0; i < ActionLayout<N>::kSize; ++i)
       if (!(low(i) < high(i))) return false;
-    return is_finite(nan_substitute) && nan_substitute >= Scalar(-1) &&
-           nan_substitute <= Scalar(1);
+    return is_finite(nan_substitute) && nan_substitute >= Scalar(-1) && nan_substitute <= Scalar(1);
   }
 
   /// valid() and the joint ranges inside the arm's joint limits.

@@ -30,12 +30,11 @@
 //   (static storage or std::unique_ptr). No Eigen fixed-size matrix larger than a vector is
 //   instantiated, so EIGEN_STACK_ALLOCATION_LIMIT is never an issue.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
-
-#include <Eigen/Core>
 
 #include "aeromanip/core/config.hpp"
 
@@ -461,11 +460,11 @@ class MlpPolicy {
   using Action = Eigen::Matrix<Scalar, kOutputs, 1>;
 
   struct Output {
-    Action action;     ///< clamp(mu, -1, 1) rescaled to [low, high]
-    Action clipped;    ///< clamp(mu, -1, 1)
-    Action mu;         ///< raw network output (what an ONNX export of the actor returns)
-    bool valid;        ///< false: non-finite observation or output; `action` is the last good one
-    bool saturated;    ///< some |mu_i| > 1 was clamped
+    Action action;   ///< clamp(mu, -1, 1) rescaled to [low, high]
+    Action clipped;  ///< clamp(mu, -1, 1)
+    Action mu;       ///< raw network output (what an ONNX export of the actor returns)
+    bool valid;      ///< false: non-finite observation or output; `action` is the last good one
+    bool saturated;  ///< some |mu_i| > 1 was clamped
   };
 
   MlpPolicy() noexcept { reset(); }

@@ -61,20 +61,34 @@ enum class MlpLoadError {
 
 inline const char* to_string(MlpLoadError e) noexcept {
   switch (e) {
-    case MlpLoadError::kOk: return "ok";
-    case MlpLoadError::kCannotOpen: return "cannot open file";
-    case MlpLoadError::kTruncated: return "file truncated";
-    case MlpLoadError::kBadMagic: return "bad magic (not an AEROMLP file)";
-    case MlpLoadError::kUnsupportedVersion: return "unsupported version";
-    case MlpLoadError::kBadHeader: return "invalid header";
-    case MlpLoadError::kTrailingBytes: return "trailing bytes after checksum";
-    case MlpLoadError::kChecksumMismatch: return "checksum mismatch (corrupt file)";
-    case MlpLoadError::kDtypeMismatch: return "dtype mismatch";
-    case MlpLoadError::kShapeMismatch: return "layer sizes mismatch";
-    case MlpLoadError::kActivationMismatch: return "activation mismatch";
-    case MlpLoadError::kNonFinite: return "non-finite value";
-    case MlpLoadError::kInvalidStatistics: return "invalid statistics";
-    case MlpLoadError::kGoldenMismatch: return "golden vector mismatch";
+    case MlpLoadError::kOk:
+      return "ok";
+    case MlpLoadError::kCannotOpen:
+      return "cannot open file";
+    case MlpLoadError::kTruncated:
+      return "file truncated";
+    case MlpLoadError::kBadMagic:
+      return "bad magic (not an AEROMLP file)";
+    case MlpLoadError::kUnsupportedVersion:
+      return "unsupported version";
+    case MlpLoadError::kBadHeader:
+      return "invalid header";
+    case MlpLoadError::kTrailingBytes:
+      return "trailing bytes after checksum";
+    case MlpLoadError::kChecksumMismatch:
+      return "checksum mismatch (corrupt file)";
+    case MlpLoadError::kDtypeMismatch:
+      return "dtype mismatch";
+    case MlpLoadError::kShapeMismatch:
+      return "layer sizes mismatch";
+    case MlpLoadError::kActivationMismatch:
+      return "activation mismatch";
+    case MlpLoadError::kNonFinite:
+      return "non-finite value";
+    case MlpLoadError::kInvalidStatistics:
+      return "invalid statistics";
+    case MlpLoadError::kGoldenMismatch:
+      return "golden vector mismatch";
   }
   return "unknown error";
 }
@@ -341,14 +355,14 @@ inline MlpLoadResult parse_mlp_bytes(const std::uint8_t* p, std::size_t n, MlpFi
   }
   expected += 8 * std::size_t(n_golden) * (in + nout) + 4;
   if (n < expected) {
-    return mlp_fail(MlpLoadError::kTruncated, "file has " + std::to_string(n) +
-                                                  " bytes, header implies " +
-                                                  std::to_string(expected));
+    return mlp_fail(
+        MlpLoadError::kTruncated,
+        "file has " + std::to_string(n) + " bytes, header implies " + std::to_string(expected));
   }
   if (n > expected) {
-    return mlp_fail(MlpLoadError::kTrailingBytes, "file has " + std::to_string(n) +
-                                                      " bytes, header implies " +
-                                                      std::to_string(expected));
+    return mlp_fail(
+        MlpLoadError::kTrailingBytes,
+        "file has " + std::to_string(n) + " bytes, header implies " + std::to_string(expected));
   }
   const std::uint32_t stored = std::uint32_t(p[n - 4]) | (std::uint32_t(p[n - 3]) << 8) |
                                (std::uint32_t(p[n - 2]) << 16) | (std::uint32_t(p[n - 1]) << 24);
@@ -362,8 +376,7 @@ inline MlpLoadResult parse_mlp_bytes(const std::uint8_t* p, std::size_t n, MlpFi
   if (out.has_normalization && (!r.f64s(out.obs_mean, in) || !r.f64s(out.obs_var, in))) {
     return truncated();
   }
-  if (out.has_action_scaling &&
-      (!r.f64s(out.action_low, nout) || !r.f64s(out.action_high, nout))) {
+  if (out.has_action_scaling && (!r.f64s(out.action_low, nout) || !r.f64s(out.action_high, nout))) {
     return truncated();
   }
   if (!r.f64(out.golden_tolerance)) return truncated();
@@ -456,7 +469,8 @@ double golden_error(const MlpFileData& d, const Policy& policy) {
   double worst = 0.0;
   for (std::size_t g = 0; g < d.golden_inputs.size(); ++g) {
     typename Policy::Observation o;
-    for (int i = 0; i < Policy::kInputs; ++i) o(i) = static_cast<S>(d.golden_inputs[g][std::size_t(i)]);
+    for (int i = 0; i < Policy::kInputs; ++i)
+      o(i) = static_cast<S>(d.golden_inputs[g][std::size_t(i)]);
     const typename Policy::Action mu = policy.mu(o);
     for (int i = 0; i < Policy::kOutputs; ++i) {
       const double ref = d.golden_outputs[g][std::size_t(i)];
@@ -491,7 +505,8 @@ MlpLoadResult load_policy(const MlpFileData& d, Policy& policy) {
   const MlpDtype want = std::is_same<S, float>::value ? MlpDtype::kFloat32 : MlpDtype::kFloat64;
   if (d.dtype != want) {
     return mlp_fail(MlpLoadError::kDtypeMismatch,
-                    std::string("file is ") + (d.dtype == MlpDtype::kFloat32 ? "float32" : "float64") +
+                    std::string("file is ") +
+                        (d.dtype == MlpDtype::kFloat32 ? "float32" : "float64") +
                         ", evaluator is " + (want == MlpDtype::kFloat32 ? "float32" : "float64"));
   }
   const std::vector<int> expect(Net::kSizes.begin(), Net::kSizes.end());
@@ -547,8 +562,8 @@ MlpLoadResult load_policy_file(const std::string& path, Policy& policy) {
 namespace detail {
 inline void append_array(std::string& s, const char* type, const std::string& name,
                          const std::vector<double>& v, bool as_float) {
-  s += "constexpr " + std::string(type) + " " + name + "[" + std::to_string(v.empty() ? 1 : v.size()) +
-       "] = {";
+  s += "constexpr " + std::string(type) + " " + name + "[" +
+       std::to_string(v.empty() ? 1 : v.size()) + "] = {";
   char buf[40];
   for (std::size_t i = 0; i < v.size(); ++i) {
     if (i % 6 == 0) s += "\n    ";
@@ -559,8 +574,10 @@ inline void append_array(std::string& s, const char* type, const std::string& na
     }
     std::string t(buf);
     if (t.find_first_of(".eE") == std::string::npos) {  // integral value: make it a literal of type
-      if (as_float) t.insert(t.size() - 1, ".0");
-      else t += ".0";
+      if (as_float)
+        t.insert(t.size() - 1, ".0");
+      else
+        t += ".0";
     }
     s += t + ",";
   }
@@ -587,7 +604,8 @@ inline std::string export_cpp_header(const MlpFileData& d, const std::string& ns
        ns + " {\n\n";
   s += "constexpr int kNumSizes = " + std::to_string(d.sizes.size()) + ";\n";
   s += "constexpr int kSizes[kNumSizes] = {";
-  for (std::size_t i = 0; i < d.sizes.size(); ++i) s += (i ? ", " : "") + std::to_string(d.sizes[i]);
+  for (std::size_t i = 0; i < d.sizes.size(); ++i)
+    s += (i ? ", " : "") + std::to_string(d.sizes[i]);
   s += "};\nconstexpr aeromanip::Activation kActivation = static_cast<aeromanip::Activation>(" +
        std::to_string(std::uint32_t(d.activation)) + "u);\n";
   s += std::string("using WeightScalar = ") + wt + ";\n\n";
@@ -595,8 +613,8 @@ inline std::string export_cpp_header(const MlpFileData& d, const std::string& ns
     detail::append_array(s, wt, "kWeight" + std::to_string(l), d.weights[l], f32);
     detail::append_array(s, wt, "kBias" + std::to_string(l), d.biases[l], f32);
   }
-  s += std::string("\nconstexpr bool kHasNormalization = ") + (d.has_normalization ? "true" : "false") +
-       ";\n";
+  s += std::string("\nconstexpr bool kHasNormalization = ") +
+       (d.has_normalization ? "true" : "false") + ";\n";
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.17g", d.norm_eps);
   s += "constexpr double kNormEps = " + std::string(buf) + ";\n";
@@ -669,7 +687,8 @@ bool load(Policy& policy) noexcept {
   return true;
 }
 
-}  // namespace )" + ns + "\n";
+}  // namespace )" +
+       ns + "\n";
   return s;
 }
 

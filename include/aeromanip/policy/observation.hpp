@@ -70,11 +70,11 @@ constexpr Scalar kObservationLinearScale = Scalar(10);
 template <typename Scalar, int N>
 struct PolicyState {
   using JointVector = Eigen::Matrix<Scalar, N, 1>;
-  SE3<Scalar> T_WB;                                    ///< base pose in {W}
-  Vector3<Scalar> v_WB = Vector3<Scalar>::Zero();      ///< base velocity, expressed in {W} [m/s]
-  Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();   ///< base body rates, in {B} [rad/s]
-  JointVector theta_rad = JointVector::Zero();         ///< joint angles
-  JointVector theta_dot_rad_s = JointVector::Zero();   ///< joint rates
+  SE3<Scalar> T_WB;                                   ///< base pose in {W}
+  Vector3<Scalar> v_WB = Vector3<Scalar>::Zero();     ///< base velocity, expressed in {W} [m/s]
+  Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();  ///< base body rates, in {B} [rad/s]
+  JointVector theta_rad = JointVector::Zero();        ///< joint angles
+  JointVector theta_dot_rad_s = JointVector::Zero();  ///< joint rates
 
   bool is_finite() const noexcept {
     return T_WB.is_finite() && v_WB.allFinite() && omega_B.allFinite() && theta_rad.allFinite() &&
@@ -162,13 +162,13 @@ template <typename Scalar, int N>
 struct ObservationFields {
   Vector3<Scalar> p_goal_minus_base_W;  ///< [m]
   Matrix3<Scalar> R_WB;
-  Vector3<Scalar> v_WB;                 ///< [m/s]
-  Vector3<Scalar> omega_B;              ///< [rad/s]
-  Vector3<Scalar> p_goal_minus_ee_W;    ///< [m]
-  Matrix3<Scalar> R_EG;                 ///< R_WE^T R_WG
+  Vector3<Scalar> v_WB;               ///< [m/s]
+  Vector3<Scalar> omega_B;            ///< [rad/s]
+  Vector3<Scalar> p_goal_minus_ee_W;  ///< [m]
+  Matrix3<Scalar> R_EG;               ///< R_WE^T R_WG
   Eigen::Matrix<Scalar, N, 1> theta_rad;
   Eigen::Matrix<Scalar, N, 1> theta_dot_rad_s;
-  bool valid = false;                   ///< false when the 6-D block is degenerate or non-finite
+  bool valid = false;  ///< false when the 6-D block is degenerate or non-finite
 };
 
 template <typename Scalar, int N>

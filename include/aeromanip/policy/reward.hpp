@@ -44,9 +44,8 @@
 // to the current one (delta penalties are 0) and |e(t-1)| = |e(t)| (r_prog = 0).
 // Non-finite input: every term 0 and valid = false (the history is left unchanged by the tracker).
 
-#include <random>
-
 #include <Eigen/Core>
+#include <random>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/euler.hpp"
@@ -106,8 +105,8 @@ struct RewardParams {
   Scalar k_pos = Scalar(50);
   Scalar k_ori = Scalar(3);
   Scalar k_pen = Scalar(2.5);
-  Scalar total_divisor = Scalar(100);        ///< the "/ 100" of r_total
-  bool penalize_normalized_action = false;   ///< see the header comment
+  Scalar total_divisor = Scalar(100);       ///< the "/ 100" of r_total
+  bool penalize_normalized_action = false;  ///< see the header comment
   // Episode termination (Sec. "Policy Training Procedure and Setup").
   int max_episode_steps = 500;
   Scalar max_ee_goal_distance_m = Scalar(5.5);
@@ -134,34 +133,34 @@ struct RewardParams {
 /// What one reward evaluation needs at step t.
 template <typename Scalar, int N>
 struct RewardInput {
-  PolicyState<Scalar, N> state;                       ///< base and joints (measured)
-  SE3<Scalar> T_WE;                                   ///< end-effector pose
-  Vector3<Scalar> v_WE = Vector3<Scalar>::Zero();     ///< end-effector velocity in {W}
-  SE3<Scalar> T_WG;                                   ///< goal pose
-  Action<Scalar, N> action;                           ///< A(t), as decoded
+  PolicyState<Scalar, N> state;                    ///< base and joints (measured)
+  SE3<Scalar> T_WE;                                ///< end-effector pose
+  Vector3<Scalar> v_WE = Vector3<Scalar>::Zero();  ///< end-effector velocity in {W}
+  SE3<Scalar> T_WG;                                ///< goal pose
+  Action<Scalar, N> action;                        ///< A(t), as decoded
 };
 
 /// What the previous step left behind.
 template <typename Scalar, int N>
 struct RewardHistory {
-  Action<Scalar, N> previous_action;        ///< A(t-1)
-  Scalar previous_distance_m = Scalar(0);   ///< |p_WG - p_WE| at t-1
-  bool has_previous = false;                ///< false on an episode's first step
+  Action<Scalar, N> previous_action;       ///< A(t-1)
+  Scalar previous_distance_m = Scalar(0);  ///< |p_WG - p_WE| at t-1
+  bool has_previous = false;               ///< false on an episode's first step
 };
 
 /// The total and every term, for logging.
 template <typename Scalar>
 struct RewardTerms {
-  Scalar pos = Scalar(0), ori = Scalar(0), linvel = Scalar(0), angvel = Scalar(0),
-         jvel = Scalar(0), eevel = Scalar(0), up = Scalar(0);
+  Scalar pos = Scalar(0), ori = Scalar(0), linvel = Scalar(0), angvel = Scalar(0), jvel = Scalar(0),
+         eevel = Scalar(0), up = Scalar(0);
   Scalar pen_accel = Scalar(0), pen_body_rate = Scalar(0), pen_yaw = Scalar(0),
-         pen_delta_accel = Scalar(0), pen_delta_body_rate = Scalar(0),
-         pen_delta_yaw = Scalar(0), pen_delta_joint = Scalar(0);
+         pen_delta_accel = Scalar(0), pen_delta_body_rate = Scalar(0), pen_delta_yaw = Scalar(0),
+         pen_delta_joint = Scalar(0);
   Scalar penalties = Scalar(0);  ///< sum of the 7 penalties
   Scalar prog = Scalar(0), general = Scalar(0), near = Scalar(0), total = Scalar(0);
-  Scalar distance_m = Scalar(0);     ///< |p_WG - p_WE| at t
-  Scalar progress_m = Scalar(0);     ///< dE = |e(t-1)| - |e(t)|
-  Scalar angle_rad = Scalar(0);      ///< geodesic angle between R_WE and R_WG
+  Scalar distance_m = Scalar(0);  ///< |p_WG - p_WE| at t
+  Scalar progress_m = Scalar(0);  ///< dE = |e(t-1)| - |e(t)|
+  Scalar angle_rad = Scalar(0);   ///< geodesic angle between R_WE and R_WG
   bool valid = false;
 };
 
@@ -231,10 +230,10 @@ inline RewardTerms<Scalar> compute_reward(const RewardParams<Scalar>& p,
   t.pen_delta_accel = penalty(
       (cur.template segment<3>(L::kAccel) - prev.template segment<3>(L::kAccel)).squaredNorm(),
       p.delta_accel);
-  t.pen_delta_body_rate = penalty(
-      (cur.template segment<3>(L::kBodyRate) - prev.template segment<3>(L::kBodyRate))
-          .squaredNorm(),
-      p.delta_body_rate);
+  t.pen_delta_body_rate =
+      penalty((cur.template segment<3>(L::kBodyRate) - prev.template segment<3>(L::kBodyRate))
+                  .squaredNorm(),
+              p.delta_body_rate);
   Scalar dpsi = cur(L::kYaw) - prev(L::kYaw);
   if (!norm) dpsi = wrap_angle(dpsi);
   t.pen_delta_yaw = penalty(dpsi * dpsi, p.delta_yaw);
@@ -246,8 +245,8 @@ inline RewardTerms<Scalar> compute_reward(const RewardParams<Scalar>& p,
 
   // Progress (asymmetric), aggregation.
   t.progress_m = h.has_previous ? h.previous_distance_m - t.distance_m : Scalar(0);
-  t.prog = (t.progress_m > Scalar(0) ? p.progress_gain_toward : p.progress_gain_away) *
-           t.progress_m;
+  t.prog =
+      (t.progress_m > Scalar(0) ? p.progress_gain_toward : p.progress_gain_away) * t.progress_m;
   const Scalar vel_terms = t.linvel + t.angvel + t.eevel + t.jvel;
   t.general = p.k_pos * t.pos + p.k_ori * t.ori + p.k_pen * t.penalties + t.up + vel_terms;
   t.near = t.ori + vel_terms + t.penalties;
@@ -296,7 +295,7 @@ struct Termination {
 /// the episode ends when steps_taken >= max_episode_steps or distance_m > max distance.
 template <typename Scalar>
 inline Termination check_termination(int steps_taken, Scalar ee_goal_distance_m,
-                                      const RewardParams<Scalar>& p) noexcept {
+                                     const RewardParams<Scalar>& p) noexcept {
   Termination t;
   t.time_limit = steps_taken >= p.max_episode_steps;
   t.invalid = !is_finite(ee_goal_distance_m);

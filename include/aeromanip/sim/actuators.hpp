@@ -13,10 +13,9 @@
 //  - joint range: a one-sided spring-damper outside [lower, upper] (a soft end stop; MuJoCo's
 //    limit constraint is not used, the adapter applies this same torque).
 
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
-
-#include <Eigen/Core>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/kinematics/platform.hpp"

@@ -10,14 +10,13 @@
 // is passed as a function pointer + context, no std::function. Users link Threads::Threads
 // (-pthread). Not for firmware.
 
+#include <Eigen/Core>
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
 #include <thread>
-#include <array>
-
-#include <Eigen/Core>
 
 #include "aeromanip/sim/plant.hpp"
 
@@ -74,7 +73,8 @@ class BatchStepper {
   /// Lambda convenience: f(begin, end).
   template <typename F>
   void parallel_for(int count, F& f) {
-    parallel_for(count, [](void* c, int b, int e) { (*static_cast<F*>(c))(b, e); }, &f);
+    parallel_for(
+        count, [](void* c, int b, int e) { (*static_cast<F*>(c))(b, e); }, &f);
   }
 
  private:

@@ -6,9 +6,8 @@
 // for rewards and privileged observations; readings() is what a flight stack would see.
 // No heap, no exceptions in reset()/step().
 
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "aeromanip/sim/plant.hpp"
 #include "aeromanip/sim/sensors.hpp"

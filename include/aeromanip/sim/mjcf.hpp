@@ -18,11 +18,10 @@
 //    disabled (the plant has none), small njmax/nconmax (fast mj_resetData).
 // Geoms are visual only (contype = conaffinity = 0, mass taken from <inertial>).
 
-#include <cstdio>
-#include <string>
-
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
+#include <cstdio>
+#include <string>
 
 #include "aeromanip/geometry/se3.hpp"
 #include "aeromanip/kinematics/platform.hpp"
@@ -105,7 +104,8 @@ inline std::string write_mjcf(const PlatformParams<Scalar, N>& platform,
     x += indent + "<joint name=\"joint" + std::to_string(i + 1) + "\" type=\"hinge\" axis=\"" +
          fmt_vec(j.axis.template cast<double>()) + "\" stiffness=\"" +
          fmt(static_cast<double>(platform.joint_actuators[k].stiffness_Nm_per_rad)) +
-         "\" damping=\"" + fmt(static_cast<double>(platform.joint_actuators[k].damping_Nms_per_rad)) +
+         "\" damping=\"" +
+         fmt(static_cast<double>(platform.joint_actuators[k].damping_Nms_per_rad)) +
          "\" springref=\"0\"/>\n";
     x += indent + detail::inertial(j.link) + "\n";
     const Vector3<double> tip = (i + 1 < N ? model.arm.joints[k + 1].T_parent_joint.translation()

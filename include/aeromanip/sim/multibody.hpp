@@ -23,8 +23,8 @@
 // revolute joint about unit axis a through point p has motion subspace S = (a, p x a). CRBA then
 // needs no frame transforms at all: M_jk = S_j . (Ic_k S_k) with Ic_k the composite inertia of
 // links k..N, M_base = Ic_0. RNEA propagates V_i = V_{i-1} + S_i qd_i, A_i = A_{i-1} + S_i qdd_i +
-// (V_i x S_i) qd_i, with the base acceleration A_0 = (omega_B_dot, R^T a_WB - omega_B x v_B - R^T g)
-// (gravity as a fictitious upward acceleration), f_i = I_i A_i + V_i x* I_i V_i, and sums the
+// (V_i x S_i) qd_i, with the base acceleration A_0 = (omega_B_dot, R^T a_WB - omega_B x v_B - R^T
+// g) (gravity as a fictitious upward acceleration), f_i = I_i A_i + V_i x* I_i V_i, and sums the
 // forces back to the root. The base block is finally rotated into the mixed (world linear, body
 // angular) coordinates above.
 //
@@ -32,10 +32,9 @@
 // centre of mass and parallel-axis inertia), so M and h change abruptly with the velocity kept,
 // exactly like changing body_mass/body_inertia of a welded child body in MuJoCo.
 
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
-
-#include <Eigen/Core>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/se3.hpp"
@@ -63,7 +62,8 @@ inline LinkInertia<Scalar> combine_inertia(const LinkInertia<Scalar>& a,
 
 /// Express an inertia given in frame {A} in frame {C}, where T_CA is {A} in {C}.
 template <typename Scalar>
-inline LinkInertia<Scalar> transform_inertia(const SE3<Scalar>& T_CA, const LinkInertia<Scalar>& I) {
+inline LinkInertia<Scalar> transform_inertia(const SE3<Scalar>& T_CA,
+                                             const LinkInertia<Scalar>& I) {
   LinkInertia<Scalar> out;
   out.mass_kg = I.mass_kg;
   out.com_m = T_CA * I.com_m;
@@ -77,10 +77,10 @@ template <typename Scalar, int N>
 struct MultibodyModel {
   static constexpr int kJoints = N;
   static constexpr int kNv = 6 + N;
-  LinkInertia<Scalar> base;                    ///< base inertia in {B}
-  ArmModel<Scalar, N> arm;                     ///< kinematics and link inertias (already scaled)
+  LinkInertia<Scalar> base;  ///< base inertia in {B}
+  ArmModel<Scalar, N> arm;   ///< kinematics and link inertias (already scaled)
   bool payload_attached = false;
-  LinkInertia<Scalar> payload;                 ///< payload inertia in {E} (used when attached)
+  LinkInertia<Scalar> payload;  ///< payload inertia in {E} (used when attached)
   Vector3<Scalar> gravity_W = Vector3<Scalar>(Scalar(0), Scalar(0), -kGravity<Scalar>);
   /// Effective link inertias in each link frame: arm links, the last one plus the payload.
   std::array<LinkInertia<Scalar>, static_cast<std::size_t>(N)> link_inertia;
@@ -118,10 +118,10 @@ struct MultibodyData {
   static constexpr std::size_t kBodies = static_cast<std::size_t>(N + 1);
 
   Matrix3<Scalar> R_WB = Matrix3<Scalar>::Identity();
-  std::array<Matrix3<Scalar>, static_cast<std::size_t>(N)> R_BL;  ///< link frames in {B}
-  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> p_BL;  ///< joint origins in {B}
-  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> S_ang; ///< joint axes in {B}
-  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> S_lin; ///< p x a
+  std::array<Matrix3<Scalar>, static_cast<std::size_t>(N)> R_BL;   ///< link frames in {B}
+  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> p_BL;   ///< joint origins in {B}
+  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> S_ang;  ///< joint axes in {B}
+  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> S_lin;  ///< p x a
   // Spatial inertias about the {B} origin, body 0 = base, i + 1 = link i.
   std::array<Scalar, kBodies> m;
   std::array<Vector3<Scalar>, kBodies> h;

@@ -2,8 +2,8 @@
 // The simulated aerial manipulator: multibody dynamics (sim/multibody.hpp) driven by four rotors
 // with a first-order thrust lag (control/motor_model.hpp), XM430-class joint actuators with torque
 // limits and torque-speed droop, passive joint stiffness/damping, soft joint end stops
-// (sim/actuators.hpp), gravity, optional wind force/torque (a mean plus an Ornstein-Uhlenbeck gust),
-// a payload grasped/released at the end effector, and domain randomisation at reset
+// (sim/actuators.hpp), gravity, optional wind force/torque (a mean plus an Ornstein-Uhlenbeck
+// gust), a payload grasped/released at the end effector, and domain randomisation at reset
 // (sim/randomization.hpp). Everything is read from PlatformParams (kinematics/platform.hpp).
 //
 // Timing: step() is one inner-loop period control_dt_s (1/300 s, the paper's rotor-command rate)
@@ -16,8 +16,8 @@
 //    q_WB <- q_WB * exp(h omega_B) (body-frame increment), q += h q_dot;
 //  - kRk4: classic Runge-Kutta 4 on (x, v) with stage positions integrated on the manifold from
 //    the start state (as MuJoCo's mj_RungeKutta), explicit damping; the actuation (rotor wrench
-//    force and moment in {W}, joint actuators, end stops, wind) is held over the step as MuJoCo holds
-//    xfrc_applied/qfrc_applied, the passive springs/dampers and gravity are stage-evaluated.
+//    force and moment in {W}, joint actuators, end stops, wind) is held over the step as MuJoCo
+//    holds xfrc_applied/qfrc_applied, the passive springs/dampers and gravity are stage-evaluated.
 //    Averaging body rates and applying q0 exp(h omega_bar) is only second order in the attitude
 //    (the rates do not commute), which the energy-drift test shows;
 //  - kRk4Lie: the same tableau in the Lie algebra (Runge-Kutta-Munthe-Kaas): the attitude is
@@ -30,12 +30,11 @@
 // problem) and the constructor asserts it; check validate() at init time.
 // No heap, exceptions or clocks in reset()/step()/grasp()/release().
 
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-
-#include <Eigen/Core>
 
 #include "aeromanip/control/motor_model.hpp"
 #include "aeromanip/core/config.hpp"
@@ -65,13 +64,12 @@ enum class StepStatus : std::uint8_t {
 
 /// A payload sphere of uniform density, centre at offset_E in {E}.
 template <typename Scalar>
-inline LinkInertia<Scalar> sphere_payload(Scalar mass_kg, Scalar radius_m,
-                                          const Vector3<Scalar>& offset_E = Vector3<Scalar>::Zero()) {
+inline LinkInertia<Scalar> sphere_payload(
+    Scalar mass_kg, Scalar radius_m, const Vector3<Scalar>& offset_E = Vector3<Scalar>::Zero()) {
   LinkInertia<Scalar> p;
   p.mass_kg = mass_kg;
   p.com_m = offset_E;
-  p.inertia_com_kgm2 =
-      (Scalar(0.4) * mass_kg * radius_m * radius_m) * Matrix3<Scalar>::Identity();
+  p.inertia_com_kgm2 = (Scalar(0.4) * mass_kg * radius_m * radius_m) * Matrix3<Scalar>::Identity();
   return p;
 }
 
@@ -107,7 +105,7 @@ struct PlantParams {
   Integrator integrator = Integrator::kSemiImplicitEuler;
   Scalar control_dt_s = Scalar(1) / Scalar(300);
   int physics_substeps = 4;
-  Scalar payload_radius_m = Scalar(0.03);                 ///< payload sphere radius
+  Scalar payload_radius_m = Scalar(0.03);  ///< payload sphere radius
   Vector3<Scalar> payload_offset_E = Vector3<Scalar>::Zero();
   Scalar joint_stop_stiffness_Nm_per_rad = Scalar(20);
   Scalar joint_stop_damping_Nms_per_rad = Scalar(0.2);
@@ -126,8 +124,9 @@ struct PlantParams {
     if (!pos(control_dt_s)) return "control_dt_s must be positive";
     if (physics_substeps < 1 || physics_substeps > 1000) return "physics_substeps out of [1, 1000]";
     if (!pos(payload_radius_m) || !payload_offset_E.allFinite()) return "payload geometry invalid";
-    if (!is_finite(joint_stop_stiffness_Nm_per_rad) || joint_stop_stiffness_Nm_per_rad < Scalar(0) ||
-        !is_finite(joint_stop_damping_Nms_per_rad) || joint_stop_damping_Nms_per_rad < Scalar(0))
+    if (!is_finite(joint_stop_stiffness_Nm_per_rad) ||
+        joint_stop_stiffness_Nm_per_rad < Scalar(0) || !is_finite(joint_stop_damping_Nms_per_rad) ||
+        joint_stop_damping_Nms_per_rad < Scalar(0))
       return "joint stop parameters invalid";
     if (!wind.valid()) return "wind parameters invalid";
     return randomization.validate();
@@ -301,7 +300,8 @@ class Plant {
   Scalar energy() noexcept {
     compute_kinematics(model_, data_, x_.q_WB, x_.q);
     crba(data_);
-    Scalar e = kinetic_energy(data_, velocity_vector(x_)) + gravity_potential(model_, data_, x_.p_WB);
+    Scalar e =
+        kinetic_energy(data_, velocity_vector(x_)) + gravity_potential(model_, data_, x_.p_WB);
     for (int i = 0; i < N; ++i) e += Scalar(0.5) * stiffness_(i) * x_.q(i) * x_.q(i);
     return e;
   }
@@ -326,7 +326,8 @@ class Plant {
   }
   /// out = in (+) h v on the configuration manifold (p += h v_WB, q_WB *= exp(h omega_B),
   /// q += h q_dot); velocities of out are left untouched. out may alias in.
-  static void integrate_position(State& out, const State& in, const VectorNv& v, Scalar h) noexcept {
+  static void integrate_position(State& out, const State& in, const VectorNv& v,
+                                 Scalar h) noexcept {
     out.p_WB = in.p_WB + h * v.template segment<3>(0);
     const Quaternion<Scalar> dq = so3_exp_quat(Vector3<Scalar>(h * v.template segment<3>(3)));
     out.q_WB = (in.q_WB * dq).normalized();
@@ -358,8 +359,7 @@ class Plant {
   /// qacc at state s: (M + implicit_h D)^-1 (actuation + passive - h), passive = -K q - D q_dot.
   /// held_actuation: generalised actuation held over an RK4 step (nullptr: evaluated at s).
   /// held_moment_W: with held_actuation, the base moment held in {W} (as MuJoCo's xfrc_applied).
-  VectorNv acceleration(const State& s, Scalar implicit_h,
-                        const VectorNv* held_actuation = nullptr,
+  VectorNv acceleration(const State& s, Scalar implicit_h, const VectorNv* held_actuation = nullptr,
                         const Vector3<Scalar>* held_moment_W = nullptr) noexcept {
     compute_kinematics(model_, data_, s.q_WB, s.q);
     crba(data_);
@@ -367,13 +367,15 @@ class Plant {
     bias_forces(model_, data_, v);
     VectorNv rhs = (held_actuation ? *held_actuation : actuation_forces(s)) - data_.bias;
     if (held_actuation && held_moment_W)
-      rhs.template segment<3>(3) = data_.R_WB.transpose() * *held_moment_W - data_.bias.template segment<3>(3);
+      rhs.template segment<3>(3) =
+          data_.R_WB.transpose() * *held_moment_W - data_.bias.template segment<3>(3);
     for (int i = 0; i < N; ++i) {
       rhs(6 + i) -= stiffness_(i) * s.q(i) + damping_(i) * s.q_dot(i);
       data_.M(6 + i, 6 + i) += implicit_h * damping_(i);
     }
     VectorNv qacc = VectorNv::Zero();
-    if (!cholesky_solve(data_.M, data_.L, rhs, qacc)) qacc.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    if (!cholesky_solve(data_.M, data_.L, rhs, qacc))
+      qacc.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
     return qacc;  // NaN (not positive definite) makes the step roll back with kStateRejected
   }
 
@@ -390,9 +392,9 @@ class Plant {
     }
   }
 
-  // Actuation (rotor force and moment in {W}, joint actuators, end stops) is held at its start-of-step
-  // value over the four stages, as MuJoCo holds xfrc_applied/qfrc_applied; gravity, bias and the
-  // passive springs/dampers are evaluated at every stage.
+  // Actuation (rotor force and moment in {W}, joint actuators, end stops) is held at its
+  // start-of-step value over the four stages, as MuJoCo holds xfrc_applied/qfrc_applied; gravity,
+  // bias and the passive springs/dampers are evaluated at every stage.
   void rk4(Scalar h, bool lie) noexcept {
     const State x0 = x_;
     const VectorNv v1 = velocity_vector(x0);

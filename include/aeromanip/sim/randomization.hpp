@@ -8,10 +8,9 @@
 // paper gives no ranges for these; ours are parameters, defaults in docs/simulation.md).
 // Every draw comes from sim::Rng seeded by the reset seed, so reset(seed) replays bit for bit.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/so3.hpp"
@@ -27,8 +26,8 @@ struct PlantState {
   Vector3<Scalar> p_WB = Vector3<Scalar>::Zero();
   Quaternion<Scalar> q_WB = Quaternion<Scalar>::Identity();
   JointVector q = JointVector::Zero();
-  Vector3<Scalar> v_WB = Vector3<Scalar>::Zero();      ///< base origin velocity in {W}
-  Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();   ///< base angular velocity in {B}
+  Vector3<Scalar> v_WB = Vector3<Scalar>::Zero();     ///< base origin velocity in {W}
+  Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();  ///< base angular velocity in {B}
   JointVector q_dot = JointVector::Zero();
 
   bool finite() const {
@@ -60,7 +59,7 @@ struct RandomizationParams {
   Scalar yaw_half_range_rad = kPi<Scalar>;
   Scalar velocity_half_range_m_s = Scalar(0.5);
   Scalar rate_half_range_rad_s = Scalar(0.5);
-  Scalar joint_range_fraction = Scalar(0.5);   ///< q drawn in this fraction of each joint range
+  Scalar joint_range_fraction = Scalar(0.5);  ///< q drawn in this fraction of each joint range
   Scalar joint_rate_half_range_rad_s = Scalar(0.5);
 
   const char* validate() const {
@@ -101,7 +100,8 @@ struct RandomizationSample {
 /// state is the range centre at rest.
 template <typename Scalar, int N>
 inline RandomizationSample<Scalar, N> sample_randomization(
-    const RandomizationParams<Scalar>& r, const std::array<Scalar, static_cast<std::size_t>(N)>& lower,
+    const RandomizationParams<Scalar>& r,
+    const std::array<Scalar, static_cast<std::size_t>(N)>& lower,
     const std::array<Scalar, static_cast<std::size_t>(N)>& upper, Rng& rng) {
   RandomizationSample<Scalar, N> s;
   s.stiffness_scale.fill(Scalar(1));

@@ -20,11 +20,10 @@
 // Bad input: a non-finite true state leaves every output at its last value and valid = false.
 // No heap, no exceptions: histories are std::array ring buffers of kMaxDelaySteps entries.
 
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/so3.hpp"
@@ -40,12 +39,12 @@ struct SensorParams {
   Scalar mocap_latency_s = Scalar(0.005);
   Scalar mocap_position_noise_m = Scalar(5e-4);
   Scalar mocap_attitude_noise_rad = Scalar(2e-3);
-  Scalar mocap_position_quantum_m = Scalar(1e-4);   ///< 0 = no quantisation
+  Scalar mocap_position_quantum_m = Scalar(1e-4);  ///< 0 = no quantisation
   Scalar gyro_noise_rad_s = Scalar(5e-3);
   Scalar gyro_bias_std_rad_s = Scalar(2e-3);
-  Scalar gyro_quantum_rad_s = Scalar(1.0e-3);     ///< 0 = none
+  Scalar gyro_quantum_rad_s = Scalar(1.0e-3);  ///< 0 = none
   Scalar velocity_cutoff_Hz = Scalar(20);
-  Scalar joint_angle_noise_rad = Scalar(0);         ///< on top of the encoder quantisation
+  Scalar joint_angle_noise_rad = Scalar(0);  ///< on top of the encoder quantisation
   Scalar joint_angle_quantum_rad = Scalar(2) * kPi<Scalar> / Scalar(4096);
   Scalar joint_rate_noise_rad_s = Scalar(0.01);
   Scalar joint_rate_quantum_rad_s = Scalar(0.229) * Scalar(2) * kPi<Scalar> / Scalar(60);
@@ -78,7 +77,7 @@ struct SensorReadings {
   Vector3<Scalar> p_WB = Vector3<Scalar>::Zero();
   Quaternion<Scalar> q_WB = Quaternion<Scalar>::Identity();
   Vector3<Scalar> v_WB = Vector3<Scalar>::Zero();
-  Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();   ///< gyro
+  Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();  ///< gyro
   Eigen::Matrix<Scalar, N, 1> q = Eigen::Matrix<Scalar, N, 1>::Zero();
   Eigen::Matrix<Scalar, N, 1> q_dot = Eigen::Matrix<Scalar, N, 1>::Zero();
   bool mocap_fresh = false;  ///< a new mocap frame was delivered in this update
@@ -134,8 +133,9 @@ class SensorSuite {
     // Gyro (no latency).
     Vector3<Scalar> gyro;
     for (int k = 0; k < 3; ++k)
-      gyro(k) = quantize(x.omega_B(k) + bias_(k) + p_.gyro_noise_rad_s * rng_.template normal<Scalar>(),
-                         p_.gyro_quantum_rad_s);
+      gyro(k) =
+          quantize(x.omega_B(k) + bias_(k) + p_.gyro_noise_rad_s * rng_.template normal<Scalar>(),
+                   p_.gyro_quantum_rad_s);
     out_.omega_B = gyro;
     // Mocap sampling at 120 Hz.
     phase_ += dt_ * p_.mocap_rate_Hz;
@@ -147,7 +147,8 @@ class SensorSuite {
         s.p(k) = quantize(x.p_WB(k) + p_.mocap_position_noise_m * rng_.template normal<Scalar>(),
                           p_.mocap_position_quantum_m);
       Vector3<Scalar> dphi;
-      for (int k = 0; k < 3; ++k) dphi(k) = p_.mocap_attitude_noise_rad * rng_.template normal<Scalar>();
+      for (int k = 0; k < 3; ++k)
+        dphi(k) = p_.mocap_attitude_noise_rad * rng_.template normal<Scalar>();
       s.q = (x.q_WB * so3_exp_quat(dphi)).normalized();
       s.t = t_;
       mocap_head_ = (mocap_head_ + 1) % kMaxDelaySteps;
@@ -156,13 +157,15 @@ class SensorSuite {
     // Deliver the newest sample whose latency has elapsed.
     const MocapSample* best = nullptr;
     for (int i = 0; i < kMaxDelaySteps; ++i) {
-      const MocapSample& s = mocap_[static_cast<std::size_t>((mocap_head_ - i + kMaxDelaySteps) % kMaxDelaySteps)];
+      const MocapSample& s =
+          mocap_[static_cast<std::size_t>((mocap_head_ - i + kMaxDelaySteps) % kMaxDelaySteps)];
       if (s.t >= Scalar(0) && s.t + p_.mocap_latency_s <= t_ + Scalar(1e-6) * dt_) {
         best = &s;
         break;
       }
     }
-    const Scalar a_v = Scalar(1) - exp(-Scalar(2) * kPi<Scalar> * p_.velocity_cutoff_Hz / p_.mocap_rate_Hz);
+    const Scalar a_v =
+        Scalar(1) - exp(-Scalar(2) * kPi<Scalar> * p_.velocity_cutoff_Hz / p_.mocap_rate_Hz);
     if (best && best->t > delivered_time_) {
       if (have_last_mocap_ && best->t > last_mocap_t_) {
         const Vector3<Scalar> v_fd = (best->p - last_mocap_p_) / (best->t - last_mocap_t_);
@@ -186,14 +189,16 @@ class SensorSuite {
     for (int i = 0; i < N; ++i) {
       js.q(i) = quantize(x.q(i), p_.joint_angle_quantum_rad) +
                 p_.joint_angle_noise_rad * rng_.template normal<Scalar>();
-      js.q_dot(i) = quantize(x.q_dot(i) + p_.joint_rate_noise_rad_s * rng_.template normal<Scalar>(),
-                             p_.joint_rate_quantum_rad_s);
+      js.q_dot(i) =
+          quantize(x.q_dot(i) + p_.joint_rate_noise_rad_s * rng_.template normal<Scalar>(),
+                   p_.joint_rate_quantum_rad_s);
     }
     joint_head_ = (joint_head_ + 1) % kMaxDelaySteps;
     joints_[static_cast<std::size_t>(joint_head_)] = js;
     using std::lround;
     const int d = static_cast<int>(lround(p_.joint_latency_s / dt_));
-    const JointSample& jd = joints_[static_cast<std::size_t>((joint_head_ - d + kMaxDelaySteps) % kMaxDelaySteps)];
+    const JointSample& jd =
+        joints_[static_cast<std::size_t>((joint_head_ - d + kMaxDelaySteps) % kMaxDelaySteps)];
     out_.q = jd.q;
     out_.q_dot = jd.q_dot;
     t_ += dt_;

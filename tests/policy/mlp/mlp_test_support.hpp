@@ -74,7 +74,8 @@ std::vector<double> forward_error_bound(const aeromanip::MlpFileData& d,
   for (std::size_t i = 0; i < in; ++i) {
     double xn = obs[i];
     if (d.has_normalization) {
-      const Scalar denom = std::sqrt(static_cast<Scalar>(d.obs_var[i]) + static_cast<Scalar>(d.norm_eps));
+      const Scalar denom =
+          std::sqrt(static_cast<Scalar>(d.obs_var[i]) + static_cast<Scalar>(d.norm_eps));
       xn = (obs[i] - double(static_cast<Scalar>(d.obs_mean[i]))) / double(denom);
       xn = std::min(std::max(xn, -d.norm_clip), d.norm_clip);
     }
@@ -126,7 +127,8 @@ std::vector<double> forward_error_sigma(const aeromanip::MlpFileData& d,
   for (std::size_t i = 0; i < in; ++i) {
     double xn = obs[i];
     if (d.has_normalization) {
-      const Scalar denom = std::sqrt(static_cast<Scalar>(d.obs_var[i]) + static_cast<Scalar>(d.norm_eps));
+      const Scalar denom =
+          std::sqrt(static_cast<Scalar>(d.obs_var[i]) + static_cast<Scalar>(d.norm_eps));
       xn = (obs[i] - double(static_cast<Scalar>(d.obs_mean[i]))) / double(denom);
       xn = std::min(std::max(xn, -d.norm_clip), d.norm_clip);
     }

@@ -1,7 +1,6 @@
 // Unit tests of policy/mlp.hpp with random networks against a naive double-precision reference,
 // plus normalisation, clipping, status flags and heap-freedom of forward()/update().
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -86,8 +85,7 @@ void check_against_reference(const Net& net, const aeromanip::MlpFileData& d, in
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("Mlp forward matches a naive double reference", "[policy][mlp]", float,
-                   double) {
+TEMPLATE_TEST_CASE("Mlp forward matches a naive double reference", "[policy][mlp]", float, double) {
   using S = TestType;
   aeromanip_test::rng(0x4d4c5031);
   SECTION("sizes that are not multiples of a panel: 33-40-20-10") {
@@ -159,13 +157,12 @@ TEMPLATE_TEST_CASE("Mlp hidden activations", "[policy][mlp]", float, double) {
     aeromanip::Mlp<S, Activation::kIdentity, 1, 3, 1> id;
     id.set_layer(0, w0, b0);
     id.set_layer(1, w1, b1);
-    CHECK(double(id.forward(in)(0)) ==
-          Approx(expect(x, [](double v) { return v; })).margin(tol));
+    CHECK(double(id.forward(in)(0)) == Approx(expect(x, [](double v) { return v; })).margin(tol));
   }
 }
 
-TEMPLATE_TEST_CASE("Observation normaliser follows rl_games RunningMeanStd", "[policy][mlp]",
-                   float, double) {
+TEMPLATE_TEST_CASE("Observation normaliser follows rl_games RunningMeanStd", "[policy][mlp]", float,
+                   double) {
   using S = TestType;
   aeromanip::ObservationNormalizer<S, 4> n;
   const S x[4] = {S(1), S(-100), S(100), S(0.5)};
@@ -208,7 +205,7 @@ TEMPLATE_TEST_CASE("MlpPolicy clips, rescales, flags and recovers", "[policy][ml
   CHECK(out.saturated);
   CHECK(out.mu(0) == S(3));
   CHECK(out.clipped(0) == S(1));
-  CHECK(out.action(0) == S(4));                     // +1 -> high
+  CHECK(out.action(0) == S(4));                           // +1 -> high
   CHECK(out.action(1) == Approx(S(-0.5) * S(5) + S(5)));  // -0.5 -> 2.5
   const typename Policy::Action good = out.action;
   o(1) = std::numeric_limits<S>::quiet_NaN();
@@ -231,8 +228,8 @@ TEMPLATE_TEST_CASE("MlpPolicy clips, rescales, flags and recovers", "[policy][ml
   CHECK_FALSE(p.scaling().set(bad_low, bad_high));
 }
 
-TEMPLATE_TEST_CASE("Paper actor: sizes, static storage, no heap in forward/update",
-                   "[policy][mlp]", float, double) {
+TEMPLATE_TEST_CASE("Paper actor: sizes, static storage, no heap in forward/update", "[policy][mlp]",
+                   float, double) {
   using S = TestType;
   using Actor = aeromanip::PaperActor<S>;
   static_assert(Actor::Network::parameter_count() == 182922, "33-512-256-128-10 parameters");

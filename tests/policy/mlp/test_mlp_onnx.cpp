@@ -2,7 +2,6 @@
 // (normaliser Sub/Div/Clip + Gemm/Elu layers) must give the same network as our AEROMLP file,
 // and match PyTorch within the a-priori bound of mlp_test_support.hpp.
 #include <catch2/catch.hpp>
-
 #include <memory>
 
 #include "aeromanip/policy/mlp_format.hpp"

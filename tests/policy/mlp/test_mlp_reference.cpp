@@ -1,7 +1,6 @@
 // The evaluator against PyTorch (fixtures from tests/data/policy/make_fixtures.py) through our
 // AEROMLP file format and through the generated C++ header; the loader's error paths.
 #include <catch2/catch.hpp>
-
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -59,7 +58,9 @@ double compare_with_torch(Policy& policy, const aeromanip::MlpFileData& d,
       // action = clamp(mu) * h + m: clamp is 1-Lipschitz; 4 u for the scaling's round-off.
       const double h = double(policy.scaling().high(i) - policy.scaling().low(i)) / 2.0;
       const double u = double(std::numeric_limits<S>::epsilon()) / 2.0;
-      const double tol_a = std::abs(h) * tol + 4.0 * u * (std::abs(samples[s].action[std::size_t(i)]) + 2.0 * std::abs(h) + 1.0);
+      const double tol_a =
+          std::abs(h) * tol +
+          4.0 * u * (std::abs(samples[s].action[std::size_t(i)]) + 2.0 * std::abs(h) + 1.0);
       CHECK(std::abs(double(out.action(i)) - samples[s].action[std::size_t(i)]) <= tol_a);
     }
   }
