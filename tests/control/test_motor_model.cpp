@@ -53,3 +53,37 @@ TEMPLATE_TEST_CASE("FirstOrderMotors matches the closed-form step response", "[m
     REQUIRE(m.thrust_N()(3) == p.thrust_min_N);
   }
 }
+
+TEMPLATE_TEST_CASE("FirstOrderLagModel: exact end state and period mean, pass-through at tau = 0",
+                   "[motor]", float, double) {
+  using S = TestType;
+  using V = Eigen::Matrix<S, 3, 1>;
+  FirstOrderLagModel<S, 3> m;
+  m.set_time_constants(V(S(0.035), S(0.01), S(0)));
+  m.reset(V(S(1), S(-2), S(5)));
+  const V u(S(3), S(1), S(-4));
+  const S dt = S(1) / S(300);
+  const V mean = m.step(u, dt);
+  // Reference: the closed-form solution x(t) = u + (x0 - u) e^{-t/tau}, its mean over [0, dt]
+  // integrated numerically (Simpson, 2000 intervals: error ~1e-16 relative) in double.
+  const double x0[3] = {1, -2, 5}, ud[3] = {3, 1, -4}, tau[2] = {0.035, 0.01};
+  for (int i = 0; i < 2; ++i) {
+    const double T = 1.0 / 300.0;
+    const auto x = [&](double t) { return ud[i] + (x0[i] - ud[i]) * std::exp(-t / tau[i]); };
+    const int n = 2000;
+    double acc = x(0) + x(T);
+    for (int k = 1; k < n; ++k) acc += (k % 2 ? 4.0 : 2.0) * x(T * k / n);
+    const double mean_ref = acc * (T / n) / 3.0 / T;
+    // float: a handful of ulps of O(5) values
+    CHECK(static_cast<double>(mean(i)) ==
+          Approx(mean_ref).epsilon(64 * std::numeric_limits<S>::epsilon()));
+    CHECK(static_cast<double>(m.state()(i)) ==
+          Approx(x(T)).epsilon(64 * std::numeric_limits<S>::epsilon()));
+  }
+  CHECK(mean(2) == u(2));  // tau = 0: pass-through
+  CHECK(m.state()(2) == u(2));
+  // the state converges to a held command; changing dt recomputes the gains
+  for (int k = 0; k < 3000; ++k) m.step(u, k % 2 ? dt : S(2) * dt);
+  CHECK(m.state()(0) == Approx(u(0)));
+  CHECK(m.mean()(1) == Approx(u(1)));
+}

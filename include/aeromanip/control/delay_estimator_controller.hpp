@@ -181,8 +181,11 @@ class DelayEstimatorController {
     history_.reset();
     hhat_.setZero();
     tau_eta_applied_.setZero();
-    tau_model_.setZero();
-    tau_state_.setZero();
+    VectorD tau_s;
+    tau_s.template head<3>().setConstant(p_.base_actuator_tau_s);
+    tau_s.template tail<N>().setConstant(p_.joint_actuator_tau_s);
+    actuator_.set_time_constants(tau_s);
+    actuator_.reset();
     have_applied_ = false;
     primed_ = false;
     E_prev_ = EulerMap<Scalar>();
@@ -280,10 +283,11 @@ class DelayEstimatorController {
     VectorD tau_next;
     tau_next.template head<3>() = c.torque_B_Nm;
     tau_next.template tail<N>() = c.joint_torque_Nm;
-    advance_actuator_model(tau_next, dt_s);
+    // The command itself, or the mean over the period of the first-order actuator response.
+    const VectorD& tau_model = actuator_.step(tau_next, dt_s);
     tau_eta_applied_.template head<3>() =
-        E.euler_torque(Vector3<Scalar>(tau_model_.template head<3>()));
-    tau_eta_applied_.template tail<N>() = tau_model_.template tail<N>();
+        E.euler_torque(Vector3<Scalar>(tau_model.template head<3>()));
+    tau_eta_applied_.template tail<N>() = tau_model.template tail<N>();
     E_prev_ = E;
     have_applied_ = true;
     cmd_ = c;
@@ -295,35 +299,6 @@ class DelayEstimatorController {
   const VectorD& lumped_estimate() const noexcept { return hhat_; }
 
  private:
-  // Applied torque over the coming period given the command now: the command itself, or the
-  // MEAN over the period of the exact ZOH response of a first-order actuator (the mean is what
-  // pairs with the backward-differenced rate, itself a mean acceleration):
-  //   x1 = u + (x0 - u) e^{-dt/tau},  mean = u + (x0 - u) (tau/dt)(1 - e^{-dt/tau}).
-  void advance_actuator_model(const VectorD& cmd, Scalar dt_s) noexcept {
-    if (dt_s != gain_dt_s_) {  // two expm1 per dt change, not per step
-      gain_dt_s_ = dt_s;
-      for (std::size_t j = 0; j < 2; ++j) {
-        const Scalar tau = j == 0 ? p_.base_actuator_tau_s : p_.joint_actuator_tau_s;
-        const Scalar a = tau > Scalar(0) ? first_order_zoh_gain(dt_s, tau) : Scalar(1);
-        gain_end_[j] = a;
-        gain_mean_[j] = tau > Scalar(0) ? a * tau / dt_s : Scalar(0);
-      }
-    }
-    for (int i = 0; i < kDof; ++i) {
-      const Scalar tau = i < 3 ? p_.base_actuator_tau_s : p_.joint_actuator_tau_s;
-      const std::size_t j = i < 3 ? 0 : 1;
-      if (tau > Scalar(0)) {
-        const Scalar a = gain_end_[j];
-        const Scalar x0 = tau_state_(i);
-        tau_model_(i) = cmd(i) + (x0 - cmd(i)) * gain_mean_[j];
-        tau_state_(i) = x0 + a * (cmd(i) - x0);
-      } else {
-        tau_model_(i) = cmd(i);
-        tau_state_(i) = cmd(i);
-      }
-    }
-  }
-
   void restart_history() noexcept {
     eta_dot_diff_.restart();
     theta_d_dot_.restart();
@@ -350,12 +325,8 @@ class DelayEstimatorController {
   DelayLine<Scalar, 2 * kDof, MaxDelay> history_;
   VectorD hhat_ = VectorD::Zero();
   VectorD tau_eta_applied_ = VectorD::Zero();
-  VectorD tau_model_ = VectorD::Zero();  ///< mean applied torque over the last period
-  VectorD tau_state_ = VectorD::Zero();  ///< actuator model state (end of period)
+  FirstOrderLagModel<Scalar, kDof> actuator_;  ///< applied-torque model (rotor / servo lag)
   EulerMap<Scalar> E_prev_;
-  Scalar gain_dt_s_ = Scalar(-1);
-  std::array<Scalar, 2> gain_end_{};
-  std::array<Scalar, 2> gain_mean_{};
   bool have_applied_ = false;
   bool primed_ = false;
   Command cmd_;

@@ -77,8 +77,8 @@ class IndiController {
     tau_f_.reset();
     omega_d_dot_.reset();
     joint_.reset();
-    tau_act_.setZero();
-    tau_state_.setZero();
+    actuator_.set_time_constants(V3::Constant(p_.actuator_tau_s));
+    actuator_.reset();
     primed_ = false;
     cmd_ = Command{};
   }
@@ -103,7 +103,7 @@ class IndiController {
     gyro_diff_.update(meas.omega_B, dt_s);
     V3 tau;
     if (gyro_diff_.valid() && have_cmd_) {
-      const V3 applied = meas.applied_valid ? meas.applied_torque_B_Nm : tau_act_;
+      const V3 applied = meas.applied_valid ? meas.applied_torque_B_Nm : actuator_.mean();
       if (!primed_) {
         alpha_f_.reset(gyro_diff_.derivative());
         tau_f_.reset(applied);
@@ -130,7 +130,7 @@ class IndiController {
     c.valid = true;
     c.degenerate = false;
     c.status = status;
-    advance_actuator_model(c.torque_B_Nm, dt_s);
+    actuator_.step(c.torque_B_Nm, dt_s);  // mean torque over the coming period
     have_cmd_ = true;
     cmd_ = c;
     return c;
@@ -139,23 +139,6 @@ class IndiController {
   const Params& params() const noexcept { return p_; }
 
  private:
-  // Mean torque over the coming period of a first-order actuator (exact ZOH), as in the
-  // delay-based estimator controller.
-  void advance_actuator_model(const V3& cmd, Scalar dt_s) noexcept {
-    if (p_.actuator_tau_s > Scalar(0)) {
-      if (dt_s != gain_dt_s_) {  // one expm1 per dt change, not per step
-        gain_dt_s_ = dt_s;
-        gain_end_ = first_order_zoh_gain(dt_s, p_.actuator_tau_s);
-        gain_mean_ = gain_end_ * p_.actuator_tau_s / dt_s;
-      }
-      const Scalar a = gain_end_;
-      tau_act_ = cmd + (tau_state_ - cmd) * gain_mean_;
-      tau_state_ += a * (cmd - tau_state_);
-    } else {
-      tau_act_ = cmd;
-      tau_state_ = cmd;
-    }
-  }
   void restart() noexcept {
     gyro_diff_.restart();
     omega_d_dot_.restart();
@@ -177,11 +160,9 @@ class IndiController {
   LowPass<Scalar, 3> alpha_f_;
   LowPass<Scalar, 3> tau_f_;
   FilteredDerivative<Scalar, 3> omega_d_dot_;
-  V3 tau_act_ = V3::Zero();
-  V3 tau_state_ = V3::Zero();
+  FirstOrderLagModel<Scalar, 3> actuator_;  ///< applied-torque model (rotor lag)
   bool primed_ = false;
   bool have_cmd_ = false;
-  Scalar gain_dt_s_ = Scalar(-1), gain_end_ = Scalar(1), gain_mean_ = Scalar(0);
   Command cmd_;
 };
 

@@ -121,6 +121,63 @@ class FirstOrderMotors {
   bool last_valid_ = true;
 };
 
+/// The applied-torque model an incremental controller or a delay-based estimator pairs with its
+/// measured acceleration: M channels, each a first-order lag x' = (u - x) / tau with the command
+/// u held over the period (tau = 0: pass-through). step(u, dt) advances the state exactly (ZOH)
+/// and returns the MEAN of x over the period, which is what pairs with a backward-differenced
+/// rate (itself a mean acceleration):
+///   x1 = u + (x0 - u) e^{-dt/tau},  mean = u + (x0 - u) (tau / dt) (1 - e^{-dt/tau}).
+/// The exponentials are recomputed only when dt changes. No heap, no exceptions.
+template <typename Scalar, int M>
+class FirstOrderLagModel {
+ public:
+  using Vector = Eigen::Matrix<Scalar, M, 1>;
+
+  /// Time constants per channel [s]; non-positive means pass-through.
+  void set_time_constants(const Vector& tau_s) noexcept {
+    tau_s_ = tau_s;
+    gain_dt_s_ = Scalar(-1);
+  }
+  /// State and mean set to x (zero by default).
+  void reset(const Vector& x = Vector::Zero()) noexcept {
+    state_ = x;
+    mean_ = x;
+  }
+  /// Advance one period with command u; returns the period mean.
+  const Vector& step(const Vector& u, Scalar dt_s) noexcept {
+    if (dt_s != gain_dt_s_) {
+      gain_dt_s_ = dt_s;
+      for (int i = 0; i < M; ++i) {
+        const Scalar tau = tau_s_(i);
+        const Scalar a = tau > Scalar(0) ? first_order_zoh_gain(dt_s, tau) : Scalar(1);
+        gain_end_(i) = a;
+        gain_mean_(i) = tau > Scalar(0) ? a * tau / dt_s : Scalar(0);
+      }
+    }
+    for (int i = 0; i < M; ++i) {
+      if (tau_s_(i) > Scalar(0)) {
+        const Scalar x0 = state_(i);
+        mean_(i) = u(i) + (x0 - u(i)) * gain_mean_(i);
+        state_(i) = x0 + gain_end_(i) * (u(i) - x0);
+      } else {
+        mean_(i) = u(i);
+        state_(i) = u(i);
+      }
+    }
+    return mean_;
+  }
+  const Vector& mean() const noexcept { return mean_; }    ///< mean over the last period
+  const Vector& state() const noexcept { return state_; }  ///< state at the end of it
+
+ private:
+  Vector tau_s_ = Vector::Zero();
+  Vector state_ = Vector::Zero();
+  Vector mean_ = Vector::Zero();
+  Vector gain_end_ = Vector::Ones();
+  Vector gain_mean_ = Vector::Zero();
+  Scalar gain_dt_s_ = Scalar(-1);
+};
+
 using FirstOrderMotorsf = FirstOrderMotors<float, 4>;
 using FirstOrderMotorsd = FirstOrderMotors<double, 4>;
 
