@@ -66,7 +66,7 @@ extern "C" int fw_policy_io(const float* in, float* out) {
   for (int i = 0; i < ObservationLayout<3>::kSize; ++i) out[i] = ob.o(i);
   const Eigen::Matrix<float, ActionLayout<3>::kSize, 1> raw =
       Eigen::Map<const Eigen::Matrix<float, ActionLayout<3>::kSize, 1>>(in + 25);
-  const Action<float, 3> a = decode_action(action_params, raw);
+  const DecodedAction<float, 3> a = decode_action(action_params, raw);
   for (int i = 0; i < ActionLayout<3>::kSize; ++i)
     out[ObservationLayout<3>::kSize + i] = a.physical(i);
   return (ob.valid ? 1 : 0) | (a.valid ? 2 : 0) | (a.clipped ? 4 : 0);

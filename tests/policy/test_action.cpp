@@ -65,7 +65,7 @@ TEMPLATE_TEST_CASE("action: default ranges and hand-computed decoding", "[policy
   CHECK(act_max_abs_diff(p.high, act_vector<S>({4, 4, 4, 3, 3, 2, 3.14159265358979, 1.57, 2, 2})) <=
         1e-6);
   const RawAction<S> raw = act_vector<S>({0.5, -0.25, 1, 0.1, -0.2, 0.3, 0.5, 0, 1, -1});
-  const Action<S, 3> a = decode_action(p, raw);
+  const DecodedAction<S, 3> a = decode_action(p, raw);
   CHECK(a.valid);
   CHECK_FALSE(a.clipped);
   // x = n (high - low)/2 + (high + low)/2:
@@ -126,7 +126,7 @@ TEMPLATE_TEST_CASE("action: clipping, NaN and Inf", "[policy][action]", float, d
     raw(0) = S(1.5);
     raw(6) = S(-7);
     raw(9) = S(1.0000001);
-    const Action<S, 3> a = decode_action(p, raw);
+    const DecodedAction<S, 3> a = decode_action(p, raw);
     CHECK(a.clipped);
     CHECK(a.valid);
     CHECK(a.normalized(0) == S(1));
@@ -138,7 +138,7 @@ TEMPLATE_TEST_CASE("action: clipping, NaN and Inf", "[policy][action]", float, d
   SECTION("exactly +-1 is not clipping") {
     RawAction<S> raw = RawAction<S>::Ones();
     raw(3) = S(-1);
-    const Action<S, 3> a = decode_action(p, raw);
+    const DecodedAction<S, 3> a = decode_action(p, raw);
     CHECK_FALSE(a.clipped);
     CHECK(a.valid);
     CHECK(a.physical == (raw.array() > S(0)).select(p.high, p.low));
@@ -147,7 +147,7 @@ TEMPLATE_TEST_CASE("action: clipping, NaN and Inf", "[policy][action]", float, d
     RawAction<S> raw = act_vector<S>({0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5});
     raw(4) = nan;
     raw(7) = nan;
-    const Action<S, 3> a = decode_action(p, raw);
+    const DecodedAction<S, 3> a = decode_action(p, raw);
     CHECK_FALSE(a.valid);
     CHECK_FALSE(a.clipped);
     CHECK(a.physical.allFinite());
@@ -156,7 +156,7 @@ TEMPLATE_TEST_CASE("action: clipping, NaN and Inf", "[policy][action]", float, d
     CHECK(a.a_d_W_m_s2(0) == Approx(S(2)));  // untouched neighbours
     ActionParams<S, 3> p_low = p;
     p_low.nan_substitute = S(-1);
-    const Action<S, 3> b = decode_action(p_low, raw);
+    const DecodedAction<S, 3> b = decode_action(p_low, raw);
     CHECK(b.theta_d_rad(0) == p.low(7));
     CHECK(b.omega_d_B_rad_s(1) == S(-3));
   }
@@ -164,7 +164,7 @@ TEMPLATE_TEST_CASE("action: clipping, NaN and Inf", "[policy][action]", float, d
     RawAction<S> raw = RawAction<S>::Zero();
     raw(2) = inf;
     raw(8) = -inf;
-    const Action<S, 3> a = decode_action(p, raw);
+    const DecodedAction<S, 3> a = decode_action(p, raw);
     CHECK_FALSE(a.valid);
     CHECK(a.clipped);
     CHECK(a.a_d_W_m_s2(2) == S(4));
@@ -190,7 +190,7 @@ TEMPLATE_TEST_CASE("action: any input gives a finite command inside the ranges a
   for (int k = 0; k < 2000; ++k) {
     RawAction<S> raw = aeromanip_test::uniform_vector<S, 10>(S(-3), S(3));
     if (k % 7 == 0) raw(k % 10) = specials[(k / 7) % 5];
-    const Action<S, 3> a = decode_action(p, raw);
+    const DecodedAction<S, 3> a = decode_action(p, raw);
     REQUIRE(a.physical.allFinite());
     REQUIRE(
         ((a.physical.array() >= p.low.array()) && (a.physical.array() <= p.high.array())).all());
@@ -211,7 +211,7 @@ TEMPLATE_TEST_CASE("action: encode/decode round trip", "[policy][action]", float
     RawAction<S> x;
     for (int i = 0; i < 10; ++i) x(i) = aeromanip_test::uniform<S>(p.low(i), p.high(i));
     const RawAction<S> n = encode_action(p, x);
-    const Action<S, 3> a = decode_action(p, n);
+    const DecodedAction<S, 3> a = decode_action(p, n);
     CHECK_FALSE(a.clipped);
     // Tolerance: two affine maps on values up to pi: a few eps relative to the range.
     INFO(act_str(x) << "\n" << act_str(a.physical));
@@ -262,7 +262,7 @@ TEMPLATE_TEST_CASE("action: no heap allocation", "[policy][action]", float, doub
   S sink = S(0);
   aeromanip_test::AllocationGuard guard;
   for (int k = 0; k < 10; ++k) {
-    const Action<S, 3> a = decode_action(p, raw);
+    const DecodedAction<S, 3> a = decode_action(p, raw);
     sink += a.physical.sum() + encode_action(p, a.physical).sum();
   }
   CHECK(guard.count() == 0);

@@ -24,12 +24,12 @@ double rtol() {
 }
 
 template <typename S>
-Action<S, 3> physical_action(const ActionParams<S, 3>& p, std::initializer_list<double> v) {
+DecodedAction<S, 3> physical_action(const ActionParams<S, 3>& p, std::initializer_list<double> v) {
   Eigen::Matrix<S, 10, 1> x;
   int i = 0;
   for (double e : v) x(i++) = static_cast<S>(e);
   REQUIRE(i == 10);
-  const Action<S, 3> a = decode_action(p, encode_action(p, x));
+  const DecodedAction<S, 3> a = decode_action(p, encode_action(p, x));
   REQUIRE(a.valid);
   return a;
 }

@@ -6,8 +6,9 @@
 //   ActionLayout<N>                  offsets (kSize = 7 + N, 10 for N = 3)
 //   ActionParams<Scalar, N>          per-element physical range [low, high] + NaN substitute
 //   default_action_params(arm)       the documented defaults below, joints = the arm's limits
-//   decode_action(params, raw)       clip to [-1, 1] and rescale -> Action {.., clipped, valid}
-//   encode_action(params, physical)  the inverse map (physical -> normalised), for tests/trainers
+//   decode_action(params, raw)       clip to [-1, 1] and rescale -> DecodedAction {.., clipped,
+//   valid} encode_action(params, physical)  the inverse map (physical -> normalised), for
+//   tests/trainers
 //
 // Element order (network output and decoded action alike):
 //   index        block        meaning                                               unit
@@ -112,7 +113,7 @@ inline ActionParams<Scalar, N> default_action_params(const ArmModel<Scalar, N>& 
 
 /// Decoded action in physical units.
 template <typename Scalar, int N>
-struct Action {
+struct DecodedAction {
   using Vector = Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>;
   using JointVector = Eigen::Matrix<Scalar, N, 1>;
   Vector3<Scalar> a_d_W_m_s2 = Vector3<Scalar>::Zero();       ///< desired acceleration, {W}
@@ -128,13 +129,13 @@ struct Action {
 /// Clip the network output to [-1, 1] and rescale it to the physical ranges of `params`.
 /// `params` must satisfy valid() (checked at configuration time, asserted in debug builds).
 template <typename Scalar, int N, typename Derived>
-inline Action<Scalar, N> decode_action(const ActionParams<Scalar, N>& params,
-                                       const Eigen::MatrixBase<Derived>& raw) noexcept {
+inline DecodedAction<Scalar, N> decode_action(const ActionParams<Scalar, N>& params,
+                                              const Eigen::MatrixBase<Derived>& raw) noexcept {
   using L = ActionLayout<N>;
   static_assert(Derived::RowsAtCompileTime == L::kSize && Derived::ColsAtCompileTime == 1,
                 "the raw action must be a fixed-size column vector of ActionLayout<N>::kSize");
   AEROMANIP_ASSERT(params.valid());
-  Action<Scalar, N> a;
+  DecodedAction<Scalar, N> a;
   for (int i = 0; i < L::kSize; ++i) {
     using std::isnan;
     const Scalar r = Scalar(raw(i));

@@ -137,15 +137,15 @@ struct RewardInput {
   SE3<Scalar> T_WE;                                ///< end-effector pose
   Vector3<Scalar> v_WE = Vector3<Scalar>::Zero();  ///< end-effector velocity in {W}
   SE3<Scalar> T_WG;                                ///< goal pose
-  Action<Scalar, N> action;                        ///< A(t), as decoded
+  DecodedAction<Scalar, N> action;                 ///< A(t), as decoded
 };
 
 /// What the previous step left behind.
 template <typename Scalar, int N>
 struct RewardHistory {
-  Action<Scalar, N> previous_action;       ///< A(t-1)
-  Scalar previous_distance_m = Scalar(0);  ///< |p_WG - p_WE| at t-1
-  bool has_previous = false;               ///< false on an episode's first step
+  DecodedAction<Scalar, N> previous_action;  ///< A(t-1)
+  Scalar previous_distance_m = Scalar(0);    ///< |p_WG - p_WE| at t-1
+  bool has_previous = false;                 ///< false on an episode's first step
 };
 
 /// The total and every term, for logging.
@@ -169,7 +169,7 @@ template <typename Scalar, int N>
 inline RewardInput<Scalar, N> make_reward_input(const ArmModel<Scalar, N>& model,
                                                 const PolicyState<Scalar, N>& state,
                                                 const SE3<Scalar>& T_WG,
-                                                const Action<Scalar, N>& action) noexcept {
+                                                const DecodedAction<Scalar, N>& action) noexcept {
   RewardInput<Scalar, N> in;
   in.state = state;
   in.T_WG = T_WG;
@@ -183,7 +183,7 @@ inline RewardInput<Scalar, N> make_reward_input(const ArmModel<Scalar, N>& model
 
 namespace detail {
 template <typename Scalar, int N>
-inline bool action_finite(const Action<Scalar, N>& a) noexcept {
+inline bool action_finite(const DecodedAction<Scalar, N>& a) noexcept {
   return a.physical.allFinite() && a.normalized.allFinite();
 }
 }  // namespace detail
