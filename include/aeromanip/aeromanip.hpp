@@ -7,8 +7,10 @@
 
 #include "aeromanip/control/allocation.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"
+#include "aeromanip/control/euler_torque_map.hpp"
 #include "aeromanip/control/indi.hpp"
 #include "aeromanip/control/inner_loop.hpp"
+#include "aeromanip/control/inner_loop_tuning.hpp"
 #include "aeromanip/control/mellinger.hpp"
 #include "aeromanip/control/motor_model.hpp"
 #include "aeromanip/control/pid.hpp"

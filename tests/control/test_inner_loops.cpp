@@ -213,8 +213,10 @@ TEMPLATE_TEST_CASE("Estimator controller rejects disturbances and 2x inertia far
     REQUIRE(a.allocations == 0);
     REQUIRE(b.allocations == 0);
     // Floors below the measured ratios (docs/inner_loop.md), same in float and double. Whole
-    // run: the onset transient is limited by the 35 ms rotor lag for every controller.
-    REQUIRE(b.rms_att_rad > 3 * a.rms_att_rad);
+    // run: the onset transient is limited by the 35 ms rotor lag for every controller and, for
+    // the estimator, by the shared 8 Hz acceleration filter (measured 2.7x whole-run; it was 4.5x
+    // with the 15 Hz filter, which chatters on the coupled plant with the real sensor suite).
+    REQUIRE(b.rms_att_rad > 2.5 * a.rms_att_rad);
     REQUIRE(b.rms_joint_rad > 10 * a.rms_joint_rad);
     // After the onset the estimate has converged: steady rejection.
     // (measured: base 4.5x, joints > 1000x; the base tail is the slower closed-loop pole the

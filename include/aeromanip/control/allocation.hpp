@@ -23,31 +23,43 @@
 #include <Eigen/LU>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/kinematics/platform.hpp"
 
 namespace aeromanip {
 
+/// Rotor geometry and thrust range of the mixer. Default-constructed Params are deliberately
+/// INVALID (rotor positions NaN): build them with allocator_params_from_platform().
 template <typename Scalar>
 struct QuadXAllocatorParams {
-  std::array<Vector3<Scalar>, 4> rotor_position_B;
-  std::array<Scalar, 4> rotor_yaw_sign;
+  std::array<Vector3<Scalar>, 4> rotor_position_B = {
+      Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN()),
+      Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN()),
+      Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN()),
+      Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN())};
+  std::array<Scalar, 4> rotor_yaw_sign = {Scalar(-1), Scalar(-1), Scalar(1), Scalar(1)};
   Scalar kappa_m = Scalar(0.018);
   Scalar thrust_min_N = Scalar(0.5);
   Scalar thrust_max_N = Scalar(16);
 
-  bool valid() const {
-    if (!is_finite(kappa_m) || !(kappa_m > Scalar(0))) return false;
+  /// nullptr when valid, otherwise what is wrong (the effectiveness matrix must also be
+  /// invertible: QuadXAllocator::valid()).
+  const char* validate() const {
+    if (!is_finite(kappa_m) || !(kappa_m > Scalar(0))) return "allocation: kappa_m must be > 0";
     if (!is_finite(thrust_min_N) || !is_finite(thrust_max_N) || !(thrust_min_N >= Scalar(0)) ||
         !(thrust_max_N > thrust_min_N))
-      return false;
+      return "allocation: need 0 <= thrust_min_N < thrust_max_N";
     for (std::size_t i = 0; i < 4; ++i) {
-      if (!rotor_position_B[i].allFinite()) return false;
-      if (!(rotor_yaw_sign[i] == Scalar(1) || rotor_yaw_sign[i] == Scalar(-1))) return false;
+      if (!rotor_position_B[i].allFinite())
+        return "allocation: rotor positions not set (use allocator_params_from_platform())";
+      if (!(rotor_yaw_sign[i] == Scalar(1) || rotor_yaw_sign[i] == Scalar(-1)))
+        return "allocation: rotor_yaw_sign must be +1 or -1";
     }
-    return true;
+    return nullptr;
   }
+  bool valid() const { return validate() == nullptr; }
 };
 
 template <typename Scalar, int N>

@@ -39,7 +39,9 @@
 #include <array>
 #include <cmath>
 
+#include "aeromanip/control/euler_torque_map.hpp"
 #include "aeromanip/control/inner_loop.hpp"
+#include "aeromanip/control/inner_loop_tuning.hpp"
 #include "aeromanip/control/motor_model.hpp"
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/filters/delay_line.hpp"
@@ -131,8 +133,11 @@ class DelayEstimatorController {
   using Measurement = InnerLoopMeasurement<Scalar, N>;
   using Command = InnerLoopCommand<Scalar, N>;
 
+  /// Default-constructed Params are deliberately INVALID (Mbar = 0): Mbar must come from the
+  /// platform (default_params() / default_delay_estimator_params()), since a wrong Mbar breaks
+  /// the estimator's stability condition. validate() says what is wrong.
   struct Params {
-    VectorD Mbar = VectorD::Ones();               ///< constant diagonal inertia [kg m^2]
+    VectorD Mbar = VectorD::Zero();               ///< constant diagonal inertia [kg m^2]; set it
     VectorD kp = VectorD::Constant(Scalar(100));  ///< [1/s^2]
     VectorD kd = VectorD::Constant(Scalar(14));   ///< [1/s]
     Vector3<Scalar> torque_limit_B_Nm = Vector3<Scalar>::Constant(Scalar(4));
@@ -146,21 +151,41 @@ class DelayEstimatorController {
     Scalar joint_actuator_tau_s = Scalar(0);
     Scalar max_dt_s = Scalar(0.05);  ///< larger dt: history restart (kTimeJump)
 
-    bool valid() const {
+    /// nullptr when valid, otherwise what is wrong.
+    const char* validate() const {
       const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
       const auto nonneg = [](Scalar x) { return is_finite(x) && x >= Scalar(0); };
       for (int i = 0; i < kDof; ++i)
-        if (!pos(Mbar(i)) || !pos(kp(i)) || !pos(kd(i))) return false;
+        if (!pos(Mbar(i)))
+          return "delay estimator: Mbar must be positive (set it from the platform: "
+                 "default_params())";
+      for (int i = 0; i < kDof; ++i)
+        if (!pos(kp(i)) || !pos(kd(i))) return "delay estimator: kp and kd must be positive";
       for (int i = 0; i < 3; ++i)
-        if (!pos(torque_limit_B_Nm(i))) return false;
+        if (!pos(torque_limit_B_Nm(i))) return "delay estimator: body torque limits must be > 0";
       for (int i = 0; i < N; ++i)
-        if (!pos(joint_torque_limit_Nm(i))) return false;
-      return delay_steps >= 1 && delay_steps <= MaxDelay && pos(dt_nominal_s) &&
-             nonneg(accel_cutoff_Hz) && accel_cutoff_Hz < Scalar(0.5) / dt_nominal_s &&
-             nonneg(reference_cutoff_Hz) && nonneg(base_actuator_tau_s) &&
-             nonneg(joint_actuator_tau_s) && pos(max_dt_s) && max_dt_s > dt_nominal_s;
+        if (!pos(joint_torque_limit_Nm(i)))
+          return "delay estimator: joint torque limits must be > 0";
+      if (delay_steps < 1 || delay_steps > MaxDelay)
+        return "delay estimator: delay_steps outside [1, MaxDelay]";
+      if (!pos(dt_nominal_s)) return "delay estimator: dt_nominal_s must be positive";
+      if (!nonneg(accel_cutoff_Hz) || !(accel_cutoff_Hz < Scalar(0.5) / dt_nominal_s))
+        return "delay estimator: accel_cutoff_Hz outside [0, Nyquist of dt_nominal_s)";
+      if (!nonneg(reference_cutoff_Hz) || !(reference_cutoff_Hz < Scalar(0.5) / dt_nominal_s))
+        return "delay estimator: reference_cutoff_Hz outside [0, Nyquist of dt_nominal_s)";
+      if (!nonneg(base_actuator_tau_s) || !nonneg(joint_actuator_tau_s))
+        return "delay estimator: actuator time constants must be >= 0";
+      if (!pos(max_dt_s) || !(max_dt_s > dt_nominal_s))
+        return "delay estimator: max_dt_s must exceed dt_nominal_s";
+      return nullptr;
     }
+    bool valid() const { return validate() == nullptr; }
   };
+
+  /// Parameters from the platform with the shared tuning procedure (see
+  /// default_delay_estimator_params below).
+  static Params default_params(const PlatformParams<Scalar, N>& platform,
+                               const InnerLoopTuning<Scalar>& tuning = InnerLoopTuning<Scalar>());
 
   explicit DelayEstimatorController(const Params& p) : p_(p) {
     AEROMANIP_ASSERT(p.valid());
@@ -194,13 +219,8 @@ class DelayEstimatorController {
   }
 
   Command update(const Reference& ref, const Measurement& meas, Scalar dt_s) noexcept {
-    if (!is_finite(dt_s) || !(dt_s > Scalar(0))) return hold(InnerLoopStatus::kBadDt);
-    if (!ref.R_WB_d.allFinite() || !ref.omega_B_d.allFinite() || !ref.theta_d.allFinite() ||
-        !meas.R_WB.allFinite() || !meas.omega_B.allFinite() || !meas.theta.allFinite() ||
-        !meas.theta_dot.allFinite() ||
-        (meas.applied_valid &&
-         (!meas.applied_torque_B_Nm.allFinite() || !meas.applied_joint_torque_Nm.allFinite())))
-      return hold(InnerLoopStatus::kBadInput);
+    const InnerLoopStatus input = check_inner_loop_inputs(ref, meas, dt_s);
+    if (input != InnerLoopStatus::kOk) return hold(input);
     InnerLoopStatus status = InnerLoopStatus::kOk;
     if (dt_s > p_.max_dt_s) {
       restart_history();
@@ -333,12 +353,14 @@ class DelayEstimatorController {
 };
 
 /// Parameters from the platform with the shared tuning procedure (docs/inner_loop.md):
-/// Mbar = mbar_scale x nominal diagonal inertia, Kp = wn^2, Kd = 2 zeta wn per axis.
-template <typename Scalar, int N>
-inline typename DelayEstimatorController<Scalar, N>::Params default_delay_estimator_params(
-    const PlatformParams<Scalar, N>& p,
-    const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>(), Scalar mbar_scale = Scalar(1)) {
-  typename DelayEstimatorController<Scalar, N>::Params q;
+/// Mbar = mbar_scale x the nominal diagonal inertia (the paper's "nominal diagonal mass/inertia
+/// terms", nominal_inertia_diagonal), Kp = wn^2, Kd = 2 zeta wn per axis, the shared filter.
+template <typename Scalar, int N, int MaxDelay = 8>
+inline typename DelayEstimatorController<Scalar, N, MaxDelay>::Params
+default_delay_estimator_params(const PlatformParams<Scalar, N>& p,
+                               const InnerLoopTuning<Scalar>& t = InnerLoopTuning<Scalar>(),
+                               Scalar mbar_scale = Scalar(1)) {
+  typename DelayEstimatorController<Scalar, N, MaxDelay>::Params q;
   q.Mbar = mbar_scale * nominal_inertia_diagonal(p);
   for (int i = 0; i < 3 + N; ++i) {
     q.kp(i) = t.kp(i);
@@ -357,6 +379,13 @@ inline typename DelayEstimatorController<Scalar, N>::Params default_delay_estima
   q.joint_actuator_tau_s = Scalar(0);
   q.max_dt_s = Scalar(10) * t.dt_s;
   return q;
+}
+
+template <typename Scalar, int N, int MaxDelay>
+inline typename DelayEstimatorController<Scalar, N, MaxDelay>::Params
+DelayEstimatorController<Scalar, N, MaxDelay>::default_params(
+    const PlatformParams<Scalar, N>& platform, const InnerLoopTuning<Scalar>& tuning) {
+  return default_delay_estimator_params<Scalar, N, MaxDelay>(platform, tuning);
 }
 
 using DelayEstimatorControllerf = DelayEstimatorController<float, 3>;

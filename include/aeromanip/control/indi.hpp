@@ -20,6 +20,7 @@
 #include <cmath>
 
 #include "aeromanip/control/inner_loop.hpp"
+#include "aeromanip/control/inner_loop_tuning.hpp"
 #include "aeromanip/control/mellinger.hpp"
 #include "aeromanip/control/motor_model.hpp"
 #include "aeromanip/control/pid.hpp"
@@ -39,10 +40,12 @@ class IndiController {
   using Command = InnerLoopCommand<Scalar, N>;
   using V3 = Vector3<Scalar>;
 
+  /// Default-constructed Params are deliberately INVALID (inertia 0): the nominal inertias
+  /// come from the platform (default_params() / default_indi_params()).
   struct Params {
-    V3 inertia_kgm2 = V3(Scalar(0.02), Scalar(0.02), Scalar(0.035));  ///< nominal J (diag)
-    V3 kp = V3(Scalar(100), Scalar(100), Scalar(25));                 ///< [1/s^2]
-    V3 kd = V3(Scalar(14), Scalar(14), Scalar(7));                    ///< [1/s]
+    V3 inertia_kgm2 = V3::Zero();                      ///< nominal J (diag); set it
+    V3 kp = V3(Scalar(100), Scalar(100), Scalar(25));  ///< [1/s^2]
+    V3 kd = V3(Scalar(14), Scalar(14), Scalar(7));     ///< [1/s]
     V3 torque_limit_B_Nm = V3::Constant(Scalar(4));
     LowPassKind filter_kind = LowPassKind::kButterworth2;
     Scalar filter_cutoff_Hz = Scalar(15);  ///< gyro derivative AND actuator feedback
@@ -51,17 +54,34 @@ class IndiController {
     Scalar dt_nominal_s = Scalar(1) / Scalar(300);
     Scalar max_dt_s = Scalar(0.05);
     typename JointPid<Scalar, N>::Params joint;
-    bool valid() const {
+    /// nullptr when valid, otherwise what is wrong.
+    const char* validate() const {
       const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
       const auto nonneg = [](Scalar x) { return is_finite(x) && x >= Scalar(0); };
       for (int i = 0; i < 3; ++i)
-        if (!pos(inertia_kgm2(i)) || !pos(kp(i)) || !pos(kd(i)) || !pos(torque_limit_B_Nm(i)))
-          return false;
-      return nonneg(filter_cutoff_Hz) && filter_cutoff_Hz < Scalar(0.5) / dt_nominal_s &&
-             nonneg(reference_cutoff_Hz) && nonneg(actuator_tau_s) && pos(dt_nominal_s) &&
-             pos(max_dt_s) && max_dt_s > dt_nominal_s && joint.valid();
+        if (!pos(inertia_kgm2(i)))
+          return "INDI: inertia must be positive (set it from the platform: default_params())";
+      for (int i = 0; i < 3; ++i)
+        if (!pos(kp(i)) || !pos(kd(i)) || !pos(torque_limit_B_Nm(i)))
+          return "INDI: kp, kd and torque limits must be > 0";
+      if (!pos(dt_nominal_s)) return "INDI: dt_nominal_s must be positive";
+      if (!nonneg(filter_cutoff_Hz) || !(filter_cutoff_Hz < Scalar(0.5) / dt_nominal_s))
+        return "INDI: filter_cutoff_Hz outside [0, Nyquist of dt_nominal_s)";
+      if (!nonneg(reference_cutoff_Hz) || !(reference_cutoff_Hz < Scalar(0.5) / dt_nominal_s))
+        return "INDI: reference_cutoff_Hz outside [0, Nyquist of dt_nominal_s)";
+      if (!nonneg(actuator_tau_s)) return "INDI: actuator_tau_s must be >= 0";
+      if (!pos(max_dt_s) || !(max_dt_s > dt_nominal_s))
+        return "INDI: max_dt_s must exceed dt_nominal_s";
+      if (!(joint.dt_nominal_s == dt_nominal_s))
+        return "INDI: joint.dt_nominal_s differs from dt_nominal_s";
+      return joint.validate();
     }
+    bool valid() const { return validate() == nullptr; }
   };
+
+  /// Parameters from the platform with the shared tuning procedure (default_indi_params()).
+  static Params default_params(const PlatformParams<Scalar, N>& platform,
+                               const InnerLoopTuning<Scalar>& tuning = InnerLoopTuning<Scalar>());
 
   explicit IndiController(const Params& p) : p_(p), joint_(p.joint) {
     AEROMANIP_ASSERT(p.valid());
@@ -84,13 +104,8 @@ class IndiController {
   }
 
   Command update(const Reference& ref, const Measurement& meas, Scalar dt_s) noexcept {
-    if (!is_finite(dt_s) || !(dt_s > Scalar(0))) return hold(InnerLoopStatus::kBadDt);
-    if (!ref.R_WB_d.allFinite() || !ref.omega_B_d.allFinite() || !ref.theta_d.allFinite() ||
-        !meas.R_WB.allFinite() || !meas.omega_B.allFinite() || !meas.theta.allFinite() ||
-        !meas.theta_dot.allFinite() ||
-        (meas.applied_valid &&
-         (!meas.applied_torque_B_Nm.allFinite() || !meas.applied_joint_torque_Nm.allFinite())))
-      return hold(InnerLoopStatus::kBadInput);
+    const InnerLoopStatus input = check_inner_loop_inputs(ref, meas, dt_s);
+    if (input != InnerLoopStatus::kOk) return hold(input);
     InnerLoopStatus status = InnerLoopStatus::kOk;
     if (dt_s > p_.max_dt_s) {
       restart();
@@ -185,6 +200,12 @@ inline typename IndiController<Scalar, N>::Params default_indi_params(
   q.max_dt_s = Scalar(10) * t.dt_s;
   q.joint = default_joint_pid_params(p, t);
   return q;
+}
+
+template <typename Scalar, int N>
+inline typename IndiController<Scalar, N>::Params IndiController<Scalar, N>::default_params(
+    const PlatformParams<Scalar, N>& platform, const InnerLoopTuning<Scalar>& tuning) {
+  return default_indi_params(platform, tuning);
 }
 
 using IndiControllerf = IndiController<float, 3>;

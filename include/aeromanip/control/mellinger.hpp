@@ -31,22 +31,47 @@
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/so3.hpp"
+#include "aeromanip/kinematics/platform.hpp"
 
 namespace aeromanip {
 
+/// Mass and collective-thrust limits of the decomposition. Build them from the platform with
+/// mellinger_params_from_platform(); the defaults are those of the default platform.
 template <typename Scalar>
 struct MellingerParams {
   Scalar mass_kg = Scalar(3.0);
   Scalar thrust_min_N = Scalar(2.0);                 ///< collective floor (4 x 0.5 N idle)
   Scalar thrust_max_N = Scalar(64.0);                ///< collective ceiling (4 x 16 N)
   Scalar max_tilt_rad = Scalar(0.7853981633974483);  ///< 45 deg
-  bool valid() const {
-    return is_finite(mass_kg) && mass_kg > Scalar(0) && is_finite(thrust_min_N) &&
-           thrust_min_N > Scalar(0) && is_finite(thrust_max_N) && thrust_max_N > thrust_min_N &&
-           is_finite(max_tilt_rad) && max_tilt_rad > Scalar(0) &&
-           max_tilt_rad < kPi<Scalar> / Scalar(2);
+
+  /// nullptr when valid, otherwise what is wrong.
+  const char* validate() const {
+    if (!is_finite(mass_kg) || !(mass_kg > Scalar(0))) return "mellinger: mass_kg must be > 0";
+    if (!is_finite(thrust_min_N) || !(thrust_min_N > Scalar(0)))
+      return "mellinger: thrust_min_N must be > 0";
+    if (!is_finite(thrust_max_N) || !(thrust_max_N > thrust_min_N))
+      return "mellinger: thrust_max_N must exceed thrust_min_N";
+    if (!is_finite(max_tilt_rad) || !(max_tilt_rad > Scalar(0)) ||
+        !(max_tilt_rad < kPi<Scalar> / Scalar(2)))
+      return "mellinger: max_tilt_rad must be in (0, pi/2)";
+    return nullptr;
   }
+  bool valid() const { return validate() == nullptr; }
 };
+
+/// Mellinger parameters from the platform: the nominal mass (base + arm, no payload: a payload
+/// is an unknown the outer loop compensates through a_d) and the collective range of four
+/// rotors (4 x thrust_min, 4 x thrust_max). The tilt limit is not a platform property.
+template <typename Scalar, int N>
+inline MellingerParams<Scalar> mellinger_params_from_platform(
+    const PlatformParams<Scalar, N>& p, Scalar max_tilt_rad = Scalar(0.7853981633974483)) noexcept {
+  MellingerParams<Scalar> m;
+  m.mass_kg = p.total_mass_kg();
+  m.thrust_min_N = Scalar(4) * p.rotor.thrust_min_N;
+  m.thrust_max_N = Scalar(4) * p.rotor.thrust_max_N;
+  m.max_tilt_rad = max_tilt_rad;
+  return m;
+}
 
 template <typename Scalar>
 struct ThrustDecomposition {

@@ -37,12 +37,18 @@ struct MotorModelParams {
   Scalar thrust_min_N = Scalar(0.5);  ///< idle thrust (armed) [N]
   Scalar thrust_max_N = Scalar(16);   ///< full throttle [N]
 
-  /// Positive finite time constants, 0 <= thrust_min < thrust_max, all finite.
-  bool valid() const {
-    return is_finite(tau_up_s) && tau_up_s > Scalar(0) && is_finite(tau_down_s) &&
-           tau_down_s > Scalar(0) && is_finite(thrust_min_N) && is_finite(thrust_max_N) &&
-           thrust_min_N >= Scalar(0) && thrust_min_N < thrust_max_N;
+  /// nullptr for positive finite time constants and 0 <= thrust_min < thrust_max, otherwise
+  /// what is wrong.
+  const char* validate() const {
+    if (!is_finite(tau_up_s) || !(tau_up_s > Scalar(0)) || !is_finite(tau_down_s) ||
+        !(tau_down_s > Scalar(0)))
+      return "motors: time constants must be > 0";
+    if (!is_finite(thrust_min_N) || !is_finite(thrust_max_N) || !(thrust_min_N >= Scalar(0)) ||
+        !(thrust_min_N < thrust_max_N))
+      return "motors: need 0 <= thrust_min_N < thrust_max_N";
+    return nullptr;
   }
+  bool valid() const { return validate() == nullptr; }
 };
 
 /// Motor parameters from the platform description (written once in kinematics/platform.hpp).

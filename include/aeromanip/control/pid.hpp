@@ -22,6 +22,7 @@
 #include <cmath>
 
 #include "aeromanip/control/inner_loop.hpp"
+#include "aeromanip/control/inner_loop_tuning.hpp"
 #include "aeromanip/control/mellinger.hpp"
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/filters/differentiator.hpp"
@@ -34,24 +35,37 @@ template <typename Scalar, int N>
 class JointPid {
  public:
   using VectorN = Eigen::Matrix<Scalar, N, 1>;
+  /// Default-constructed Params are deliberately INVALID (inertia 0): the nominal joint
+  /// inertias come from the platform (default_joint_pid_params()).
   struct Params {
-    VectorN inertia_kgm2 = VectorN::Constant(Scalar(0.01));  ///< nominal Mj
-    VectorN kp = VectorN::Constant(Scalar(144));             ///< [1/s^2]
-    VectorN kd = VectorN::Constant(Scalar(16.8));            ///< [1/s]
-    VectorN ki = VectorN::Constant(Scalar(3));               ///< [1/s]: I += Mj kp ki e dt
+    VectorN inertia_kgm2 = VectorN::Zero();        ///< nominal Mj; set it
+    VectorN kp = VectorN::Constant(Scalar(144));   ///< [1/s^2]
+    VectorN kd = VectorN::Constant(Scalar(16.8));  ///< [1/s]
+    VectorN ki = VectorN::Constant(Scalar(3));     ///< [1/s]: I += Mj kp ki e dt
     VectorN integrator_limit_Nm = VectorN::Constant(Scalar(1.0));
     VectorN torque_limit_Nm = VectorN::Constant(Scalar(1.5));
     Scalar reference_cutoff_Hz = Scalar(10);
     Scalar dt_nominal_s = Scalar(1) / Scalar(300);
-    bool valid() const {
+    /// nullptr when valid, otherwise what is wrong.
+    const char* validate() const {
       const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
       const auto nonneg = [](Scalar x) { return is_finite(x) && x >= Scalar(0); };
       for (int i = 0; i < N; ++i)
-        if (!pos(inertia_kgm2(i)) || !pos(kp(i)) || !pos(kd(i)) || !nonneg(ki(i)) ||
-            !nonneg(integrator_limit_Nm(i)) || !pos(torque_limit_Nm(i)))
-          return false;
-      return nonneg(reference_cutoff_Hz) && pos(dt_nominal_s);
+        if (!pos(inertia_kgm2(i)))
+          return "joint PID: inertia must be positive (set it from the platform: "
+                 "default_joint_pid_params())";
+      for (int i = 0; i < N; ++i)
+        if (!pos(kp(i)) || !pos(kd(i)) || !nonneg(ki(i)))
+          return "joint PID: kp, kd must be > 0 and ki >= 0";
+      for (int i = 0; i < N; ++i)
+        if (!nonneg(integrator_limit_Nm(i)) || !pos(torque_limit_Nm(i)))
+          return "joint PID: torque limit must be > 0, integrator limit >= 0";
+      if (!pos(dt_nominal_s)) return "joint PID: dt_nominal_s must be positive";
+      if (!nonneg(reference_cutoff_Hz) || !(reference_cutoff_Hz < Scalar(0.5) / dt_nominal_s))
+        return "joint PID: reference_cutoff_Hz outside [0, Nyquist of dt_nominal_s)";
+      return nullptr;
     }
+    bool valid() const { return validate() == nullptr; }
   };
   explicit JointPid(const Params& p) : p_(p) {
     theta_d_dot_.configure(LowPassKind::kFirstOrder, p_.reference_cutoff_Hz, p_.dt_nominal_s);
@@ -102,28 +116,49 @@ class CascadedPidController {
   using Command = InnerLoopCommand<Scalar, N>;
   using V3 = Vector3<Scalar>;
 
+  /// Default-constructed Params are deliberately INVALID (inertia 0): the nominal inertias
+  /// come from the platform (default_params() / default_pid_params()).
   struct Params {
-    V3 inertia_kgm2 = V3(Scalar(0.02), Scalar(0.02), Scalar(0.035));  ///< nominal J (diag)
-    V3 k_att = V3::Constant(Scalar(100) / Scalar(14));                ///< [1/s] = Kp / Kd
-    V3 k_rate = V3::Constant(Scalar(14));                             ///< [1/s] = Kd
-    V3 k_rate_i = V3::Constant(Scalar(2.5));   ///< [1/s] integral of the rate loop
-    V3 k_rate_d = V3::Constant(Scalar(0.01));  ///< [s] derivative on measurement
+    V3 inertia_kgm2 = V3::Zero();                       ///< nominal J (diag); set it
+    V3 k_att = V3::Constant(Scalar(100) / Scalar(14));  ///< [1/s] = Kp / Kd
+    V3 k_rate = V3::Constant(Scalar(14));               ///< [1/s] = Kd
+    V3 k_rate_i = V3::Constant(Scalar(2.5));            ///< [1/s] integral of the rate loop
+    V3 k_rate_d = V3::Constant(Scalar(0.01));           ///< [s] derivative on measurement
     V3 integrator_limit_Nm = V3::Constant(Scalar(1.0));
     V3 torque_limit_B_Nm = V3::Constant(Scalar(4));
     Scalar rate_d_cutoff_Hz = Scalar(30);
     Scalar dt_nominal_s = Scalar(1) / Scalar(300);
     Scalar max_dt_s = Scalar(0.05);
     typename JointPid<Scalar, N>::Params joint;
-    bool valid() const {
+    /// nullptr when valid, otherwise what is wrong.
+    const char* validate() const {
       const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
       const auto nonneg = [](Scalar x) { return is_finite(x) && x >= Scalar(0); };
       for (int i = 0; i < 3; ++i)
-        if (!pos(inertia_kgm2(i)) || !pos(k_att(i)) || !pos(k_rate(i)) || !nonneg(k_rate_i(i)) ||
-            !nonneg(k_rate_d(i)) || !nonneg(integrator_limit_Nm(i)) || !pos(torque_limit_B_Nm(i)))
-          return false;
-      return nonneg(rate_d_cutoff_Hz) && pos(dt_nominal_s) && pos(max_dt_s) && joint.valid();
+        if (!pos(inertia_kgm2(i)))
+          return "cascaded PID: inertia must be positive (set it from the platform: "
+                 "default_params())";
+      for (int i = 0; i < 3; ++i)
+        if (!pos(k_att(i)) || !pos(k_rate(i)) || !nonneg(k_rate_i(i)) || !nonneg(k_rate_d(i)))
+          return "cascaded PID: k_att, k_rate must be > 0, k_rate_i, k_rate_d >= 0";
+      for (int i = 0; i < 3; ++i)
+        if (!nonneg(integrator_limit_Nm(i)) || !pos(torque_limit_B_Nm(i)))
+          return "cascaded PID: torque limit must be > 0, integrator limit >= 0";
+      if (!pos(dt_nominal_s)) return "cascaded PID: dt_nominal_s must be positive";
+      if (!nonneg(rate_d_cutoff_Hz) || !(rate_d_cutoff_Hz < Scalar(0.5) / dt_nominal_s))
+        return "cascaded PID: rate_d_cutoff_Hz outside [0, Nyquist of dt_nominal_s)";
+      if (!pos(max_dt_s) || !(max_dt_s > dt_nominal_s))
+        return "cascaded PID: max_dt_s must exceed dt_nominal_s";
+      if (!(joint.dt_nominal_s == dt_nominal_s))
+        return "cascaded PID: joint.dt_nominal_s differs from dt_nominal_s";
+      return joint.validate();
     }
+    bool valid() const { return validate() == nullptr; }
   };
+
+  /// Parameters from the platform with the shared tuning procedure (default_pid_params()).
+  static Params default_params(const PlatformParams<Scalar, N>& platform,
+                               const InnerLoopTuning<Scalar>& tuning = InnerLoopTuning<Scalar>());
 
   explicit CascadedPidController(const Params& p) : p_(p), joint_(p.joint) {
     AEROMANIP_ASSERT(p.valid());
@@ -139,11 +174,8 @@ class CascadedPidController {
   }
 
   Command update(const Reference& ref, const Measurement& meas, Scalar dt_s) noexcept {
-    if (!is_finite(dt_s) || !(dt_s > Scalar(0))) return hold(InnerLoopStatus::kBadDt);
-    if (!ref.R_WB_d.allFinite() || !ref.omega_B_d.allFinite() || !ref.theta_d.allFinite() ||
-        !meas.R_WB.allFinite() || !meas.omega_B.allFinite() || !meas.theta.allFinite() ||
-        !meas.theta_dot.allFinite())
-      return hold(InnerLoopStatus::kBadInput);
+    const InnerLoopStatus input = check_inner_loop_inputs(ref, meas, dt_s);
+    if (input != InnerLoopStatus::kOk) return hold(input);
     InnerLoopStatus status = InnerLoopStatus::kOk;
     if (dt_s > p_.max_dt_s) {
       rate_dot_.restart();
@@ -234,6 +266,13 @@ inline typename CascadedPidController<Scalar, N>::Params default_pid_params(
   q.max_dt_s = Scalar(10) * t.dt_s;
   q.joint = default_joint_pid_params(p, t);
   return q;
+}
+
+template <typename Scalar, int N>
+inline typename CascadedPidController<Scalar, N>::Params
+CascadedPidController<Scalar, N>::default_params(const PlatformParams<Scalar, N>& platform,
+                                                 const InnerLoopTuning<Scalar>& tuning) {
+  return default_pid_params(platform, tuning);
 }
 
 using CascadedPidControllerf = CascadedPidController<float, 3>;

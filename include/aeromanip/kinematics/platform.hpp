@@ -171,7 +171,7 @@ inline PlatformParams<Scalar, 3> default_platform() {
   p.rotor_yaw_sign = {Scalar(-1), Scalar(-1), Scalar(1), Scalar(1)};
   p.arm = default_arm<Scalar>();
   for (auto& a : p.joint_actuators) {
-    a.torque_limit_Nm = Scalar(1.5);
+    a.torque_limit_Nm = Scalar(3.0);  // XM430-W210 stall torque at 12 V (docs/platform.md)
     a.stall_torque_Nm = Scalar(3.0);
     a.no_load_speed_rad_s = Scalar(8.06);
     a.stiffness_Nm_per_rad = Scalar(0.05);

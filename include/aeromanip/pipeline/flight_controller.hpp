@@ -1,0 +1,495 @@
+#pragma once
+// The composed flight controller: the paper's whole hierarchy (Fig. "Pipeline") in one type.
+//
+//   every policy tick (default 100 Hz):
+//     measurement + goal -> forward kinematics -> observation o(t) (policy/observation.hpp)
+//       -> outer policy (the static MLP, or any type with the same call) -> raw action in [-1, 1]
+//       -> decode_action (policy/action.hpp) -> a_d, omega_d, psi_d, theta_d
+//       -> mellinger_decompose (control/mellinger.hpp) -> R_WB_d, f_d          (held between ticks)
+//   every inner tick (default 300 Hz):
+//     measurement -> inner loop (template parameter: delay-based estimator, PID, INDI, or any
+//       type satisfying is_inner_loop_v) -> body torques, joint torques
+//     collective = Mellinger's u1 = f_d . z_B (the thrust vector projected on the CURRENT body
+//       axis, clamped to the collective range; or |f_d| with project_thrust = false)
+//     -> QuadXAllocator (control/allocation.hpp) -> four rotor thrusts
+//
+// Rates are gated by a tick counter (Crazyflie's RATE_DO_EXECUTE): step() is called once per
+// inner-loop period, and every policy_divisor-th call (the first one included) is a policy tick.
+// No clock is read; dt is the configured 1 / inner_rate_Hz.
+//
+// Entry points:
+//   step(measurement, goal)              the deployed loop: the policy is evaluated on its ticks
+//   step_with_action(measurement, raw)   the same code after the policy, with the raw action
+//                                        supplied from outside (a trainer evaluating a batched
+//                                        actor); `raw` is read on policy ticks only
+//   policy_due()                         whether the next step is a policy tick
+//   observe(measurement, goal)           the observation the policy sees (the same function)
+// step(m, g) is literally: if due, raw = policy(observe(m, g)); step_with_action(m, raw).
+//
+// Safety (docs/pipeline.md): nothing non-finite ever reaches an output.
+//  - non-finite or rejected policy output: the last valid action is held (kPolicyRejected); before
+//    the first valid action the hold is "hover here": zero acceleration and rates, the measured
+//    yaw and joint angles;
+//  - unusable measurement: the inner loop holds its last command (and restarts its history), the
+//    collective is held (kBadMeasurement); after failsafe_ticks consecutive bad ticks the output
+//    becomes the failsafe: equal rotor thrusts for the nominal hover collective, zero joint
+//    torques (kFailsafe) - a defined output for the flight stack's own failsafe to take over from;
+//  - disarmed: zero rotor thrust, zero motor command, zero joint torque; every integrator and
+//    history is frozen; arm() restarts them cleanly (the first armed tick is a policy tick).
+// Telemetry of the last tick (observation, raw and decoded action, thrust decomposition, inner
+// reference and command, allocation) is readable through telemetry() without copying.
+// Nothing in step() allocates, throws or reads a clock; float and double.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+#include <utility>
+
+#include "aeromanip/control/allocation.hpp"
+#include "aeromanip/control/inner_loop.hpp"
+#include "aeromanip/control/inner_loop_tuning.hpp"
+#include "aeromanip/control/mellinger.hpp"
+#include "aeromanip/core/config.hpp"
+#include "aeromanip/geometry/euler.hpp"
+#include "aeromanip/geometry/se3.hpp"
+#include "aeromanip/geometry/so3.hpp"
+#include "aeromanip/kinematics/platform.hpp"
+#include "aeromanip/pipeline/measurement.hpp"
+#include "aeromanip/pipeline/px4_setpoints.hpp"
+#include "aeromanip/policy/action.hpp"
+#include "aeromanip/policy/observation.hpp"
+
+namespace aeromanip {
+
+/// What happened in one step(); several flags may be set at once (a bit set).
+enum class FlightFlag : std::uint32_t {
+  kPolicyEvaluated = 1u << 0,      ///< this was a policy tick and its action was taken
+  kPolicyRejected = 1u << 1,       ///< policy tick, but the action was non-finite: last one held
+  kActionClipped = 1u << 2,        ///< the raw action left [-1, 1] and was clipped
+  kBadMeasurement = 1u << 3,       ///< measurement unusable: inner command and collective held
+  kBadGoal = 1u << 4,              ///< non-finite goal: the policy was not evaluated
+  kInnerLoopStarting = 1u << 5,    ///< the inner loop has no estimator history yet
+  kInnerLoopSaturated = 1u << 6,   ///< a body or joint torque hit its limit
+  kAllocationSaturated = 1u << 7,  ///< the mixer had to give up part of the wrench
+  kThrustLimited = 1u << 8,        ///< Mellinger's tilt, minimum or maximum thrust limit active
+  kDegenerateAttitude = 1u << 9,   ///< Euler map near gimbal lock or yaw along the thrust axis
+  kDisarmed = 1u << 10,            ///< outputs are zero
+  kFailsafe = 1u << 11,            ///< too many bad measurements: the failsafe output
+};
+
+/// Bit set of FlightFlag.
+struct FlightStatus {
+  std::uint32_t bits = 0;
+  bool has(FlightFlag f) const noexcept { return (bits & static_cast<std::uint32_t>(f)) != 0u; }
+  void set(FlightFlag f) noexcept { bits |= static_cast<std::uint32_t>(f); }
+};
+
+namespace detail {
+template <typename...>
+using pipeline_void_t = void;
+
+template <typename P, typename S, int N, typename = void>
+struct outer_policy_check : std::false_type {};
+
+template <typename P, typename S, int N>
+struct outer_policy_check<
+    P, S, N,
+    pipeline_void_t<
+        decltype(std::declval<P&>()
+                     .update(
+                         std::declval<const Eigen::Matrix<S, ObservationLayout<N>::kSize, 1>&>())
+                     .action),
+        decltype(std::declval<P&>()
+                     .update(
+                         std::declval<const Eigen::Matrix<S, ObservationLayout<N>::kSize, 1>&>())
+                     .valid),
+        decltype(std::declval<P&>().reset())>> {
+  using Out = decltype(std::declval<P&>().update(
+      std::declval<const Eigen::Matrix<S, ObservationLayout<N>::kSize, 1>&>()));
+  using A = typename std::decay<decltype(std::declval<Out&>().action)>::type;
+  static constexpr bool value = A::RowsAtCompileTime == ActionLayout<N>::kSize &&
+                                A::ColsAtCompileTime == 1 &&
+                                std::is_same<typename A::Scalar, S>::value;
+};
+
+template <typename Params, typename = void>
+struct has_dt_nominal : std::false_type {};
+template <typename Params>
+struct has_dt_nominal<Params, pipeline_void_t<decltype(std::declval<const Params&>().dt_nominal_s)>>
+    : std::true_type {};
+
+template <typename Params, typename = void>
+struct has_validate : std::false_type {};
+template <typename Params>
+struct has_validate<Params, pipeline_void_t<decltype(std::declval<const Params&>().validate())>>
+    : std::true_type {};
+}  // namespace detail
+
+/// True when P can be the outer policy of a FlightController with scalar S and N joints:
+/// `P::update(const Matrix<S, 27 + 2N, 1>&)` returns an object with `.action` (a column vector
+/// of 7 + N normalised actions in [-1, 1]) and `.valid`, and `P::reset()` exists. MlpPolicy
+/// (policy/mlp.hpp) with its default identity output scaling satisfies it.
+template <typename P, typename S, int N>
+constexpr bool is_outer_policy_v = detail::outer_policy_check<P, S, N>::value;
+
+/// Placeholder policy for a FlightController that only receives actions from outside
+/// (step_with_action): step() is not available with it.
+template <typename Scalar, int N>
+struct ExternalPolicy {
+  struct Output {
+    Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1> action;
+    bool valid;
+  };
+  Output update(const Eigen::Matrix<Scalar, ObservationLayout<N>::kSize, 1>&) noexcept {
+    return {Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>::Constant(
+                std::numeric_limits<Scalar>::quiet_NaN()),
+            false};
+  }
+  void reset() noexcept {}
+};
+
+template <typename InnerLoop, typename OuterPolicy>
+class FlightController {
+  static_assert(is_inner_loop_v<InnerLoop>,
+                "InnerLoop must satisfy the inner-loop interface (control/inner_loop.hpp)");
+
+ public:
+  using Scalar = typename InnerLoop::Scalar;
+  static constexpr int kJoints = InnerLoop::kJoints;
+  static constexpr int N = kJoints;
+  static_assert(is_outer_policy_v<OuterPolicy, Scalar, N>,
+                "OuterPolicy must map the observation to a normalised action (see "
+                "is_outer_policy_v)");
+  using Measurement = FlightMeasurement<Scalar, N>;
+  using RawAction = Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>;
+  using ObservationVector = Eigen::Matrix<Scalar, ObservationLayout<N>::kSize, 1>;
+  using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;
+
+  struct Params {
+    PlatformParams<Scalar, N> platform;  ///< arm kinematics, rotors (thrust curve, limits)
+    ActionParams<Scalar, N> action;      ///< physical ranges of the decoded action
+    MellingerParams<Scalar> mellinger;
+    typename InnerLoop::Params inner;
+    QuadXAllocatorParams<Scalar> allocation;
+    Scalar inner_rate_Hz = Scalar(300);   ///< step() is called at this rate
+    Scalar policy_rate_Hz = Scalar(100);  ///< must divide inner_rate_Hz (1, 2, 3, ... ticks)
+    bool project_thrust = true;           ///< collective = f_d . z_B (Mellinger's u1)
+    int failsafe_ticks = 30;              ///< consecutive bad-measurement ticks before failsafe
+
+    /// Inner ticks per policy tick (inner_rate_Hz / policy_rate_Hz rounded).
+    int policy_divisor() const noexcept {
+      using std::floor;
+      return static_cast<int>(floor(inner_rate_Hz / policy_rate_Hz + Scalar(0.5)));
+    }
+    Scalar dt_s() const noexcept { return Scalar(1) / inner_rate_Hz; }
+
+    /// nullptr when the whole configuration is consistent, otherwise what is wrong.
+    const char* validate() const {
+      using std::abs;
+      if (!platform.valid()) return "flight controller: platform parameters invalid";
+      if (!action.valid()) return "flight controller: action ranges invalid";
+      if (!action.valid_for(platform.arm))
+        return "flight controller: action joint ranges exceed the arm's joint limits";
+      if (const char* m = mellinger.validate()) return m;
+      if (const char* m = validate_inner()) return m;
+      if (const char* m = allocation.validate()) return m;
+      if (!is_finite(inner_rate_Hz) || !(inner_rate_Hz > Scalar(0)))
+        return "flight controller: inner_rate_Hz must be positive";
+      if (!is_finite(policy_rate_Hz) || !(policy_rate_Hz > Scalar(0)) ||
+          policy_rate_Hz > inner_rate_Hz)
+        return "flight controller: policy_rate_Hz must be in (0, inner_rate_Hz]";
+      const Scalar ratio = inner_rate_Hz / policy_rate_Hz;
+      if (abs(ratio - Scalar(policy_divisor())) > Scalar(1e-4) * ratio)
+        return "flight controller: inner_rate_Hz must be an integer multiple of policy_rate_Hz";
+      if (failsafe_ticks < 1) return "flight controller: failsafe_ticks must be >= 1";
+      if constexpr (detail::has_dt_nominal<typename InnerLoop::Params>::value) {
+        // The inner loop's filters are designed for dt_nominal_s: it must be the period the
+        // loop actually runs at.
+        if (abs(inner.dt_nominal_s * inner_rate_Hz - Scalar(1)) > Scalar(1e-4))
+          return "flight controller: inner.dt_nominal_s differs from 1 / inner_rate_Hz";
+      }
+      return nullptr;
+    }
+    bool valid() const { return validate() == nullptr; }
+
+   private:
+    const char* validate_inner() const {
+      if constexpr (detail::has_validate<typename InnerLoop::Params>::value) {
+        return inner.validate();
+      } else {
+        return inner.valid() ? nullptr : "flight controller: inner-loop parameters invalid";
+      }
+    }
+  };
+
+  /// Parameters from the platform: the shared inner-loop tuning at the given inner rate
+  /// (InnerLoop::default_params), the default action ranges, Mellinger and allocation from the
+  /// platform. Policy 100 Hz over inner 300 Hz by default; (100, 100) is the paper's hardware.
+  static Params default_params(const PlatformParams<Scalar, N>& platform,
+                               Scalar policy_rate_Hz = Scalar(100),
+                               Scalar inner_rate_Hz = Scalar(300),
+                               InnerLoopTuning<Scalar> tuning = InnerLoopTuning<Scalar>()) {
+    Params p;
+    p.platform = platform;
+    p.action = default_action_params(platform.arm);
+    p.mellinger = mellinger_params_from_platform(platform);
+    tuning.dt_s = Scalar(1) / inner_rate_Hz;
+    p.inner = InnerLoop::default_params(platform, tuning);
+    p.allocation = allocator_params_from_platform(platform);
+    p.inner_rate_Hz = inner_rate_Hz;
+    p.policy_rate_Hz = policy_rate_Hz;
+    return p;
+  }
+
+  /// Everything one tick produced, for logging (readable without copying).
+  struct Telemetry {
+    std::uint64_t tick = 0;                    ///< steps since arming
+    Observation<Scalar, N> observation;        ///< of the last policy tick
+    RawAction raw_action = RawAction::Zero();  ///< last raw action received
+    DecodedAction<Scalar, N> action;           ///< the action being tracked
+    ThrustDecomposition<Scalar> thrust;        ///< Mellinger, of the last policy tick
+    InnerLoopReference<Scalar, N> reference;   ///< what the inner loop tracked
+    InnerLoopCommand<Scalar, N> inner;         ///< what it commanded
+    Scalar collective_N = Scalar(0);           ///< collective sent to the mixer
+    AllocationResult<Scalar> allocation;       ///< what the mixer made of it
+    int consecutive_bad_measurements = 0;
+  };
+
+  /// The commands of one tick, ready for actuators.
+  struct Output {
+    Vector4 rotor_thrust_N = Vector4::Zero();  ///< PX4 rotor order (kinematics/platform.hpp)
+    Vector4 motor_command = Vector4::Zero();   ///< rotor speed / max speed in [0, 1]
+    JointVector joint_torque_Nm = JointVector::Zero();
+    Scalar collective_thrust_N = Scalar(0);                 ///< achieved by the rotor thrusts
+    Vector3<Scalar> torque_B_Nm = Vector3<Scalar>::Zero();  ///< achieved, {B} FLU
+    Px4Setpoints<Scalar> px4;                               ///< normalised, FRD
+    FlightStatus status;
+  };
+
+  /// The policy is referenced, not copied (a paper-size actor is ~0.75 MB); it must outlive
+  /// the controller. params.validate() must be nullptr (asserted): check it at init time.
+  FlightController(const Params& params, OuterPolicy& policy)
+      : p_(params),
+        inner_(params.inner),
+        alloc_(params.allocation),
+        policy_(&policy),
+        px4_(alloc_.effectiveness(), params.allocation.thrust_max_N) {
+    init();
+  }
+
+  /// For actions supplied from outside only (step_with_action()); step() needs a policy.
+  explicit FlightController(const Params& params)
+      : p_(params),
+        inner_(params.inner),
+        alloc_(params.allocation),
+        policy_(nullptr),
+        px4_(alloc_.effectiveness(), params.allocation.thrust_max_N) {
+    init();
+  }
+
+  /// Start flying: every history and integrator starts fresh, the next step is a policy tick.
+  void arm() noexcept {
+    restart();
+    armed_ = true;
+  }
+  /// Stop: zero outputs from the next step on, everything frozen (and reset on arm()).
+  void disarm() noexcept {
+    armed_ = false;
+    restart();
+  }
+  bool armed() const noexcept { return armed_; }
+
+  /// True when the next step() / step_with_action() is a policy tick.
+  bool policy_due() const noexcept { return armed_ && (tick_ % divisor_) == 0u; }
+
+  /// The observation the policy sees for this measurement and goal (invalid when either is
+  /// unusable).
+  Observation<Scalar, N> observe(const Measurement& m, const SE3<Scalar>& T_WG) const noexcept {
+    if (!m.usable()) return Observation<Scalar, N>{};
+    return build_observation(p_.platform.arm, m.policy_state(), T_WG);
+  }
+
+  /// The deployed loop: call once per inner-loop period.
+  const Output& step(const Measurement& m, const SE3<Scalar>& T_WG) noexcept {
+    static_assert(!std::is_same<OuterPolicy, ExternalPolicy<Scalar, N>>::value,
+                  "step() needs a policy: use step_with_action() or pass a policy");
+    bool bad_goal = false;
+    RawAction raw = RawAction::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+    if (policy_due()) {
+      tel_.observation = observe(m, T_WG);
+      bad_goal = !T_WG.is_finite();
+      if (tel_.observation.valid) {
+        const auto out = policy_->update(tel_.observation.o);
+        if (out.valid) raw = out.action;
+      }
+    }
+    step_with_action(m, raw);
+    if (bad_goal) out_.status.set(FlightFlag::kBadGoal);
+    return out_;
+  }
+
+  /// The same loop after the policy: `raw` (normalised action, 7 + N numbers) is taken on
+  /// policy ticks and ignored on the others.
+  const Output& step_with_action(const Measurement& m, const RawAction& raw) noexcept {
+    Output& o = out_;
+    o.status = FlightStatus{};
+    if (!armed_) return disarmed_output();
+    const bool usable = m.usable();
+    const bool policy_tick = (tick_ % divisor_) == 0u;
+    InnerLoopMeasurement<Scalar, N> im;
+    if (usable) {
+      im = m.inner_loop_measurement();
+      bad_ticks_ = 0;
+    } else {
+      im.R_WB.setConstant(std::numeric_limits<Scalar>::quiet_NaN());  // the inner loop holds
+      ++bad_ticks_;
+      o.status.set(FlightFlag::kBadMeasurement);
+    }
+    tel_.consecutive_bad_measurements = bad_ticks_;
+
+    if (policy_tick) {
+      tel_.raw_action = raw;
+      if (usable && raw.allFinite()) {
+        tel_.action = decode_action(p_.action, raw);
+        have_action_ = true;
+        o.status.set(FlightFlag::kPolicyEvaluated);
+        if (tel_.action.clipped) o.status.set(FlightFlag::kActionClipped);
+      } else {
+        o.status.set(FlightFlag::kPolicyRejected);
+        if (!have_action_ && usable) {
+          hover_action(m);
+          have_action_ = true;
+        }
+      }
+      if (have_action_) {
+        tel_.thrust =
+            mellinger_decompose(tel_.action.a_d_W_m_s2, tel_.action.psi_d_rad, p_.mellinger);
+        tel_.reference.R_WB_d = tel_.thrust.R_WB_d;
+        tel_.reference.omega_B_d = tel_.action.omega_d_B_rad_s;
+        tel_.reference.theta_d = tel_.action.theta_d_rad;
+        have_reference_ = true;
+      }
+    }
+
+    if (bad_ticks_ > p_.failsafe_ticks || !have_reference_) {
+      // Failsafe (or no usable data since arming): level hover collective, no torques.
+      o.status.set(FlightFlag::kFailsafe);
+      const Scalar hover = clamp_finite(p_.mellinger.mass_kg * kGravity<Scalar>,
+                                        p_.mellinger.thrust_min_N, p_.mellinger.thrust_max_N);
+      tel_.collective_N = hover;
+      Vector4 w;
+      w << hover, Vector3<Scalar>::Zero();
+      tel_.allocation = alloc_.allocate(w);
+      finish(JointVector::Zero());
+      ++tick_;
+      return o;
+    }
+
+    tel_.inner = inner_.update(tel_.reference, im, dt_);
+    if (usable) {
+      const Scalar T =
+          p_.project_thrust ? tel_.thrust.thrust_projected_N(im.R_WB) : tel_.thrust.thrust_N;
+      tel_.collective_N = clamp_finite(T, p_.mellinger.thrust_min_N, p_.mellinger.thrust_max_N);
+    }  // else: the last collective is held, like the inner command
+    Vector4 w;
+    w << tel_.collective_N, tel_.inner.torque_B_Nm;
+    tel_.allocation = alloc_.allocate(w);
+
+    if (tel_.inner.status == InnerLoopStatus::kStarting)
+      o.status.set(FlightFlag::kInnerLoopStarting);
+    if (tel_.inner.saturated) o.status.set(FlightFlag::kInnerLoopSaturated);
+    if (tel_.allocation.saturated) o.status.set(FlightFlag::kAllocationSaturated);
+    if (tel_.thrust.tilt_limited || tel_.thrust.min_thrust || tel_.thrust.saturated)
+      o.status.set(FlightFlag::kThrustLimited);
+    if (tel_.inner.degenerate || tel_.thrust.yaw_degenerate)
+      o.status.set(FlightFlag::kDegenerateAttitude);
+    finish(tel_.inner.joint_torque_Nm);
+    ++tick_;
+    return o;
+  }
+
+  const Params& params() const noexcept { return p_; }
+  const Telemetry& telemetry() const noexcept { return tel_; }
+  const Output& output() const noexcept { return out_; }
+  const InnerLoop& inner_loop() const noexcept { return inner_; }
+  const Px4SetpointScaling<Scalar>& px4_scaling() const noexcept { return px4_; }
+
+ private:
+  void init() noexcept {
+    AEROMANIP_ASSERT(p_.validate() == nullptr);
+    AEROMANIP_ASSERT(alloc_.valid());
+    divisor_ = static_cast<std::uint64_t>(p_.policy_divisor() < 1 ? 1 : p_.policy_divisor());
+    dt_ = p_.dt_s();
+    armed_ = false;
+    restart();
+  }
+
+  void restart() noexcept {
+    inner_.reset();
+    alloc_.reset();
+    if (policy_ != nullptr) policy_->reset();
+    tick_ = 0;
+    bad_ticks_ = 0;
+    have_action_ = false;
+    have_reference_ = false;
+    tel_ = Telemetry{};
+    out_ = Output{};
+  }
+
+  /// "Hover here": zero acceleration and rates, measured yaw and joints (inside the ranges).
+  void hover_action(const Measurement& m) noexcept {
+    using L = ActionLayout<N>;
+    RawAction phys;
+    phys.template segment<3>(L::kAccel).setZero();
+    phys.template segment<3>(L::kBodyRate).setZero();
+    const Vector3<Scalar> rpy =
+        euler_zyx_from_rotation(normalize_quaternion(m.q_WB).q.toRotationMatrix());
+    phys(L::kYaw) = rpy(2);
+    phys.template segment<N>(L::kJoints) = m.theta_rad;
+    tel_.action = decode_action(p_.action, encode_action(p_.action, phys));
+  }
+
+  const Output& disarmed_output() noexcept {
+    out_.rotor_thrust_N.setZero();
+    out_.motor_command.setZero();
+    out_.joint_torque_Nm.setZero();
+    out_.collective_thrust_N = Scalar(0);
+    out_.torque_B_Nm.setZero();
+    out_.px4 = Px4Setpoints<Scalar>{};
+    out_.status.set(FlightFlag::kDisarmed);
+    return out_;
+  }
+
+  void finish(const JointVector& joint_torque_Nm) noexcept {
+    using std::sqrt;
+    Output& o = out_;
+    o.rotor_thrust_N = tel_.allocation.thrust_N;
+    const Scalar tmax = p_.allocation.thrust_max_N;
+    for (int i = 0; i < 4; ++i)
+      o.motor_command(i) = sqrt(clamp_finite(o.rotor_thrust_N(i) / tmax, Scalar(0), Scalar(1)));
+    o.joint_torque_Nm = joint_torque_Nm;
+    o.collective_thrust_N = tel_.allocation.wrench_achieved(0);
+    o.torque_B_Nm = tel_.allocation.wrench_achieved.template tail<3>();
+    o.px4 = px4_.from_wrench(tel_.allocation.wrench_achieved);
+  }
+
+  Params p_;
+  InnerLoop inner_;
+  QuadXAllocator<Scalar> alloc_;
+  OuterPolicy* policy_;
+  Px4SetpointScaling<Scalar> px4_;
+  std::uint64_t divisor_ = 3;
+  Scalar dt_ = Scalar(1) / Scalar(300);
+  bool armed_ = false;
+  std::uint64_t tick_ = 0;
+  int bad_ticks_ = 0;
+  bool have_action_ = false;
+  bool have_reference_ = false;
+  Telemetry tel_;
+  Output out_;
+};
+
+}  // namespace aeromanip
