@@ -95,8 +95,8 @@ TEST_CASE("Mass matrix and bias forces equal MuJoCo's at random states", "[sim][
       const auto x = random_state();
       REQUIRE(plant.set_state(x));
       mj.set_state(x);
-      const Eigen::Matrix<double, 9, 9> M = plant.mass_matrix();
-      const V9 h = plant.bias();
+      const Eigen::Matrix<double, 9, 9> M = plant.compute_mass_matrix();
+      const V9 h = plant.compute_bias();
       const Eigen::Matrix<double, 9, 9> Mm = mj.mass_matrix();
       const V9 hm = mj.bias();
       const double eM = (M - Mm).cwiseAbs().maxCoeff() / Mm.cwiseAbs().maxCoeff();

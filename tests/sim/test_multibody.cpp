@@ -8,6 +8,7 @@
 #include "aeromanip/sim/multibody.hpp"
 #include "aeromanip/sim/plant.hpp"
 #include "support/alloc_counter.hpp"
+#include "support/matchers.hpp"
 
 using namespace aeromanip;
 using namespace aeromanip::sim;
@@ -174,4 +175,84 @@ TEST_CASE("Model validation names the problem", "[sim][multibody][bad-input]") {
   MultibodyData<double, 3> data;
   Eigen::Vector3d q(0, std::nan(""), 0);
   CHECK_FALSE(compute_kinematics(model, data, Eigen::Quaterniond::Identity(), q));
+}
+
+TEMPLATE_TEST_CASE("Plant kinematics agree with kinematics/forward_kinematics",
+                   "[sim][multibody][kinematics]", float, double) {
+  using S = TestType;
+  aeromanip_test::rng(14);
+  MultibodyData<S, 3> data;
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto model = random_model<S>(static_cast<std::uint64_t>(trial + 100));
+    const auto x = random_state<S>();
+    REQUIRE(compute_kinematics(model, data, x.q_WB, x.q));
+    const auto f = forward_kinematics(model.arm, SE3<S>(x.q_WB, x.p_WB), x.q);
+    REQUIRE(f.valid);
+    // Two chains of three 3x3 products and Rodrigues forms on O(1) values: 1e3 epsilon.
+    const S e = aeromanip_test::tol<S>();
+    for (std::size_t i = 0; i < 3; ++i) {
+      CHECK_NEAR_MAT(Matrix3<S>(data.R_WB * data.R_BL[i]), f.T_W_link[i].rotation(), e);
+      CHECK_NEAR_MAT(Vector3<S>(x.p_WB + data.R_WB * data.p_BL[i]), f.T_W_link[i].translation(),
+                     e * S(4));
+      CHECK_NEAR_MAT(Vector3<S>(data.R_WB * data.S_ang[i]), f.axis_W[i], e);
+      CHECK_NEAR_MAT(data.S_lin[i], Vector3<S>(data.p_BL[i].cross(data.S_ang[i])), e);
+    }
+    // The model's total mass is the one the kinematics pass distributes over the bodies.
+    CHECK(model.total_mass_kg() ==
+          Approx(total_mass(data)).epsilon(S(8) * std::numeric_limits<S>::epsilon()));
+  }
+}
+
+TEMPLATE_TEST_CASE("Plant Rodrigues rotation equals rotation_about_axis", "[sim][multibody]", float,
+                   double) {
+  using S = TestType;
+  using std::cos;
+  using std::sin;
+  aeromanip_test::rng(15);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Vector3<S> a = aeromanip_test::random_axis<S>();
+    // Large angles and, every fourth trial, tiny ones (so3_exp's series branch).
+    const S t = trial % 4 == 0 ? aeromanip_test::uniform<S>(S(-1e-3), S(1e-3))
+                               : aeromanip_test::uniform<S>(S(-7), S(7));
+    const Matrix3<S> R = sim::detail::axis_rotation(a, sin(t), cos(t));
+    // O(1) entries through a dozen flops each: 100 epsilon.
+    CHECK_NEAR_MAT(R, rotation_about_axis(a, t), S(100) * std::numeric_limits<S>::epsilon());
+  }
+}
+
+TEST_CASE("Algorithms write the Data field they name and return it", "[sim][multibody]") {
+  using V9 = Eigen::Matrix<double, 9, 1>;
+  aeromanip_test::rng(16);
+  const auto model = random_model<double>(9);
+  MultibodyData<double, 3> data;
+  const auto x = random_state<double>();
+  REQUIRE(compute_kinematics(model, data, x.q_WB, x.q));
+  const V9 v = Plant<double, 3>::velocity_vector(x);
+  CHECK(&crba(data) == &data.M);
+  const V9 a = aeromanip_test::uniform_vector<double, 9>(-5, 5);
+  const auto& tau = rnea(model, data, v, a);
+  CHECK(&tau == &data.tau);
+  const V9 tau_copy = tau;
+  const auto& h = bias_forces(model, data, v);
+  CHECK(&h == &data.bias);
+  CHECK(data.tau == tau_copy);  // bias_forces leaves the inverse-dynamics result alone
+  // rnea with qacc = 0 is the bias, bit for bit (the same code path).
+  CHECK(rnea(model, data, v, V9::Zero()) == data.bias);
+  // A refused configuration leaves Data as it was.
+  const auto before = data.R_BL[2];
+  Eigen::Vector3d q_bad = x.q;
+  q_bad(1) = std::numeric_limits<double>::infinity();
+  CHECK_FALSE(compute_kinematics(model, data, x.q_WB, q_bad));
+  CHECK(data.R_BL[2] == before);
+}
+
+TEST_CASE("Plant acceleration is NaN for a state the kinematics refuse",
+          "[sim][plant][bad-input]") {
+  PlantParams<double, 3> pp;
+  Plant<double, 3> plant(pp);
+  plant.reset(3);
+  auto s = plant.state();
+  s.q_WB.coeffs() << std::nan(""), 0, 0, 1;  // everything else finite
+  const auto qacc = plant.compute_acceleration(s, 0.0);
+  CHECK(qacc.array().isNaN().all());
 }

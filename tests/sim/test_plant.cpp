@@ -39,7 +39,7 @@ PlantState<S, 3> moving_state() {
 // the {B} origin in {B}.
 template <typename S>
 void momenta(Plant<S, 3>& plant, Vector3<S>& P_W, Vector3<S>& L_com_W) {
-  const auto M = plant.mass_matrix();
+  const auto M = plant.compute_mass_matrix();
   const auto v = Plant<S, 3>::velocity_vector(plant.state());
   const Eigen::Matrix<S, 9, 1> p = M * v;
   const Matrix3<S> R = plant.state().q_WB.toRotationMatrix();
@@ -120,14 +120,14 @@ TEST_CASE("Energy drift with actuation and damping off shrinks with the step siz
       Plant<double, 3> plant(conservative_params<double>(integ, sub));
       plant.reset_nominal(moving_state<double>(), 0.2);
       plant.set_rotor_thrust(Eigen::Vector4d::Zero());
-      const double e0 = plant.energy();
+      const double e0 = plant.compute_energy();
       double worst = 0, ekin_max = 0;
       for (int k = 0; k < 600; ++k) {
         plant.step(Eigen::Vector4d::Zero(), Eigen::Vector3d::Zero());
         if (k % 5 != 4) continue;  // sampled every 5 control steps (keeps Debug builds fast)
         const auto v = Plant<double, 3>::velocity_vector(plant.state());
-        ekin_max = std::max(ekin_max, 0.5 * v.dot(plant.mass_matrix() * v));
-        worst = std::max(worst, std::abs(plant.energy() - e0));
+        ekin_max = std::max(ekin_max, 0.5 * v.dot(plant.compute_mass_matrix() * v));
+        worst = std::max(worst, std::abs(plant.compute_energy() - e0));
       }
       const double rel = worst / ekin_max;
       std::printf("[energy] %-7s dt = 1/%-5d s: %.3e (%.3e J)\n", name, 300 * sub, rel, worst);
@@ -253,10 +253,10 @@ TEST_CASE("Grasp and release change mass, CoM and inertia abruptly, velocity kep
   pp.randomization.enabled = false;
   Plant<double, 3> plant(pp);
   plant.reset_nominal(moving_state<double>());
-  const auto M_empty = plant.mass_matrix();
+  const auto M_empty = plant.compute_mass_matrix();
   const auto v = plant.state().v_WB;
   REQUIRE(plant.grasp(0.4));
-  const auto M_full = plant.mass_matrix();
+  const auto M_full = plant.compute_mass_matrix();
   CHECK(M_full(0, 0) - M_empty(0, 0) == Approx(0.4));
   CHECK(plant.end_effector_pose().translation().allFinite());
   // A point mass at {E}: the wrist-roll inertia grows by the sphere's own 2/5 m r^2 only (E is
@@ -265,7 +265,7 @@ TEST_CASE("Grasp and release change mass, CoM and inertia abruptly, velocity kep
   CHECK(M_full(6, 6) - M_empty(6, 6) > 0.4 * 0.3 * 0.3);
   CHECK(plant.state().v_WB == v);
   plant.release();
-  CHECK((plant.mass_matrix() - M_empty).cwiseAbs().maxCoeff() < 1e-15);
+  CHECK((plant.compute_mass_matrix() - M_empty).cwiseAbs().maxCoeff() < 1e-15);
   // Invalid payloads are refused and leave the model unchanged.
   CHECK_FALSE(plant.grasp(-1.0));
   CHECK_FALSE(plant.grasp(std::nan("")));

@@ -28,6 +28,22 @@
 // forces back to the root. The base block is finally rotated into the mixed (world linear, body
 // angular) coordinates above.
 //
+// Calling convention (Pinocchio's): MultibodyModel is the constant description, MultibodyData the
+// preallocated workspace. The algorithms are free functions taking (model, data, inputs); each
+// writes the Data fields it names and returns a const reference to its result (valid until the
+// next call that writes the same field). compute_kinematics() comes first for a configuration
+// and returns false (Data untouched) on non-finite input; crba(), rnea() and bias_forces() then
+// read its fields. Functions named after what they return (com_B, total_mass, kinetic_energy,
+// gravity_potential) only read Data and take it const.
+//
+// Position kinematics: compute_kinematics() walks the chain itself instead of calling
+// kinematics/forward_kinematics.hpp, because the dynamics need the link frames in {B} (not {W}),
+// the motion subspaces S and the spatial inertias from the same pass, and the pass runs once per
+// dynamics evaluation (four times per RK4 step): it rotates with the sine and cosine of each joint
+// angle directly (Rodrigues' formula for a unit axis, detail::axis_rotation) rather than through
+// so3_exp's rotation-vector form with its small-angle branch, and builds no SE3 products.
+// tests/sim/test_multibody.cpp checks both against each other (frames, axes, rotations).
+//
 // Payload: grasp() in the plant adds a LinkInertia given in {E} to the last link (combined mass,
 // centre of mass and parallel-axis inertia), so M and h change abruptly with the velocity kept,
 // exactly like changing body_mass/body_inertia of a welded child body in MuJoCo.
@@ -40,6 +56,7 @@
 #include "aeromanip/geometry/se3.hpp"
 #include "aeromanip/geometry/so3.hpp"
 #include "aeromanip/kinematics/arm_model.hpp"
+#include "aeromanip/kinematics/inertia.hpp"
 
 namespace aeromanip {
 namespace sim {
@@ -52,11 +69,8 @@ inline LinkInertia<Scalar> combine_inertia(const LinkInertia<Scalar>& a,
   out.mass_kg = a.mass_kg + b.mass_kg;
   if (!(out.mass_kg > Scalar(0))) return a;
   out.com_m = (a.mass_kg * a.com_m + b.mass_kg * b.com_m) / out.mass_kg;
-  const auto shift = [](Scalar m, const Vector3<Scalar>& d) {
-    return Matrix3<Scalar>(m * (d.squaredNorm() * Matrix3<Scalar>::Identity() - d * d.transpose()));
-  };
-  out.inertia_com_kgm2 = a.inertia_com_kgm2 + shift(a.mass_kg, a.com_m - out.com_m) +
-                         b.inertia_com_kgm2 + shift(b.mass_kg, b.com_m - out.com_m);
+  out.inertia_com_kgm2 = a.inertia_com_kgm2 + parallel_axis_term(a.mass_kg, a.com_m - out.com_m) +
+                         b.inertia_com_kgm2 + parallel_axis_term(b.mass_kg, b.com_m - out.com_m);
   return out;
 }
 
@@ -67,8 +81,20 @@ inline LinkInertia<Scalar> transform_inertia(const SE3<Scalar>& T_CA,
   LinkInertia<Scalar> out;
   out.mass_kg = I.mass_kg;
   out.com_m = T_CA * I.com_m;
-  out.inertia_com_kgm2 = T_CA.rotation() * I.inertia_com_kgm2 * T_CA.rotation().transpose();
+  out.inertia_com_kgm2 = rotate_inertia(T_CA.rotation(), I.inertia_com_kgm2);
   return out;
+}
+
+/// nullptr when every link has a length: each joint after the first lies away from its parent
+/// joint and {E} away from the last joint; otherwise "zero link length" or "zero last-link
+/// length". Coincident frames make a link without extent (and the MJCF writer's capsules
+/// degenerate).
+template <typename Scalar, int N>
+inline const char* link_length_problem(const ArmModel<Scalar, N>& arm) {
+  for (std::size_t i = 1; i < static_cast<std::size_t>(N); ++i)
+    if (!(arm.joints[i].T_parent_joint.translation().norm() > Scalar(0))) return "zero link length";
+  if (!(arm.T_last_E.translation().norm() > Scalar(0))) return "zero last-link length";
+  return nullptr;
 }
 
 /// Constant description of the multibody system (Pinocchio's Model). Build with
@@ -95,21 +121,28 @@ struct MultibodyModel {
     }
   }
 
+  /// Total mass [kg]: base and links (with the payload when attached); needs finalize().
+  Scalar total_mass_kg() const {
+    Scalar m = base.mass_kg;
+    for (const auto& l : link_inertia) m += l.mass_kg;
+    return m;
+  }
+
   /// nullptr when physically valid, otherwise a static message naming the problem.
   const char* validate() const {
     if (!base.valid()) return "base inertia invalid (mass <= 0 or inertia not SPD/realisable)";
     if (!arm.valid()) return "arm model invalid (link inertia, axis, limits or transforms)";
-    for (const auto& j : arm.joints)
-      if (!(j.T_parent_joint.translation().norm() > Scalar(0)) && &j != &arm.joints[0])
-        return "zero link length (coincident joints)";
-    if (!(arm.T_last_E.translation().norm() > Scalar(0))) return "zero last-link length";
+    if (const char* why = link_length_problem(arm)) return why;
     if (payload_attached && !payload.valid()) return "payload inertia invalid";
     if (!gravity_W.allFinite()) return "gravity not finite";
     return nullptr;
   }
 };
 
-/// Preallocated workspace (Pinocchio's Data): kinematics, per-body inertias, M, h, factor.
+/// Preallocated workspace (Pinocchio's Data). nv = 6 + N; bodies are numbered 0 = base,
+/// i + 1 = link i (N + 1 bodies); "[n] a x b" is an array of n matrices of a rows and b columns.
+/// Written by: (K) compute_kinematics, (C) crba, (R) rnea, (H) bias_forces, (S) the caller of
+/// cholesky_solve.
 template <typename Scalar, int N>
 struct MultibodyData {
   static constexpr int kNv = 6 + N;
@@ -117,18 +150,30 @@ struct MultibodyData {
   using VectorNv = Eigen::Matrix<Scalar, kNv, 1>;
   static constexpr std::size_t kBodies = static_cast<std::size_t>(N + 1);
 
+  /// 3 x 3, base attitude {B} -> {W} (K).
   Matrix3<Scalar> R_WB = Matrix3<Scalar>::Identity();
-  std::array<Matrix3<Scalar>, static_cast<std::size_t>(N)> R_BL;   ///< link frames in {B}
-  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> p_BL;   ///< joint origins in {B}
-  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> S_ang;  ///< joint axes in {B}
-  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> S_lin;  ///< p x a
-  // Spatial inertias about the {B} origin, body 0 = base, i + 1 = link i.
+  /// [N] 3 x 3, link frame {L_i} -> {B} (K).
+  std::array<Matrix3<Scalar>, static_cast<std::size_t>(N)> R_BL;
+  /// [N] 3 x 1 [m], joint i origin in {B} (K).
+  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> p_BL;
+  /// [N] 3 x 1, unit joint axis a_i in {B}: angular part of the motion subspace (K).
+  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> S_ang;
+  /// [N] 3 x 1 [m], p_BL_i x a_i: linear part of the motion subspace at the {B} origin (K).
+  std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> S_lin;
+  /// [N + 1] [kg], body masses (K).
   std::array<Scalar, kBodies> m;
+  /// [N + 1] 3 x 1 [kg m], first moments m c about the {B} origin, {B} axes (K).
   std::array<Vector3<Scalar>, kBodies> h;
+  /// [N + 1] 3 x 3 [kg m^2], inertias about the {B} origin, {B} axes (K).
   std::array<Matrix3<Scalar>, kBodies> J;
+  /// nv x nv, joint-space mass matrix M(q), symmetric (C).
   MatrixNv M = MatrixNv::Zero();
+  /// nv x 1, bias forces h(q, v) = C(q, v) v + g(q) (H).
   VectorNv bias = VectorNv::Zero();
-  MatrixNv L = MatrixNv::Zero();  ///< Cholesky factor of the last solve (lower triangle)
+  /// nv x 1, generalised forces of the last inverse-dynamics call (R).
+  VectorNv tau = VectorNv::Zero();
+  /// nv x nv, Cholesky factor of the last solve, lower triangle (S).
+  MatrixNv L = MatrixNv::Zero();
 };
 
 /// Solve A x = b for symmetric positive definite A by a fixed-size Cholesky factorisation
@@ -182,8 +227,9 @@ inline Matrix3<Scalar> axis_rotation(const Vector3<Scalar>& a, Scalar s, Scalar 
 }
 }  // namespace detail
 
-/// Position-level kinematics and spatial inertias for configuration (q_WB, q). p_WB does not
-/// enter the dynamics (translation invariance). Returns false on non-finite input.
+/// Position-level kinematics and spatial inertias for configuration (q_WB, q): writes R_WB, R_BL,
+/// p_BL, S_ang, S_lin, m, h, J. p_WB does not enter the dynamics (translation invariance).
+/// Returns false, with data untouched, on non-finite input.
 template <typename Scalar, int N, typename DerivedQ>
 inline bool compute_kinematics(const MultibodyModel<Scalar, N>& model,
                                MultibodyData<Scalar, N>& data, const Quaternion<Scalar>& q_WB,
@@ -200,16 +246,14 @@ inline bool compute_kinematics(const MultibodyModel<Scalar, N>& model,
     const Scalar m = L.mass_kg;
     data.m[b] = m;
     data.h[b] = m * c;
-    data.J[b] = R_BL * L.inertia_com_kgm2 * R_BL.transpose() +
-                m * (c.squaredNorm() * Matrix3<Scalar>::Identity() - c * c.transpose());
+    data.J[b] = rotate_inertia(R_BL, L.inertia_com_kgm2) + parallel_axis_term(m, c);
   };
   {  // base: already in {B}
     const Vector3<Scalar>& c = model.base.com_m;
     const Scalar m = model.base.mass_kg;
     data.m[0] = m;
     data.h[0] = m * c;
-    data.J[0] = model.base.inertia_com_kgm2 +
-                m * (c.squaredNorm() * Matrix3<Scalar>::Identity() - c * c.transpose());
+    data.J[0] = inertia_about_point(model.base.inertia_com_kgm2, m, c);
   }
   for (int i = 0; i < N; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
@@ -227,10 +271,10 @@ inline bool compute_kinematics(const MultibodyModel<Scalar, N>& model,
   return true;
 }
 
-/// Joint-space mass matrix by CRBA (needs compute_kinematics first); fills data.M (symmetric).
+/// Joint-space mass matrix by CRBA (needs compute_kinematics first): writes data.M (symmetric)
+/// and returns it.
 template <typename Scalar, int N>
-inline void crba(MultibodyData<Scalar, N>& data) {
-  constexpr int nv = 6 + N;
+inline const typename MultibodyData<Scalar, N>::MatrixNv& crba(MultibodyData<Scalar, N>& data) {
   // Composite inertias, accumulated from the tip; F_k = Ic_k S_k as they become available.
   Scalar mc(0);
   Vector3<Scalar> hc = Vector3<Scalar>::Zero();
@@ -270,18 +314,15 @@ inline void crba(MultibodyData<Scalar, N>& data) {
       M(6 + i, 6 + j) = v;
     }
   }
-  (void)nv;
+  return M;
 }
 
-/// Inverse dynamics by RNEA: tau = M(q) qacc + h(q, v) (needs compute_kinematics first).
-/// With qacc = 0 this is the bias h (MuJoCo's qfrc_bias); gravity is included when
-/// with_gravity is true.
+namespace detail {
+// RNEA into tau (see rnea()); reads only the kinematics fields of data.
 template <typename Scalar, int N, typename DerivedV, typename DerivedA>
-inline Eigen::Matrix<Scalar, 6 + N, 1> rnea(const MultibodyModel<Scalar, N>& model,
-                                            const MultibodyData<Scalar, N>& data,
-                                            const Eigen::MatrixBase<DerivedV>& v,
-                                            const Eigen::MatrixBase<DerivedA>& qacc,
-                                            bool with_gravity = true) {
+inline void rnea_into(const MultibodyModel<Scalar, N>& model, const MultibodyData<Scalar, N>& data,
+                      const Eigen::MatrixBase<DerivedV>& v, const Eigen::MatrixBase<DerivedA>& qacc,
+                      bool with_gravity, Eigen::Matrix<Scalar, 6 + N, 1>& tau) {
   using V3 = Vector3<Scalar>;
   const Matrix3<Scalar>& R = data.R_WB;
   const Matrix3<Scalar> Rt = R.transpose();
@@ -320,7 +361,6 @@ inline Eigen::Matrix<Scalar, 6 + N, 1> rnea(const MultibodyModel<Scalar, N>& mod
     vl += s * qd;
     body_force(k + 1, w, vl, dw, dvl, fn[k + 1], ff[k + 1]);
   }
-  Eigen::Matrix<Scalar, 6 + N, 1> tau;
   V3 Fn = V3::Zero(), Ff = V3::Zero();
   for (int i = N - 1; i >= 0; --i) {
     const std::size_t k = static_cast<std::size_t>(i);
@@ -332,14 +372,29 @@ inline Eigen::Matrix<Scalar, 6 + N, 1> rnea(const MultibodyModel<Scalar, N>& mod
   Ff += ff[0];
   tau.template segment<3>(0) = R * Ff;
   tau.template segment<3>(3) = Fn;
-  return tau;
+}
+}  // namespace detail
+
+/// Inverse dynamics by RNEA (needs compute_kinematics first): writes data.tau = M(q) qacc +
+/// h(q, v) and returns it. v and qacc have nv rows. With qacc = 0 this is the bias h (MuJoCo's
+/// qfrc_bias); gravity is included when with_gravity is true.
+template <typename Scalar, int N, typename DerivedV, typename DerivedA>
+inline const typename MultibodyData<Scalar, N>::VectorNv& rnea(
+    const MultibodyModel<Scalar, N>& model, MultibodyData<Scalar, N>& data,
+    const Eigen::MatrixBase<DerivedV>& v, const Eigen::MatrixBase<DerivedA>& qacc,
+    bool with_gravity = true) {
+  detail::rnea_into(model, data, v, qacc, with_gravity, data.tau);
+  return data.tau;
 }
 
-/// Bias forces h(q, v) = C(q, v) v + g(q) into data.bias (needs compute_kinematics first).
+/// Bias forces h(q, v) = C(q, v) v + g(q), RNEA with qacc = 0 (needs compute_kinematics first):
+/// writes data.bias and returns it. data.tau is left alone.
 template <typename Scalar, int N, typename DerivedV>
-inline void bias_forces(const MultibodyModel<Scalar, N>& model, MultibodyData<Scalar, N>& data,
-                        const Eigen::MatrixBase<DerivedV>& v) {
-  data.bias = rnea(model, data, v, Eigen::Matrix<Scalar, 6 + N, 1>::Zero());
+inline const typename MultibodyData<Scalar, N>::VectorNv& bias_forces(
+    const MultibodyModel<Scalar, N>& model, MultibodyData<Scalar, N>& data,
+    const Eigen::MatrixBase<DerivedV>& v) {
+  detail::rnea_into(model, data, v, Eigen::Matrix<Scalar, 6 + N, 1>::Zero(), true, data.bias);
+  return data.bias;
 }
 
 /// Centre of mass of the whole system in {B} (needs compute_kinematics first).

@@ -29,6 +29,11 @@
 // physically invalid configuration is found by PlantParams::validate() (a message naming the
 // problem) and the constructor asserts it; check validate() at init time.
 // No heap, exceptions or clocks in reset()/step()/grasp()/release().
+//
+// Calling convention (as sim/multibody.hpp): const member functions only read. The compute_*()
+// functions evaluate the dynamics at a state into the plant's workspace (data(), a
+// MultibodyData) and so are non-const; those returning a reference return a workspace field,
+// valid until the next compute_*() or step().
 
 #include <Eigen/Core>
 #include <array>
@@ -46,6 +51,7 @@
 #include "aeromanip/sim/multibody.hpp"
 #include "aeromanip/sim/random.hpp"
 #include "aeromanip/sim/randomization.hpp"
+#include "aeromanip/sim/state.hpp"
 
 namespace aeromanip {
 namespace sim {
@@ -117,10 +123,7 @@ struct PlantParams {
     if (!platform.valid())
       return "platform invalid (mass, inertia, rotor, actuator or arm parameters)";
     const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
-    for (std::size_t i = 1; i < static_cast<std::size_t>(N); ++i)
-      if (!(platform.arm.joints[i].T_parent_joint.translation().norm() > Scalar(0)))
-        return "zero link length";
-    if (!(platform.arm.T_last_E.translation().norm() > Scalar(0))) return "zero last-link length";
+    if (const char* why = link_length_problem(platform.arm)) return why;
     if (!pos(control_dt_s)) return "control_dt_s must be positive";
     if (physics_substeps < 1 || physics_substeps > 1000) return "physics_substeps out of [1, 1000]";
     if (!pos(payload_radius_m) || !payload_offset_E.allFinite()) return "payload geometry invalid";
@@ -279,27 +282,37 @@ class Plant {
   const ThrustVector& last_thrust_cmd() const noexcept { return last_thrust_cmd_; }
   const JointVector& last_torque_cmd() const noexcept { return last_torque_cmd_; }
   const MultibodyModel<Scalar, N>& model() const noexcept { return model_; }
+  /// Workspace of the last compute_*() or step() (see the calling convention above).
+  const MultibodyData<Scalar, N>& data() const noexcept { return data_; }
   const PlatformParams<Scalar, N>& platform() const noexcept { return platform_; }
   const PlantParams<Scalar, N>& params() const noexcept { return params_; }
   const RandomizationSample<Scalar, N>& sample() const noexcept { return sample_; }
   const Vector3<Scalar>& wind_force_W() const noexcept { return wind_force_W_; }
   const MotorModelParams<Scalar>& motor_params() const noexcept { return motors_.params(); }
 
-  /// M(q) and h(q, v) at the current state (recomputed).
-  MatrixNv mass_matrix() noexcept {
-    compute_kinematics(model_, data_, x_.q_WB, x_.q);
-    crba(data_);
+  // The state is finite by construction (set_state() refuses, step() undoes non-finite
+  // states), so compute_kinematics() cannot refuse it below; were it to, the results are NaN.
+
+  /// M(q) at the current state, nv x nv: writes data().M and returns it.
+  const MatrixNv& compute_mass_matrix() noexcept {
+    if (compute_kinematics(model_, data_, x_.q_WB, x_.q))
+      crba(data_);
+    else
+      data_.M.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
     return data_.M;
   }
-  VectorNv bias() noexcept {
-    compute_kinematics(model_, data_, x_.q_WB, x_.q);
-    bias_forces(model_, data_, velocity_vector(x_));
+  /// h(q, v) = C(q, v) v + g(q) at the current state, nv x 1: writes data().bias and returns it.
+  const VectorNv& compute_bias() noexcept {
+    if (compute_kinematics(model_, data_, x_.q_WB, x_.q))
+      bias_forces(model_, data_, velocity_vector(x_));
+    else
+      data_.bias.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
     return data_.bias;
   }
-  /// Mechanical energy: kinetic + gravity + joint springs (stops and actuation excluded).
-  Scalar energy() noexcept {
-    compute_kinematics(model_, data_, x_.q_WB, x_.q);
-    crba(data_);
+  /// Mechanical energy [J] at the current state: kinetic + gravity + joint springs (stops and
+  /// actuation excluded). Writes data().M.
+  Scalar compute_energy() noexcept {
+    compute_mass_matrix();
     Scalar e =
         kinetic_energy(data_, velocity_vector(x_)) + gravity_potential(model_, data_, x_.p_WB);
     for (int i = 0; i < N; ++i) e += Scalar(0.5) * stiffness_(i) * x_.q(i) * x_.q(i);
@@ -335,9 +348,9 @@ class Plant {
   }
 
   /// Generalised forces of the actuators (rotor wrench, joint actuators with limits/droop),
-  /// the soft end stops and the wind at state s, in multibody coordinates; needs data_.R_WB of s
-  /// (compute_kinematics). Also records the delivered joint torques.
-  VectorNv actuation_forces(const State& s) noexcept {
+  /// the soft end stops and the wind at state s, in multibody coordinates; reads data().R_WB,
+  /// which must be that of s (compute_kinematics). Also records the delivered joint torques.
+  VectorNv compute_actuation_forces(const State& s) noexcept {
     const auto& p = platform_;
     const Wrench<Scalar> w = rotor_wrench_B(p, motors_.thrust_N());
     VectorNv tau;
@@ -359,13 +372,17 @@ class Plant {
   /// qacc at state s: (M + implicit_h D)^-1 (actuation + passive - h), passive = -K q - D q_dot.
   /// held_actuation: generalised actuation held over an RK4 step (nullptr: evaluated at s).
   /// held_moment_W: with held_actuation, the base moment held in {W} (as MuJoCo's xfrc_applied).
-  VectorNv acceleration(const State& s, Scalar implicit_h, const VectorNv* held_actuation = nullptr,
-                        const Vector3<Scalar>* held_moment_W = nullptr) noexcept {
-    compute_kinematics(model_, data_, s.q_WB, s.q);
+  /// Writes data().M (with the implicit damping added), bias and L. NaN when s is not finite or
+  /// M + implicit_h D is not positive definite.
+  VectorNv compute_acceleration(const State& s, Scalar implicit_h,
+                                const VectorNv* held_actuation = nullptr,
+                                const Vector3<Scalar>* held_moment_W = nullptr) noexcept {
+    if (!compute_kinematics(model_, data_, s.q_WB, s.q))
+      return VectorNv::Constant(std::numeric_limits<Scalar>::quiet_NaN());
     crba(data_);
     const VectorNv v = velocity_vector(s);
     bias_forces(model_, data_, v);
-    VectorNv rhs = (held_actuation ? *held_actuation : actuation_forces(s)) - data_.bias;
+    VectorNv rhs = (held_actuation ? *held_actuation : compute_actuation_forces(s)) - data_.bias;
     if (held_actuation && held_moment_W)
       rhs.template segment<3>(3) =
           data_.R_WB.transpose() * *held_moment_W - data_.bias.template segment<3>(3);
@@ -376,14 +393,14 @@ class Plant {
     VectorNv qacc = VectorNv::Zero();
     if (!cholesky_solve(data_.M, data_.L, rhs, qacc))
       qacc.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
-    return qacc;  // NaN (not positive definite) makes the step roll back with kStateRejected
+    return qacc;  // NaN makes the step roll back with kStateRejected
   }
 
  private:
   void advance(Scalar h_s) noexcept {
     motors_.step(last_thrust_cmd_, h_s);
     if (params_.integrator == Integrator::kSemiImplicitEuler) {
-      const VectorNv qacc = acceleration(x_, h_s);
+      const VectorNv qacc = compute_acceleration(x_, h_s);
       const VectorNv v = velocity_vector(x_) + h_s * qacc;
       set_velocity(x_, v);
       integrate_position(x_, x_, v, h_s);
@@ -398,8 +415,12 @@ class Plant {
   void rk4(Scalar h, bool lie) noexcept {
     const State x0 = x_;
     const VectorNv v1 = velocity_vector(x0);
-    compute_kinematics(model_, data_, x0.q_WB, x0.q);
-    const VectorNv act = actuation_forces(x0);
+    if (!compute_kinematics(model_, data_, x0.q_WB, x0.q)) {
+      // Not reached while x_ stays finite; a NaN state makes the caller roll the step back.
+      set_velocity(x_, VectorNv::Constant(std::numeric_limits<Scalar>::quiet_NaN()));
+      return;
+    }
+    const VectorNv act = compute_actuation_forces(x0);
     const Vector3<Scalar> moment_W = data_.R_WB * act.template segment<3>(3);
     // Stage position increments: k = v with the attitude part mapped through J_r^-1(theta)
     // (lie) or taken as is (MuJoCo's scheme).
@@ -415,15 +436,15 @@ class Plant {
       }
     };
     const VectorNv k1 = v1;
-    const VectorNv a1 = acceleration(x0, Scalar(0), &act, &moment_W);
+    const VectorNv a1 = compute_acceleration(x0, Scalar(0), &act, &moment_W);
     State x2 = x0, x3 = x0, x4 = x0;
     VectorNv k2, k3, k4;
     stage(x2, k1, Scalar(0.5), VectorNv(v1 + Scalar(0.5) * h * a1), k2);
-    const VectorNv a2 = acceleration(x2, Scalar(0), &act, &moment_W);
+    const VectorNv a2 = compute_acceleration(x2, Scalar(0), &act, &moment_W);
     stage(x3, k2, Scalar(0.5), VectorNv(v1 + Scalar(0.5) * h * a2), k3);
-    const VectorNv a3 = acceleration(x3, Scalar(0), &act, &moment_W);
+    const VectorNv a3 = compute_acceleration(x3, Scalar(0), &act, &moment_W);
     stage(x4, k3, Scalar(1), VectorNv(v1 + h * a3), k4);
-    const VectorNv a4 = acceleration(x4, Scalar(0), &act, &moment_W);
+    const VectorNv a4 = compute_acceleration(x4, Scalar(0), &act, &moment_W);
     const Scalar c = h / Scalar(6);
     const VectorNv kbar = (k1 + Scalar(2) * k2 + Scalar(2) * k3 + k4) / Scalar(6);
     integrate_position(x_, x0, kbar, h);
@@ -464,14 +485,12 @@ class Plant {
                                     params_.payload_radius_m, params_.payload_offset_E);
     model_.finalize();
     MotorModelParams<Scalar> mp = motor_params_from_platform(platform_);
-    using std::fmin;
     const Scalar t_omega = platform_.rotor.kT_N_per_rad2_s2 * platform_.rotor.omega_max_rad_s *
                            platform_.rotor.omega_max_rad_s;
     if (t_omega < mp.thrust_max_N && t_omega > mp.thrust_min_N) mp.thrust_max_N = t_omega;
     motors_ = FirstOrderMotors<Scalar, 4>(mp);
     // Motors at the hover share of the total weight so a reset does not start in free fall.
-    compute_kinematics(model_, data_, s.initial.q_WB, s.initial.q);
-    const Scalar hover = total_mass(data_) * kGravity<Scalar> / Scalar(4);
+    const Scalar hover = model_.total_mass_kg() * kGravity<Scalar> / Scalar(4);
     motors_.reset(ThrustVector::Constant(hover));
     last_thrust_cmd_ = ThrustVector::Constant(hover);
     last_torque_cmd_.setZero();

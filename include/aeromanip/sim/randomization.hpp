@@ -15,26 +15,10 @@
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/so3.hpp"
 #include "aeromanip/sim/random.hpp"
+#include "aeromanip/sim/state.hpp"
 
 namespace aeromanip {
 namespace sim {
-
-/// Full plant state in the multibody coordinates (sim/multibody.hpp).
-template <typename Scalar, int N>
-struct PlantState {
-  using JointVector = Eigen::Matrix<Scalar, N, 1>;
-  Vector3<Scalar> p_WB = Vector3<Scalar>::Zero();
-  Quaternion<Scalar> q_WB = Quaternion<Scalar>::Identity();
-  JointVector q = JointVector::Zero();
-  Vector3<Scalar> v_WB = Vector3<Scalar>::Zero();     ///< base origin velocity in {W}
-  Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();  ///< base angular velocity in {B}
-  JointVector q_dot = JointVector::Zero();
-
-  bool finite() const {
-    return p_WB.allFinite() && q_WB.coeffs().allFinite() && q.allFinite() && v_WB.allFinite() &&
-           omega_B.allFinite() && q_dot.allFinite();
-  }
-};
 
 template <typename Scalar>
 struct Range {
