@@ -22,6 +22,7 @@
 #include "aeromanip/geometry/so3.hpp"
 #include "aeromanip/kinematics/arm_model.hpp"
 #include "aeromanip/kinematics/forward_kinematics.hpp"
+#include "aeromanip/kinematics/inertia.hpp"
 #include "aeromanip/kinematics/platform.hpp"
 #include "aeromanip/policy/action.hpp"
 #include "aeromanip/policy/mlp.hpp"
