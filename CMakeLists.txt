@@ -31,7 +31,9 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Wdouble-promotion
     -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-    # GCC 12 reports false positives from inside Eigen's vectorised kernels (MACHINE_NOTES.md).
+    # GCC 12 reports false positives from inside Eigen's vectorised kernels and the AVX-512
+    # intrinsic headers (avx512fintrin.h's deliberately undefined merge operands,
+    # https://gcc.gnu.org/bugzilla/show_bug.cgi?id=105593; docs/toolchain.md).
     target_compile_options(aeromanip_warnings INTERFACE -Wno-maybe-uninitialized -Wno-array-bounds
                            -Wno-stringop-overflow)
   endif()

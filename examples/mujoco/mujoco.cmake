@@ -2,9 +2,10 @@
 # Defines the INTERFACE target aeromanip_mujoco (our adapter headers in examples/mujoco + MuJoCo)
 # and AEROMANIP_HAVE_MUJOCO, or prints a message and defines nothing when MuJoCo is absent.
 #
-# Debian's mujocoTargets.cmake lists /usr/include/libqhull_r/ in INTERFACE_INCLUDE_DIRECTORIES,
-# which does not exist, so CMake fails at generate time (MACHINE_NOTES.md): drop every listed
-# directory that does not exist. The imported target is promoted to GLOBAL so that other
+# Debian's mujocoTargets.cmake (libmujoco-dev 2.2.2-3) lists /usr/include/libqhull_r/ in
+# INTERFACE_INCLUDE_DIRECTORIES, which exists only when libqhull-dev is installed, so CMake fails
+# at generate time without it (docs/toolchain.md): drop every listed directory that does not
+# exist. The imported target is promoted to GLOBAL so that other
 # directories see it after include_guard(GLOBAL) skips this file there.
 include_guard(GLOBAL)
 

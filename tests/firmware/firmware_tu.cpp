@@ -74,7 +74,7 @@ extern "C" int fw_policy_io(const float* in, float* out) {
 
 }  // namespace fw
 
-// policy/mlp (issue 4): a small static MLP policy (33-64-64-10, ELU) filled from the generated
+// policy/mlp: a small static MLP policy (33-64-64-10, ELU) filled from the generated
 // constexpr header (no file system), then normalise + forward + clamp + rescale.
 #include "../data/policy/small_policy_f32.hpp"
 #include "aeromanip/policy/mlp.hpp"
@@ -97,7 +97,7 @@ extern "C" int fw_policy_mlp_step(const float* obs, float* action) {
 }
 }  // namespace fw
 
-// ---- control/ (issue 3): Mellinger -> delay-estimator inner loop -> quad-X allocation -> motors,
+// ---- control/: Mellinger -> delay-estimator inner loop -> quad-X allocation -> motors,
 // plus the two baselines, all in float.
 #include "aeromanip/control/allocation.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"

@@ -9,7 +9,8 @@
 //
 // Numerics: every closed form has a Taylor branch below small_angle_threshold(); log() goes
 // through a unit quaternion (Shepperd's method inside Eigen) and atan2, so it is accurate near 0
-// and near pi. Non-finite input gives a non-finite output; callers check with all_finite().
+// and near pi. Non-finite input gives a non-finite output; callers check the result with
+// Eigen's .allFinite().
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>

@@ -176,10 +176,10 @@ struct MultibodyData {
   MatrixNv L = MatrixNv::Zero();
 };
 
-/// Solve A x = b for symmetric positive definite A by a fixed-size Cholesky factorisation
-/// (compile-time loop bounds: ~3x faster than Eigen::LLT at n = 9, whose kernels are written for
-/// dynamic sizes). Only the lower triangle of A is read. L receives the factor. Returns false
-/// (x untouched) when A is not numerically positive definite.
+/// Solve A x = b for symmetric positive definite A (n x n) by a fixed-size Cholesky
+/// factorisation with compile-time loop bounds (Eigen::LLT's kernels are written for dynamic
+/// sizes; docs/simulation.md gives the plant's speed). Only the lower triangle of A is read. L
+/// receives the factor. Returns false (x untouched) when A is not numerically positive definite.
 template <typename Scalar, int n>
 inline bool cholesky_solve(const Eigen::Matrix<Scalar, n, n>& A, Eigen::Matrix<Scalar, n, n>& L,
                            const Eigen::Matrix<Scalar, n, 1>& b, Eigen::Matrix<Scalar, n, 1>& x) {
