@@ -64,6 +64,57 @@ check_required_components(aeromanip)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aeromanipConfig.cmake
                 ${CMAKE_CURRENT_BINARY_DIR}/aeromanipConfigVersion.cmake
           DESTINATION ${AEROMANIP_CMAKE_DIR})
+  # pkg-config file beside the CMake package (share/pkgconfig: header-only, any architecture),
+  # for Make-based builds: `pkg-config --cflags aeromanip` (C++17 is the consumer's flag).
+  # The prefix is found relative to the .pc file, so the installed tree can be moved.
+  set(AEROMANIP_PKGCONFIG_DIR ${CMAKE_INSTALL_DATADIR}/pkgconfig)
+  file(RELATIVE_PATH _aeromanip_pc_to_prefix /${AEROMANIP_PKGCONFIG_DIR} /)
+  string(REGEX REPLACE "/$" "" _aeromanip_pc_to_prefix "${_aeromanip_pc_to_prefix}")
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/aeromanip.pc.in [=[
+prefix=${pcfiledir}/@_aeromanip_pc_to_prefix@
+includedir=${prefix}/@CMAKE_INSTALL_INCLUDEDIR@
+
+Name: aeromanip
+Description: @PROJECT_DESCRIPTION@ (C++17)
+Version: @PROJECT_VERSION@
+Requires: eigen3 >= 3.4
+Cflags: -I${includedir}
+]=])
+  configure_file(${CMAKE_CURRENT_BINARY_DIR}/aeromanip.pc.in ${CMAKE_CURRENT_BINARY_DIR}/aeromanip.pc
+                 @ONLY)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aeromanip.pc DESTINATION ${AEROMANIP_PKGCONFIG_DIR})
+endif()
+
+# ---- API reference (Doxygen; docs/api.md) ---------------------------------------------------------
+# Target docs, only when doxygen is found. AEROMANIP_DOCS_INPUT: the headers or folders (relative
+# to the source dir) covered. AEROMANIP_DOCS_CHECK: also warn about every undocumented
+# declaration and fail on any warning (what CI runs over its scope).
+find_package(Doxygen QUIET)
+if(DOXYGEN_FOUND)
+  set(AEROMANIP_DOCS_INPUT "include/aeromanip" CACHE STRING
+      "Headers/folders (relative to the source dir) the API reference covers")
+  option(AEROMANIP_DOCS_CHECK "docs: warn about undocumented declarations, fail on warnings" OFF)
+  set(AEROMANIP_DOCS_OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/docs)
+  set(AEROMANIP_DOCS_INPUT_PATHS "")
+  foreach(_in IN LISTS AEROMANIP_DOCS_INPUT)
+    string(APPEND AEROMANIP_DOCS_INPUT_PATHS " \"${CMAKE_CURRENT_SOURCE_DIR}/${_in}\"")
+  endforeach()
+  if(AEROMANIP_DOCS_CHECK)
+    set(AEROMANIP_DOCS_EXTRACT_ALL NO)
+    set(AEROMANIP_DOCS_WARN_UNDOC YES)
+    set(AEROMANIP_DOCS_WARN_AS_ERROR FAIL_ON_WARNINGS)
+  else()
+    set(AEROMANIP_DOCS_EXTRACT_ALL YES)
+    set(AEROMANIP_DOCS_WARN_UNDOC NO)
+    set(AEROMANIP_DOCS_WARN_AS_ERROR NO)
+  endif()
+  configure_file(docs/Doxyfile.in ${AEROMANIP_DOCS_OUTPUT_DIR}/Doxyfile @ONLY)
+  add_custom_target(docs
+    COMMAND Doxygen::doxygen ${AEROMANIP_DOCS_OUTPUT_DIR}/Doxyfile
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+    COMMENT "Doxygen API reference -> ${AEROMANIP_DOCS_OUTPUT_DIR}/html/index.html" VERBATIM)
+else()
+  message(STATUS "aeromanip: doxygen not found, target docs skipped")
 endif()
 
 if(AEROMANIP_BUILD_TESTS)
