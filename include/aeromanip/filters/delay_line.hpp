@@ -13,13 +13,16 @@
 
 namespace aeromanip {
 
+/// Ring buffer of the last Capacity N-vectors (see the header comment).
 template <typename Scalar, int N, int Capacity>
 class DelayLine {
   static_assert(Capacity >= 1, "DelayLine needs at least one slot");
 
  public:
+  /// N-channel sample.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
 
+  /// Empty the buffer (size() = 0).
   void reset() noexcept {
     head_ = 0;
     size_ = 0;
@@ -45,7 +48,9 @@ class DelayLine {
     return buf_[(head_ + cap - static_cast<std::size_t>(delay)) % cap];
   }
 
+  /// Number of valid samples since reset(), at most Capacity.
   int size() const noexcept { return size_; }
+  /// The fixed capacity.
   static constexpr int capacity() noexcept { return Capacity; }
 
  private:

@@ -13,11 +13,14 @@
 
 namespace aeromanip {
 
+/// Backward difference d[k] = (x[k] - x[k-1]) / dt on N channels (see the header comment).
 template <typename Scalar, int N>
 class BackwardDifference {
  public:
+  /// N-channel sample.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
 
+  /// Back to the freshly constructed state (no history, zero derivative).
   void reset() noexcept {
     x_prev_.setZero();
     d_.setZero();
@@ -39,6 +42,7 @@ class BackwardDifference {
     return true;
   }
 
+  /// The last difference (zero until two samples were seen).
   const Vector& derivative() const noexcept { return d_; }
   /// True once derivative() is an actual difference (two samples seen).
   bool valid() const noexcept { return have_prev_; }
@@ -62,10 +66,13 @@ class BackwardDifference {
 template <typename Scalar, int N>
 class FilteredDerivative {
  public:
+  /// N-channel sample.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
+  /// Configure the low-pass; false (pass-through) on invalid arguments, see LowPass::configure().
   bool configure(LowPassKind kind, Scalar cutoff_Hz, Scalar dt_s) noexcept {
     return lpf_.configure(kind, cutoff_Hz, dt_s);
   }
+  /// Back to the freshly constructed state; the configuration is kept.
   void reset() noexcept {
     diff_.reset();
     lpf_.reset();
@@ -73,6 +80,8 @@ class FilteredDerivative {
   }
   /// Forget history (time jump) but keep the configuration.
   void restart() noexcept { reset(); }
+  /// One sample x taken dt_s after the previous one; false (state kept) on non-finite x or dt_s <=
+  /// 0.
   bool update(const Vector& x, Scalar dt_s) noexcept {
     if (!diff_.update(x, dt_s)) return false;
     if (!diff_.valid()) return true;  // first sample: derivative stays zero
@@ -82,6 +91,7 @@ class FilteredDerivative {
     }
     return lpf_.update(diff_.derivative());
   }
+  /// The filtered derivative (zero until the first real difference).
   Vector derivative() const noexcept { return primed_ ? lpf_.output() : Vector::Zero(); }
 
  private:

@@ -29,6 +29,7 @@ enum class LowPassKind { kFirstOrder, kButterworth2 };
 template <typename Scalar, int N>
 class FirstOrderLowPass {
  public:
+  /// N-channel sample.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
 
   /// Sets the coefficient; false (filter becomes pass-through) if the arguments are not finite
@@ -43,6 +44,7 @@ class FirstOrderLowPass {
         cutoff_Hz > Scalar(0) ? -expm1(-Scalar(2) * kPi<Scalar> * cutoff_Hz * dt_s) : Scalar(1);
     return true;
   }
+  /// Set the output (and state) to x.
   void reset(const Vector& x = Vector::Zero()) noexcept { y_ = x; }
   /// One step; false (state kept) for non-finite input.
   bool update(const Vector& u) noexcept {
@@ -50,6 +52,7 @@ class FirstOrderLowPass {
     y_ += alpha_ * (u - y_);
     return true;
   }
+  /// The filtered value.
   const Vector& output() const noexcept { return y_; }
 
  private:
@@ -61,6 +64,7 @@ class FirstOrderLowPass {
 template <typename Scalar, int N>
 class Butterworth2LowPass {
  public:
+  /// N-channel sample.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
 
   /// Coefficients for cutoff_Hz at sample time dt_s. cutoff_Hz <= 0: pass-through. The cutoff
@@ -105,6 +109,7 @@ class Butterworth2LowPass {
     s1_ = (b1_ - a1_) * x + s2_;
   }
 
+  /// One step; false (state kept) for non-finite input.
   bool update(const Vector& u) noexcept {
     if (!u.allFinite()) return false;
     y_ = b0_ * u + s1_;
@@ -112,6 +117,7 @@ class Butterworth2LowPass {
     s2_ = b2_ * u - a2_ * y_;
     return true;
   }
+  /// The filtered value.
   const Vector& output() const noexcept { return y_; }
 
  private:
@@ -127,19 +133,24 @@ class Butterworth2LowPass {
 template <typename Scalar, int N>
 class LowPass {
  public:
+  /// N-channel sample.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
+  /// Select the filter kind and set its coefficients; false (pass-through) on invalid arguments.
   bool configure(LowPassKind kind, Scalar cutoff_Hz, Scalar dt_s) noexcept {
     kind_ = kind;
     return kind == LowPassKind::kFirstOrder ? first_.configure(cutoff_Hz, dt_s)
                                             : second_.configure(cutoff_Hz, dt_s);
   }
+  /// Set the output (and state) of both filters to x.
   void reset(const Vector& x = Vector::Zero()) noexcept {
     first_.reset(x);
     second_.reset(x);
   }
+  /// One step of the selected filter; false (state kept) for non-finite input.
   bool update(const Vector& u) noexcept {
     return kind_ == LowPassKind::kFirstOrder ? first_.update(u) : second_.update(u);
   }
+  /// The filtered value of the selected filter.
   const Vector& output() const noexcept {
     return kind_ == LowPassKind::kFirstOrder ? first_.output() : second_.output();
   }

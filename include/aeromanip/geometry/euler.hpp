@@ -114,7 +114,7 @@ inline Matrix3<typename DerivedA::Scalar> euler_rates_to_body_rates_matrix_dot(
 /// Euler rates from body rates, with a validity flag.
 template <typename Scalar>
 struct EulerRates {
-  Vector3<Scalar> rpy_dot;
+  Vector3<Scalar> rpy_dot;  ///< (roll, pitch, yaw) rates [rad/s]
   bool valid;  ///< false at (near) gimbal lock or for non-finite input; rpy_dot is then zero
 };
 

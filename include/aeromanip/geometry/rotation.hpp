@@ -24,8 +24,8 @@ using Vector9 = Eigen::Matrix<Scalar, 9, 1>;
 /// non-finite input.
 template <typename Scalar>
 struct NormalizedQuaternion {
-  Quaternion<Scalar> q;
-  bool valid;
+  Quaternion<Scalar> q;  ///< the unit quaternion (identity when not valid)
+  bool valid;            ///< false for a zero, tiny or non-finite input
 };
 
 /// Normalise a quaternion, rejecting zero / near-zero (norm^2 below epsilon) and non-finite
@@ -82,8 +82,8 @@ inline Vector9<typename Derived::Scalar> rotation_to_9d(const Eigen::MatrixBase<
 /// or non-finite; R is then the identity.
 template <typename Scalar>
 struct RotationFrom6d {
-  Matrix3<Scalar> R;
-  bool valid;
+  Matrix3<Scalar> R;  ///< the rotation (identity when not valid)
+  bool valid;         ///< false for degenerate or non-finite input
 };
 
 /// Inverse of rotation_to_6d by Gram-Schmidt (Zhou et al. 2019): b1 = a1/|a1|,

@@ -21,20 +21,29 @@ using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
 template <typename Scalar>
 class SE3 {
  public:
-  using Vec3 = Vector3<Scalar>;
-  using Mat3 = Matrix3<Scalar>;
-  using Tangent = Vector6<Scalar>;
+  using Vec3 = Vector3<Scalar>;     ///< 3-vector
+  using Mat3 = Matrix3<Scalar>;     ///< 3x3 matrix
+  using Tangent = Vector6<Scalar>;  ///< twist (v; omega), the tangent-space vector
 
+  /// The identity transform.
   SE3() : R_(Mat3::Identity()), p_(Vec3::Zero()) {}
+  /// From a rotation matrix R_AB (not checked) and a translation p_AB.
   SE3(const Mat3& R, const Vec3& p) : R_(R), p_(p) {}
+  /// From a unit quaternion q_AB and a translation p_AB.
   SE3(const Quaternion<Scalar>& q, const Vec3& p) : R_(q.toRotationMatrix()), p_(p) {}
 
+  /// The identity transform.
   static SE3 identity() { return SE3(); }
 
+  /// R_AB.
   const Mat3& rotation() const { return R_; }
+  /// p_AB.
   const Vec3& translation() const { return p_; }
+  /// R_AB, writable.
   Mat3& rotation() { return R_; }
+  /// p_AB, writable.
   Vec3& translation() { return p_; }
+  /// R_AB as a quaternion.
   Quaternion<Scalar> quaternion() const { return Quaternion<Scalar>(R_); }
 
   /// Composition: (T_AB * T_BC) = T_AC.
@@ -90,6 +99,7 @@ class SE3 {
   bool is_finite() const { return R_.allFinite() && p_.allFinite(); }
 
   template <typename Other>
+  /// The same transform in another scalar type.
   SE3<Other> cast() const {
     return SE3<Other>(R_.template cast<Other>(), p_.template cast<Other>());
   }

@@ -27,7 +27,7 @@ namespace aeromanip {
 /// Inertial description of one rigid link, expressed in its own link frame.
 template <typename Scalar>
 struct LinkInertia {
-  Scalar mass_kg = Scalar(0);
+  Scalar mass_kg = Scalar(0);                                  ///< link mass
   Vector3<Scalar> com_m = Vector3<Scalar>::Zero();             ///< centre of mass in {L_i}
   Matrix3<Scalar> inertia_com_kgm2 = Matrix3<Scalar>::Zero();  ///< about the CoM, {L_i} axes
 
@@ -54,19 +54,20 @@ struct JointSpec {
   SE3<Scalar> T_parent_joint;  ///< joint frame in the parent link frame at q = 0
   Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();  ///< unit axis in the joint frame
   Scalar lower_rad = -kPi<Scalar>;                  ///< joint limits, lower < upper
-  Scalar upper_rad = kPi<Scalar>;
-  LinkInertia<Scalar> link;  ///< the child link
+  Scalar upper_rad = kPi<Scalar>;                   ///< upper joint limit
+  LinkInertia<Scalar> link;                         ///< the child link
 };
 
 /// Serial arm with N revolute joints (N = 3 for the paper's platform).
 template <typename Scalar, int N = 3>
 struct ArmModel {
   static_assert(N >= 1, "an arm has at least one joint");
-  static constexpr int kJoints = N;
-  using JointVector = Eigen::Matrix<Scalar, N, 1>;
+  static constexpr int kJoints = N;                 ///< number of joints
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;  ///< joint angles or rates
 
   SE3<Scalar> T_B_mount;  ///< mount frame {M} in the base frame {B}
-  std::array<JointSpec<Scalar>, static_cast<std::size_t>(N)> joints;
+  std::array<JointSpec<Scalar>, static_cast<std::size_t>(N)>
+      joints;                       ///< joints from the base outwards
   SE3<Scalar> T_last_E;             ///< gripper centre {E} in the last link frame
   Scalar length_scale = Scalar(1);  ///< product of all scaled() factors applied so far
 
@@ -137,6 +138,7 @@ struct ArmModel {
     return out;
   }
 
+  /// The same arm in another scalar type.
   template <typename Other>
   ArmModel<Other, N> cast() const {
     ArmModel<Other, N> out;

@@ -29,9 +29,9 @@ template <typename Scalar, int N>
 struct ArmFrames {
   std::array<SE3<Scalar>, static_cast<std::size_t>(N)> T_W_link;    ///< link frames {L_i} in {W}
   std::array<Vector3<Scalar>, static_cast<std::size_t>(N)> axis_W;  ///< joint axes in {W}
-  SE3<Scalar> T_WB;  ///< base pose (copied from the input)
-  SE3<Scalar> T_WE;  ///< gripper centre in {W}
-  bool valid = false;
+  SE3<Scalar> T_WB;    ///< base pose (copied from the input)
+  SE3<Scalar> T_WE;    ///< gripper centre in {W}
+  bool valid = false;  ///< false for non-finite or wrongly sized input (see the header comment)
 };
 
 namespace detail {
@@ -80,7 +80,7 @@ template <typename Scalar, int N>
 struct EndEffectorJacobians {
   Eigen::Matrix<Scalar, 6, N> J_E_q;     ///< d[v_WE; omega_WE] / d q_dot
   Eigen::Matrix<Scalar, 6, 6> J_E_base;  ///< d[v_WE; omega_WE] / d[v_WB; omega_B]
-  bool valid = false;
+  bool valid = false;                    ///< false when the frames were not valid
 };
 
 /// Jacobians from a forward-kinematics result.
@@ -110,7 +110,7 @@ template <typename Scalar>
 struct EndEffectorTwist {
   Vector3<Scalar> v_WE;      ///< velocity of the origin of {E}, in {W}
   Vector3<Scalar> omega_WE;  ///< angular velocity of {E}, in {W}
-  bool valid = false;
+  bool valid = false;        ///< false for invalid frames or non-finite input
 };
 
 /// End-effector velocity from the base twist (v_WB in {W}, omega_B in {B}) and joint rates.

@@ -27,7 +27,7 @@ namespace aeromanip {
 /// Rigid base (frame, battery, avionics, shoulder servo), without the arm links.
 template <typename Scalar>
 struct BaseParams {
-  Scalar mass_kg;
+  Scalar mass_kg;                ///< base mass including the shoulder servo
   Matrix3<Scalar> inertia_kgm2;  ///< about the base CoM, {B} axes
   Scalar arm_length_m;           ///< rotor distance from the body z axis
   Scalar rotor_z_offset_m;       ///< rotor plane height above the base CoM
@@ -36,22 +36,22 @@ struct BaseParams {
 /// One rotor + motor + ESC. Thrust T = kT * w^2, reaction torque = kappa * T.
 template <typename Scalar>
 struct RotorParams {
-  Scalar prop_diameter_m;
-  Scalar kT_N_per_rad2_s2;  ///< thrust coefficient [N / (rad/s)^2]
-  Scalar kappa_m;           ///< yaw moment per unit thrust [N m / N]
-  Scalar omega_max_rad_s;
-  Scalar thrust_min_N;  ///< idle thrust (armed)
-  Scalar thrust_max_N;
-  Scalar tau_up_s;    ///< first-order motor time constant, spinning up
-  Scalar tau_down_s;  ///< first-order motor time constant, spinning down
-  Scalar rotor_inertia_kgm2;
+  Scalar prop_diameter_m;     ///< propeller diameter
+  Scalar kT_N_per_rad2_s2;    ///< thrust coefficient [N / (rad/s)^2]
+  Scalar kappa_m;             ///< yaw moment per unit thrust [N m / N]
+  Scalar omega_max_rad_s;     ///< maximum rotor speed
+  Scalar thrust_min_N;        ///< idle thrust (armed)
+  Scalar thrust_max_N;        ///< maximum thrust per rotor
+  Scalar tau_up_s;            ///< first-order motor time constant, spinning up
+  Scalar tau_down_s;          ///< first-order motor time constant, spinning down
+  Scalar rotor_inertia_kgm2;  ///< rotor + motor bell inertia about the spin axis
 };
 
 /// One arm joint's actuator (XM430-W210-T at 12 V) and passive joint properties.
 template <typename Scalar>
 struct JointActuatorParams {
-  Scalar torque_limit_Nm;  ///< usable continuous torque (commands saturate here)
-  Scalar stall_torque_Nm;
+  Scalar torque_limit_Nm;         ///< usable continuous torque (commands saturate here)
+  Scalar stall_torque_Nm;         ///< stall torque at 12 V
   Scalar no_load_speed_rad_s;     ///< torque available falls linearly to 0 at this speed
   Scalar stiffness_Nm_per_rad;    ///< passive stiffness (cables, gear compliance), about q = 0
   Scalar damping_Nms_per_rad;     ///< passive viscous damping (gear train)
@@ -61,13 +61,14 @@ struct JointActuatorParams {
 /// The whole platform.
 template <typename Scalar, int N = 3>
 struct PlatformParams {
-  static constexpr int kJoints = N;
-  BaseParams<Scalar> base;
-  RotorParams<Scalar> rotor;
+  static constexpr int kJoints = N;                 ///< number of arm joints
+  BaseParams<Scalar> base;                          ///< rigid base
+  RotorParams<Scalar> rotor;                        ///< the four identical rotors
   std::array<Vector3<Scalar>, 4> rotor_position_B;  ///< rotor hubs in {B}
   std::array<Scalar, 4> rotor_yaw_sign;             ///< +1 CW (reaction +z), -1 CCW
-  ArmModel<Scalar, N> arm;
-  std::array<JointActuatorParams<Scalar>, static_cast<std::size_t>(N)> joint_actuators;
+  ArmModel<Scalar, N> arm;                          ///< arm kinematics and link inertias
+  std::array<JointActuatorParams<Scalar>, static_cast<std::size_t>(N)>
+      joint_actuators;  ///< one per joint, in joint order
 
   /// Base + arm links [kg] (payload excluded).
   Scalar total_mass_kg() const { return base.mass_kg + arm.total_mass_kg(); }

@@ -23,10 +23,11 @@
 namespace aeromanip {
 namespace sim {
 
+/// A force and a moment, both in one frame.
 template <typename Scalar>
 struct Wrench {
-  Vector3<Scalar> force = Vector3<Scalar>::Zero();
-  Vector3<Scalar> moment = Vector3<Scalar>::Zero();
+  Vector3<Scalar> force = Vector3<Scalar>::Zero();   ///< force [N]
+  Vector3<Scalar> moment = Vector3<Scalar>::Zero();  ///< moment [N m] about the reference point
 };
 
 /// Force and moment about the {B} origin, in {B}, of four rotors producing thrust_N.

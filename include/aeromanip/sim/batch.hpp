@@ -23,9 +23,10 @@
 namespace aeromanip {
 namespace sim {
 
+/// A persistent pool of threads that runs parallel_for() blocks (see the header comment).
 class BatchStepper {
  public:
-  static constexpr int kMaxThreads = 64;
+  static constexpr int kMaxThreads = 64;  ///< most threads a stepper runs
 
   /// threads >= 1 (clamped to [1, kMaxThreads]); threads - 1 workers are started.
   explicit BatchStepper(int threads) {
@@ -45,6 +46,7 @@ class BatchStepper {
   BatchStepper(const BatchStepper&) = delete;
   BatchStepper& operator=(const BatchStepper&) = delete;
 
+  /// Number of threads, the caller included.
   int threads() const noexcept { return threads_; }
 
   /// Calls fn(ctx, begin, end) on contiguous blocks covering [0, count) exactly once, on all

@@ -15,10 +15,13 @@
 namespace aeromanip {
 namespace sim {
 
+/// The plant and its sensors stepped together (see the header comment).
 template <typename Scalar, int N = 3>
 class Environment {
  public:
+  /// The plant type.
   using PlantT = Plant<Scalar, N>;
+  /// The sensor-suite type.
   using SensorsT = SensorSuite<Scalar, N>;
 
   /// Both parameter sets must validate (asserted): check plant.validate() and
@@ -28,6 +31,7 @@ class Environment {
     sensors_.reset(0, plant_.state());
   }
 
+  /// Randomised plant reset and sensor re-seed from the same seed.
   void reset(std::uint64_t seed) noexcept {
     plant_.reset(seed);
     sensors_.reset(seed, plant_.state());
@@ -42,9 +46,13 @@ class Environment {
     return st;
   }
 
+  /// The plant (true state, model).
   PlantT& plant() noexcept { return plant_; }
+  /// The plant (true state, model).
   const PlantT& plant() const noexcept { return plant_; }
+  /// The sensor suite.
   const SensorsT& sensors() const noexcept { return sensors_; }
+  /// What a flight stack would see after the last step().
   const SensorReadings<Scalar, N>& readings() const noexcept { return sensors_.readings(); }
 
  private:

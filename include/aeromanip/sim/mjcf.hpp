@@ -30,9 +30,10 @@
 namespace aeromanip {
 namespace sim {
 
+/// Options of write_mjcf().
 struct MjcfOptions {
-  double timestep_s = 1.0 / 300.0;
-  bool rk4 = false;  ///< false: Euler (semi-implicit, implicit damping), true: RK4
+  double timestep_s = 1.0 / 300.0;  ///< MuJoCo physics timestep
+  bool rk4 = false;                 ///< false: Euler (semi-implicit, implicit damping), true: RK4
 };
 
 namespace detail {

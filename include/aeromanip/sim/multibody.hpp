@@ -97,17 +97,18 @@ inline const char* link_length_problem(const ArmModel<Scalar, N>& arm) {
   return nullptr;
 }
 
-/// Constant description of the multibody system (Pinocchio's Model). Build with
-/// make_multibody_model() or fill and call finalize(); validate() explains what is wrong.
+/// Constant description of the multibody system (Pinocchio's Model). Fill it and call
+/// finalize() (Plant builds it from its PlatformParams); validate() explains what is wrong.
 template <typename Scalar, int N>
 struct MultibodyModel {
-  static constexpr int kJoints = N;
-  static constexpr int kNv = 6 + N;
-  LinkInertia<Scalar> base;  ///< base inertia in {B}
-  ArmModel<Scalar, N> arm;   ///< kinematics and link inertias (already scaled)
-  bool payload_attached = false;
-  LinkInertia<Scalar> payload;  ///< payload inertia in {E} (used when attached)
-  Vector3<Scalar> gravity_W = Vector3<Scalar>(Scalar(0), Scalar(0), -kGravity<Scalar>);
+  static constexpr int kJoints = N;  ///< number of arm joints
+  static constexpr int kNv = 6 + N;  ///< velocity dimension nv
+  LinkInertia<Scalar> base;          ///< base inertia in {B}
+  ArmModel<Scalar, N> arm;           ///< kinematics and link inertias (already scaled)
+  bool payload_attached = false;     ///< payload welded to the last link
+  LinkInertia<Scalar> payload;       ///< payload inertia in {E} (used when attached)
+  Vector3<Scalar> gravity_W = Vector3<Scalar>(
+      Scalar(0), Scalar(0), -kGravity<Scalar>);  ///< gravitational acceleration in {W} [m/s^2]
   /// Effective link inertias in each link frame: arm links, the last one plus the payload.
   std::array<LinkInertia<Scalar>, static_cast<std::size_t>(N)> link_inertia;
 
@@ -145,10 +146,11 @@ struct MultibodyModel {
 /// cholesky_solve.
 template <typename Scalar, int N>
 struct MultibodyData {
-  static constexpr int kNv = 6 + N;
-  using MatrixNv = Eigen::Matrix<Scalar, kNv, kNv>;
-  using VectorNv = Eigen::Matrix<Scalar, kNv, 1>;
-  static constexpr std::size_t kBodies = static_cast<std::size_t>(N + 1);
+  static constexpr int kNv = 6 + N;                  ///< velocity dimension nv
+  using MatrixNv = Eigen::Matrix<Scalar, kNv, kNv>;  ///< nv x nv
+  using VectorNv = Eigen::Matrix<Scalar, kNv, 1>;    ///< nv x 1
+  static constexpr std::size_t kBodies =
+      static_cast<std::size_t>(N + 1);  ///< N + 1 bodies: the base and the links
 
   /// 3 x 3, base attitude {B} -> {W} (K).
   Matrix3<Scalar> R_WB = Matrix3<Scalar>::Identity();

@@ -84,10 +84,12 @@ inline LinkInertia<Scalar> sphere_payload(
 /// time gust_tau_s (0 std = no gust).
 template <typename Scalar>
 struct WindParams {
-  Vector3<Scalar> mean_force_W = Vector3<Scalar>::Zero();
-  Vector3<Scalar> mean_moment_B = Vector3<Scalar>::Zero();
-  Scalar gust_std_N = Scalar(0);
-  Scalar gust_tau_s = Scalar(1);
+  Vector3<Scalar> mean_force_W =
+      Vector3<Scalar>::Zero();  ///< mean force in {W} at the base origin [N]
+  Vector3<Scalar> mean_moment_B = Vector3<Scalar>::Zero();  ///< mean moment in {B} [N m]
+  Scalar gust_std_N = Scalar(0);  ///< gust standard deviation per axis (0: no gust)
+  Scalar gust_tau_s = Scalar(1);  ///< gust correlation time
+  /// Everything finite, gust std >= 0, correlation time > 0.
   bool valid() const {
     return mean_force_W.allFinite() && mean_moment_B.allFinite() && is_finite(gust_std_N) &&
            gust_std_N >= Scalar(0) && is_finite(gust_tau_s) && gust_tau_s > Scalar(0);
@@ -105,18 +107,22 @@ inline PlatformParams<Scalar, N> default_platform_or_empty() {
 }
 }  // namespace detail
 
+/// Everything the plant is built from: the platform, integration, payload, end stops, wind and
+/// randomisation.
 template <typename Scalar, int N = 3>
 struct PlantParams {
-  PlatformParams<Scalar, N> platform = detail::default_platform_or_empty<Scalar, N>();
-  Integrator integrator = Integrator::kSemiImplicitEuler;
-  Scalar control_dt_s = Scalar(1) / Scalar(300);
-  int physics_substeps = 4;
-  Scalar payload_radius_m = Scalar(0.03);  ///< payload sphere radius
-  Vector3<Scalar> payload_offset_E = Vector3<Scalar>::Zero();
-  Scalar joint_stop_stiffness_Nm_per_rad = Scalar(20);
-  Scalar joint_stop_damping_Nms_per_rad = Scalar(0.2);
-  WindParams<Scalar> wind;
-  RandomizationParams<Scalar> randomization;
+  PlatformParams<Scalar, N> platform =
+      detail::default_platform_or_empty<Scalar, N>();          ///< the nominal platform
+  Integrator integrator = Integrator::kSemiImplicitEuler;      ///< integration scheme
+  Scalar control_dt_s = Scalar(1) / Scalar(300);               ///< one step() (commands held)
+  int physics_substeps = 4;                                    ///< physics steps per step()
+  Scalar payload_radius_m = Scalar(0.03);                      ///< payload sphere radius
+  Vector3<Scalar> payload_offset_E = Vector3<Scalar>::Zero();  ///< payload centre in {E}
+  Scalar joint_stop_stiffness_Nm_per_rad =
+      Scalar(20);  ///< soft end-stop stiffness beyond the limits
+  Scalar joint_stop_damping_Nms_per_rad = Scalar(0.2);  ///< soft end-stop damping beyond the limits
+  WindParams<Scalar> wind;                              ///< wind model
+  RandomizationParams<Scalar> randomization;            ///< what reset(seed) randomises
 
   /// nullptr when usable, otherwise a message naming the first problem found.
   const char* validate() const {
@@ -136,16 +142,17 @@ struct PlantParams {
   }
 };
 
+/// The simulated aerial manipulator (see the header comment).
 template <typename Scalar, int N = 3>
 class Plant {
  public:
-  static constexpr int kJoints = N;
-  static constexpr int kNv = 6 + N;
-  using JointVector = Eigen::Matrix<Scalar, N, 1>;
-  using ThrustVector = Eigen::Matrix<Scalar, 4, 1>;
-  using VectorNv = Eigen::Matrix<Scalar, kNv, 1>;
-  using MatrixNv = Eigen::Matrix<Scalar, kNv, kNv>;
-  using State = PlantState<Scalar, N>;
+  static constexpr int kJoints = N;                  ///< number of arm joints
+  static constexpr int kNv = 6 + N;                  ///< velocity dimension nv
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;   ///< N x 1
+  using ThrustVector = Eigen::Matrix<Scalar, 4, 1>;  ///< four rotor thrusts [N]
+  using VectorNv = Eigen::Matrix<Scalar, kNv, 1>;    ///< nv x 1
+  using MatrixNv = Eigen::Matrix<Scalar, kNv, kNv>;  ///< nv x nv
+  using State = PlantState<Scalar, N>;               ///< the simulated state
 
   /// params.validate() must be nullptr (asserted): check it at init time.
   explicit Plant(const PlantParams<Scalar, N>& params)
@@ -258,6 +265,7 @@ class Plant {
     model_.payload_attached = false;
     model_.finalize();
   }
+  /// True while a payload is attached.
   bool holding_payload() const noexcept { return model_.payload_attached; }
 
   /// Set the motor state (thrusts clamped to the motor limits) and the held command to it.
@@ -275,19 +283,31 @@ class Plant {
   }
 
   // ---- read-out ---------------------------------------------------------------------------
+  /// The current state.
   const State& state() const noexcept { return x_; }
+  /// Simulated time since the last reset [s].
   Scalar time_s() const noexcept { return t_s_; }
+  /// Thrust the motors deliver now [N].
   const ThrustVector& rotor_thrust_N() const noexcept { return motors_.thrust_N(); }
+  /// Joint torques the actuators delivered in the last evaluation [Nm].
   const JointVector& joint_torque_Nm() const noexcept { return applied_joint_torque_; }
+  /// The held rotor thrust command [N].
   const ThrustVector& last_thrust_cmd() const noexcept { return last_thrust_cmd_; }
+  /// The held joint torque command [Nm].
   const JointVector& last_torque_cmd() const noexcept { return last_torque_cmd_; }
+  /// The multibody model (randomised, with the payload).
   const MultibodyModel<Scalar, N>& model() const noexcept { return model_; }
   /// Workspace of the last compute_*() or step() (see the calling convention above).
   const MultibodyData<Scalar, N>& data() const noexcept { return data_; }
+  /// The randomised platform of this episode.
   const PlatformParams<Scalar, N>& platform() const noexcept { return platform_; }
+  /// The parameters (nominal platform).
   const PlantParams<Scalar, N>& params() const noexcept { return params_; }
+  /// The draw of the last reset.
   const RandomizationSample<Scalar, N>& sample() const noexcept { return sample_; }
+  /// Wind force of the current step, mean + gust, in {W} [N].
   const Vector3<Scalar>& wind_force_W() const noexcept { return wind_force_W_; }
+  /// The randomised motor model.
   const MotorModelParams<Scalar>& motor_params() const noexcept { return motors_.params(); }
 
   // The state is finite by construction (set_state() refuses, step() undoes non-finite
@@ -318,12 +338,15 @@ class Plant {
     for (int i = 0; i < N; ++i) e += Scalar(0.5) * stiffness_(i) * x_.q(i) * x_.q(i);
     return e;
   }
+  /// Base pose T_WB.
   SE3<Scalar> base_pose() const { return SE3<Scalar>(x_.q_WB, x_.p_WB); }
   /// Gripper frame {E} in {W} (kinematics of the randomised arm).
   SE3<Scalar> end_effector_pose() const {
     return forward_kinematics(model_.arm, base_pose(), x_.q).T_WE;
   }
+  /// Randomised passive joint stiffness [Nm/rad].
   const JointVector& joint_stiffness() const noexcept { return stiffness_; }
+  /// Randomised passive joint damping [Nms/rad].
   const JointVector& joint_damping() const noexcept { return damping_; }
 
   /// Generalised velocity (v_WB, omega_B, q_dot) of a state.
@@ -332,6 +355,7 @@ class Plant {
     v << s.v_WB, s.omega_B, s.q_dot;
     return v;
   }
+  /// Write a generalised velocity (v_WB, omega_B, q_dot) into a state.
   static void set_velocity(State& s, const VectorNv& v) noexcept {
     s.v_WB = v.template segment<3>(0);
     s.omega_B = v.template segment<3>(3);

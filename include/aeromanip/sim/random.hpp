@@ -13,16 +13,21 @@
 namespace aeromanip {
 namespace sim {
 
+/// xoshiro256** generator with Box-Muller normals: the same sequence on every platform for one
+/// seed.
 class Rng {
  public:
+  /// Seeded as seed_with(seed).
   explicit Rng(std::uint64_t seed = 0) noexcept { seed_with(seed); }
 
+  /// Restart the sequence from seed (state expanded by splitmix64).
   void seed_with(std::uint64_t seed) noexcept {
     std::uint64_t x = seed;
     for (auto& s : s_) s = splitmix64(x);
     has_spare_ = false;
   }
 
+  /// Next 64 random bits.
   std::uint64_t next_u64() noexcept {
     const std::uint64_t result = rotl(s_[1] * 5u, 7) * 9u;
     const std::uint64_t t = s_[1] << 17;
@@ -40,6 +45,7 @@ class Rng {
     return static_cast<double>(next_u64() >> 11) * (1.0 / 9007199254740992.0);
   }
 
+  /// Uniform in [lo, hi).
   template <typename Scalar>
   Scalar uniform(Scalar lo, Scalar hi) noexcept {
     return lo + static_cast<Scalar>(uniform01()) * (hi - lo);

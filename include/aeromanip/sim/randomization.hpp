@@ -20,32 +20,40 @@
 namespace aeromanip {
 namespace sim {
 
+/// A closed interval [lo, hi] to draw uniformly from.
 template <typename Scalar>
 struct Range {
-  Scalar lo;
-  Scalar hi;
+  Scalar lo;  ///< lower bound
+  Scalar hi;  ///< upper bound (>= lo)
+  /// Both finite and lo <= hi.
   bool valid() const { return is_finite(lo) && is_finite(hi) && lo <= hi; }
 };
 
+/// What reset(seed) randomises, and over which ranges (see the header comment).
 template <typename Scalar>
 struct RandomizationParams {
-  bool enabled = true;
+  bool enabled = true;           ///< false: nominal model and state
   bool payload_at_reset = true;  ///< reset with a payload in the gripper (mass drawn below)
-  Range<Scalar> payload_mass_kg{Scalar(0.1), Scalar(0.5)};
-  Range<Scalar> link_length_scale{Scalar(0.8), Scalar(1.2)};
-  Range<Scalar> motor_tau_scale{Scalar(0.95), Scalar(1.05)};
-  Range<Scalar> joint_stiffness_scale{Scalar(0.5), Scalar(1.5)};
-  Range<Scalar> joint_damping_scale{Scalar(0.9), Scalar(1.1)};
+  Range<Scalar> payload_mass_kg{Scalar(0.1), Scalar(0.5)};  ///< payload mass
+  Range<Scalar> link_length_scale{Scalar(0.8),
+                                  Scalar(1.2)};  ///< factor on the arm lengths (ArmModel::scaled)
+  Range<Scalar> motor_tau_scale{Scalar(0.95),
+                                Scalar(1.05)};  ///< factor on both motor time constants
+  Range<Scalar> joint_stiffness_scale{Scalar(0.5), Scalar(1.5)};  ///< factor per joint
+  Range<Scalar> joint_damping_scale{Scalar(0.9), Scalar(1.1)};    ///< factor per joint
   // Initial state (not specified by the paper).
-  Vector3<Scalar> position_half_range_m = Vector3<Scalar>(Scalar(1), Scalar(1), Scalar(0.5));
-  Vector3<Scalar> position_centre_m = Vector3<Scalar>(Scalar(0), Scalar(0), Scalar(1.5));
-  Scalar roll_pitch_half_range_rad = Scalar(0.3);
-  Scalar yaw_half_range_rad = kPi<Scalar>;
-  Scalar velocity_half_range_m_s = Scalar(0.5);
-  Scalar rate_half_range_rad_s = Scalar(0.5);
+  Vector3<Scalar> position_half_range_m =
+      Vector3<Scalar>(Scalar(1), Scalar(1), Scalar(0.5));  ///< initial position spread per axis
+  Vector3<Scalar> position_centre_m =
+      Vector3<Scalar>(Scalar(0), Scalar(0), Scalar(1.5));  ///< initial position centre in {W}
+  Scalar roll_pitch_half_range_rad = Scalar(0.3);          ///< initial roll and pitch spread
+  Scalar yaw_half_range_rad = kPi<Scalar>;                 ///< initial yaw spread
+  Scalar velocity_half_range_m_s = Scalar(0.5);            ///< initial v_WB spread per axis
+  Scalar rate_half_range_rad_s = Scalar(0.5);              ///< initial omega_B spread per axis
   Scalar joint_range_fraction = Scalar(0.5);  ///< q drawn in this fraction of each joint range
-  Scalar joint_rate_half_range_rad_s = Scalar(0.5);
+  Scalar joint_rate_half_range_rad_s = Scalar(0.5);  ///< initial joint-rate spread
 
+  /// nullptr when usable, otherwise a message naming the first problem found.
   const char* validate() const {
     if (!payload_mass_kg.valid() || !(payload_mass_kg.lo >= Scalar(0)))
       return "randomization: payload mass range invalid";
@@ -70,13 +78,15 @@ struct RandomizationParams {
 /// One draw of everything that is randomised.
 template <typename Scalar, int N>
 struct RandomizationSample {
-  bool payload_attached = false;
-  Scalar payload_mass_kg = Scalar(0);
-  Scalar link_length_scale = Scalar(1);
-  Scalar motor_tau_scale = Scalar(1);
-  std::array<Scalar, static_cast<std::size_t>(N)> stiffness_scale;
-  std::array<Scalar, static_cast<std::size_t>(N)> damping_scale;
-  PlantState<Scalar, N> initial;
+  bool payload_attached = false;         ///< payload in the gripper at reset
+  Scalar payload_mass_kg = Scalar(0);    ///< drawn payload mass
+  Scalar link_length_scale = Scalar(1);  ///< drawn arm length factor
+  Scalar motor_tau_scale = Scalar(1);    ///< drawn motor time-constant factor
+  std::array<Scalar, static_cast<std::size_t>(N)>
+      stiffness_scale;  ///< drawn stiffness factor per joint
+  std::array<Scalar, static_cast<std::size_t>(N)>
+      damping_scale;              ///< drawn damping factor per joint
+  PlantState<Scalar, N> initial;  ///< drawn initial state
 };
 
 /// Draw a sample. joint lower/upper limits give the initial joint range (after scaling: limits

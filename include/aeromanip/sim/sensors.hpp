@@ -33,22 +33,25 @@
 namespace aeromanip {
 namespace sim {
 
+/// Noise, quantisation, rates and latencies of the sensors (see the header comment).
 template <typename Scalar>
 struct SensorParams {
-  Scalar mocap_rate_Hz = Scalar(120);
-  Scalar mocap_latency_s = Scalar(0.005);
-  Scalar mocap_position_noise_m = Scalar(5e-4);
-  Scalar mocap_attitude_noise_rad = Scalar(2e-3);
+  Scalar mocap_rate_Hz = Scalar(120);              ///< motion-capture frame rate
+  Scalar mocap_latency_s = Scalar(0.005);          ///< delay from sampling to delivery
+  Scalar mocap_position_noise_m = Scalar(5e-4);    ///< Gaussian std per axis
+  Scalar mocap_attitude_noise_rad = Scalar(2e-3);  ///< Gaussian std per rotation-vector axis
   Scalar mocap_position_quantum_m = Scalar(1e-4);  ///< 0 = no quantisation
-  Scalar gyro_noise_rad_s = Scalar(5e-3);
-  Scalar gyro_bias_std_rad_s = Scalar(2e-3);
-  Scalar gyro_quantum_rad_s = Scalar(1.0e-3);  ///< 0 = none
-  Scalar velocity_cutoff_Hz = Scalar(20);
-  Scalar joint_angle_noise_rad = Scalar(0);  ///< on top of the encoder quantisation
-  Scalar joint_angle_quantum_rad = Scalar(2) * kPi<Scalar> / Scalar(4096);
-  Scalar joint_rate_noise_rad_s = Scalar(0.01);
-  Scalar joint_rate_quantum_rad_s = Scalar(0.229) * Scalar(2) * kPi<Scalar> / Scalar(60);
-  Scalar joint_latency_s = Scalar(0.003);
+  Scalar gyro_noise_rad_s = Scalar(5e-3);          ///< white-noise std per axis
+  Scalar gyro_bias_std_rad_s = Scalar(2e-3);       ///< std of the constant bias drawn at reset
+  Scalar gyro_quantum_rad_s = Scalar(1.0e-3);      ///< 0 = none
+  Scalar velocity_cutoff_Hz = Scalar(20);          ///< low-pass on the mocap velocity
+  Scalar joint_angle_noise_rad = Scalar(0);        ///< on top of the encoder quantisation
+  Scalar joint_angle_quantum_rad =
+      Scalar(2) * kPi<Scalar> / Scalar(4096);    ///< encoder resolution (2 pi / 4096)
+  Scalar joint_rate_noise_rad_s = Scalar(0.01);  ///< Gaussian std of the rate
+  Scalar joint_rate_quantum_rad_s =
+      Scalar(0.229) * Scalar(2) * kPi<Scalar> / Scalar(60);  ///< present-velocity unit (0.229 rpm)
+  Scalar joint_latency_s = Scalar(0.003);                    ///< bus latency of angles and rates
 
   /// nullptr when valid, otherwise a message.
   const char* validate(Scalar update_dt_s, int max_delay_steps) const {
@@ -74,21 +77,22 @@ struct SensorParams {
 /// What the controllers read.
 template <typename Scalar, int N>
 struct SensorReadings {
-  Vector3<Scalar> p_WB = Vector3<Scalar>::Zero();
-  Quaternion<Scalar> q_WB = Quaternion<Scalar>::Identity();
-  Vector3<Scalar> v_WB = Vector3<Scalar>::Zero();
-  Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();  ///< gyro
-  Eigen::Matrix<Scalar, N, 1> q = Eigen::Matrix<Scalar, N, 1>::Zero();
-  Eigen::Matrix<Scalar, N, 1> q_dot = Eigen::Matrix<Scalar, N, 1>::Zero();
+  Vector3<Scalar> p_WB = Vector3<Scalar>::Zero();            ///< fused base position in {W}
+  Quaternion<Scalar> q_WB = Quaternion<Scalar>::Identity();  ///< fused attitude, {B} -> {W}
+  Vector3<Scalar> v_WB = Vector3<Scalar>::Zero();            ///< filtered base velocity in {W}
+  Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();         ///< gyro
+  Eigen::Matrix<Scalar, N, 1> q = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< encoder joint angles
+  Eigen::Matrix<Scalar, N, 1> q_dot = Eigen::Matrix<Scalar, N, 1>::Zero();  ///< servo joint rates
   bool mocap_fresh = false;  ///< a new mocap frame was delivered in this update
-  bool valid = false;
+  bool valid = false;        ///< false when the last true state was not finite (outputs held)
 };
 
+/// The sensors of the platform, updated once per inner-loop period (see the header comment).
 template <typename Scalar, int N = 3, int kMaxDelaySteps = 32>
 class SensorSuite {
  public:
-  using Readings = SensorReadings<Scalar, N>;
-  using State = PlantState<Scalar, N>;
+  using Readings = SensorReadings<Scalar, N>;  ///< the outputs
+  using State = PlantState<Scalar, N>;         ///< the true state read
 
   /// params.validate(update_dt_s, kMaxDelaySteps) must be nullptr (asserted).
   SensorSuite(const SensorParams<Scalar>& params, Scalar update_dt_s)
@@ -205,8 +209,11 @@ class SensorSuite {
     return out_;
   }
 
+  /// The outputs of the last update().
   const Readings& readings() const noexcept { return out_; }
+  /// The gyro bias drawn at reset [rad/s].
   const Vector3<Scalar>& gyro_bias() const noexcept { return bias_; }
+  /// The parameters.
   const SensorParams<Scalar>& params() const noexcept { return p_; }
 
  private:

@@ -16,7 +16,7 @@ namespace sim {
 /// Full plant state; N joints.
 template <typename Scalar, int N>
 struct PlantState {
-  using JointVector = Eigen::Matrix<Scalar, N, 1>;
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;           ///< N joint angles or rates
   Vector3<Scalar> p_WB = Vector3<Scalar>::Zero();            ///< base origin in {W} [m]
   Quaternion<Scalar> q_WB = Quaternion<Scalar>::Identity();  ///< base attitude, {B} -> {W}
   JointVector q = JointVector::Zero();                       ///< joint angles [rad]
