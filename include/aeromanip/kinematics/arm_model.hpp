@@ -37,7 +37,6 @@ struct LinkInertia {
     if (!is_finite(mass_kg) || !(mass_kg > Scalar(0)) || !com_m.allFinite()) return false;
     if (!inertia_com_kgm2.allFinite()) return false;
     const Matrix3<Scalar>& I = inertia_com_kgm2;
-    using std::abs;
     const Scalar scale = I.cwiseAbs().maxCoeff() + std::numeric_limits<Scalar>::min();
     if (!((I - I.transpose()).cwiseAbs().maxCoeff() <= Scalar(1e-6) * scale)) return false;
     Eigen::SelfAdjointEigenSolver<Matrix3<Scalar>> es(I, Eigen::EigenvaluesOnly);
