@@ -156,7 +156,9 @@ class MujocoPlant {
     return s;
   }
 
-  /// MuJoCo's M(q) (mj_fullM) and qfrc_bias at the current state (after set_state()).
+  /// MuJoCo's M(q) (mj_fullM) and qfrc_bias as its last mj_forward/mj_step computed them (after
+  /// set_state(), the current state). Const reads of mjData: unlike sim::Plant's
+  /// compute_mass_matrix()/compute_bias(), nothing is evaluated here.
   MatrixNv mass_matrix() const {
     Eigen::Matrix<double, kNv, kNv, Eigen::RowMajor> M;
     mj_fullM(m_, M.data(), d_->qM);
