@@ -74,7 +74,7 @@ extern "C" int fw_policy_io(const float* in, float* out) {
 
 }  // namespace fw
 
-// policy/mlp (issue 4): a small static MLP policy (33-64-64-10, ELU) filled from the generated
+// policy/mlp: a small static MLP policy (33-64-64-10, ELU) filled from the generated
 // constexpr header (no file system), then normalise + forward + clamp + rescale.
 #include "../data/policy/small_policy_f32.hpp"
 #include "aeromanip/policy/mlp.hpp"
@@ -84,7 +84,8 @@ namespace {
 aeromanip::MlpPolicy<float, aeromanip::Activation::kElu, 33, 64, 64, 10> g_fw_policy;
 }  // namespace
 
-// Returns false when the exported goldens do not reproduce (do not fly the policy).
+// Returns false when the exported goldens do not reproduce: the policy is then rejected and every
+// step returns the centre of the action range flagged invalid.
 extern "C" bool fw_policy_mlp_init() { return small_policy_f32::load(g_fw_policy); }
 
 // obs[33] raw observation -> action[10]; returns 1 when valid, 0 when the last good action was

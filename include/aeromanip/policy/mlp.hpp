@@ -134,7 +134,9 @@ class DenseLayer {
   static constexpr int kOut = Out;
   static constexpr int kOutPadded = Layout::kOutPadded;
 
-  DenseLayer() noexcept {
+  DenseLayer() noexcept { clear(); }
+
+  void clear() noexcept {
     weights_.fill(Scalar(0));
     bias_.fill(Scalar(0));
   }
@@ -250,6 +252,11 @@ class MlpChain<Scalar, Act, In, Out> {
     layer_.set(w, b);
     return true;
   }
+  bool clear_layer(int index) noexcept {
+    if (index != 0) return false;
+    layer_.clear();
+    return true;
+  }
   Scalar weight(int index, int o, int i) const noexcept {
     return index == 0 ? layer_.weight(o, i) : Scalar(0);
   }
@@ -276,6 +283,13 @@ class MlpChain<Scalar, Act, In, Mid, Next, Rest...> {
       return true;
     }
     return next_.set_layer(index - 1, w, b);
+  }
+  bool clear_layer(int index) noexcept {
+    if (index == 0) {
+      layer_.clear();
+      return true;
+    }
+    return next_.clear_layer(index - 1);
   }
   Scalar weight(int index, int o, int i) const noexcept {
     return index == 0 ? layer_.weight(o, i) : next_.weight(index - 1, o, i);
@@ -339,6 +353,8 @@ class Mlp {
   bool set_layer(int index, const Scalar* weight_row_major, const Scalar* bias) noexcept {
     return chain_.set_layer(index, weight_row_major, bias);
   }
+  /// Zero layer `index` (weights and bias). Returns false for an index out of range.
+  bool clear_layer(int index) noexcept { return chain_.clear_layer(index); }
   Scalar weight(int layer, int o, int i) const noexcept { return chain_.weight(layer, o, i); }
   Scalar bias(int layer, int o) const noexcept { return chain_.bias(layer, o); }
 
@@ -469,6 +485,22 @@ class MlpPolicy {
 
   MlpPolicy() noexcept { reset(); }
 
+  /// Mark the policy unfit to fly (a loader does this when the golden vectors do not reproduce,
+  /// policy/mlp_golden.hpp): the network is zeroed, the normaliser and the scaling become the
+  /// identity, and update() returns the centre of the action range with `valid = false` until
+  /// accept() is called.
+  void reject() noexcept {
+    for (int l = 0; l < Network::kLayers; ++l) net_.clear_layer(l);
+    norm_.set_identity();
+    scaling_.set_identity();
+    rejected_ = true;
+    reset();
+  }
+  /// Clear the rejection (loaders call it once the goldens reproduce; a caller that fills the
+  /// network by hand after a rejection calls it too).
+  void accept() noexcept { rejected_ = false; }
+  bool rejected() const noexcept { return rejected_; }
+
   /// Forget the last good action (it becomes the centre of the action range, clipped = 0).
   void reset() noexcept {
     last_clipped_.setZero();
@@ -495,6 +527,14 @@ class MlpPolicy {
   /// clears `valid`; the next finite observation recovers.
   Output update(const Observation& o) noexcept {
     Output out;
+    if (rejected_) {
+      out.mu.setZero();
+      out.clipped = last_clipped_;
+      out.action = last_action_;
+      out.valid = false;
+      out.saturated = false;
+      return out;
+    }
     out.mu = o.allFinite() ? mu(o) : Action::Constant(std::numeric_limits<Scalar>::quiet_NaN());
     out.saturated = false;
     out.valid = out.mu.allFinite();
@@ -521,6 +561,7 @@ class MlpPolicy {
   ActionScaling<Scalar, kOutputs> scaling_;
   Action last_clipped_;
   Action last_action_;
+  bool rejected_ = false;
 };
 
 /// The paper's actor: 33 -> 512 -> 256 -> 128 -> 10, ELU (~0.73 MB in float: not on the stack).

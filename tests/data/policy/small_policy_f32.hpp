@@ -3,7 +3,7 @@
 // MLP 33-64-64-10, weights row-major [out][in] (torch.nn.Linear order); see docs/mlp.md.
 #include <cstddef>
 
-#include "aeromanip/policy/mlp.hpp"
+#include "aeromanip/policy/mlp_golden.hpp"
 
 namespace small_policy_f32 {
 
@@ -1265,9 +1265,10 @@ constexpr bool matches() {
   return true;
 }
 
-/// Fill `policy` (an aeromanip::MlpPolicy of exactly this shape and scalar) and re-evaluate the
-/// goldens: false when one does not reproduce (the policy then holds the weights anyway: do not
-/// fly it). No heap, no exceptions.
+/// Fill `policy` (an aeromanip::MlpPolicy of exactly this shape and scalar) and run the golden
+/// check of aeromanip/policy/mlp_golden.hpp: false when a golden does not reproduce, and the
+/// policy is then rejected (zero network; update() returns the centre of the action range with
+/// valid = false). No heap, no exceptions.
 template <class Policy>
 bool load(Policy& policy) noexcept {
   static_assert(matches<Policy>(), "policy shape or activation differs from the exported network");
@@ -1287,20 +1288,8 @@ bool load(Policy& policy) noexcept {
     policy.scaling().set_identity();
   }
   policy.reset();
-  constexpr int kIn = kSizes[0];
-  constexpr int kOut = kSizes[kNumSizes - 1];
-  for (int g = 0; g < kGoldenCount; ++g) {
-    typename Policy::Observation o;
-    for (int i = 0; i < kIn; ++i) o(i) = static_cast<S>(kGoldenInput[g * kIn + i]);
-    const typename Policy::Action mu = policy.mu(o);
-    for (int i = 0; i < kOut; ++i) {
-      const double ref = kGoldenOutput[g * kOut + i];
-      const double scale = ref > 1.0 ? ref : (ref < -1.0 ? -ref : 1.0);
-      const double e = static_cast<double>(mu(i)) - ref;
-      if (!(e <= kGoldenTolerance * scale && -e <= kGoldenTolerance * scale)) return false;
-    }
-  }
-  return true;
+  const aeromanip::MlpGoldens goldens{kGoldenInput, kGoldenOutput, kGoldenCount, kGoldenTolerance};
+  return aeromanip::verify_goldens(policy, goldens).ok;
 }
 
 }  // namespace small_policy_f32

@@ -214,10 +214,19 @@ TEST_CASE("AEROMLP loader reports every kind of bad file", "[policy][mlp]") {
     const auto r = aeromanip::load_policy_file(path, policy);
     CHECK(r.error == MlpLoadError::kGoldenMismatch);
     CHECK(r.message.find("exceeds tolerance") != std::string::npos);
-    // A failed load leaves a zero network: mu = 0, action = centre of the (identity) range.
+    // A policy whose goldens do not reproduce is rejected: zero network, identity normaliser and
+    // scaling, and update() flags every step invalid while holding the centre of the range.
+    CHECK(policy.rejected());
     const auto out = policy.update(SmallPolicy<float>::Observation::Ones());
-    CHECK(out.mu.isZero(0.0f));
+    CHECK_FALSE(out.valid);
     CHECK(out.action.isZero(0.0f));
+    CHECK(policy.mu(SmallPolicy<float>::Observation::Ones()).isZero(0.0f));
+    CHECK(policy.scaling().low(0) == -1.0f);
+    // A later load that reproduces its goldens makes it flyable again.
+    REQUIRE(aeromanip::read_mlp_file(mlp_test::data_path("small_f32.amlp"), d).ok());
+    REQUIRE(aeromanip::load_policy(d, policy).ok());
+    CHECK_FALSE(policy.rejected());
+    CHECK(policy.update(SmallPolicy<float>::Observation::Ones()).valid);
   }
   SECTION("non-finite and invalid values are rejected before use") {
     REQUIRE(aeromanip::read_mlp_file(mlp_test::data_path("small_f32.amlp"), d).ok());
@@ -247,5 +256,46 @@ TEST_CASE("Generated C++ header reproduces the file and PyTorch", "[policy][mlp]
   CHECK(std::string(committed.begin(), committed.end()) == text);
   static SmallPolicy<float> policy;
   REQUIRE(small_policy_f32::load(policy));
+  CHECK_FALSE(policy.rejected());
   compare_with_torch(policy, d, mlp_test::read_io("small_io_f32.bin"));
+}
+
+TEST_CASE("Golden check: one rule for the file loader and the generated header", "[policy][mlp]") {
+  // The generated load() and load_policy() both end in verify_goldens(); this pins its rule on the
+  // generated header's own arrays.
+  static SmallPolicy<float> policy;
+  REQUIRE(small_policy_f32::load(policy));
+  aeromanip::MlpGoldens g{small_policy_f32::kGoldenInput, small_policy_f32::kGoldenOutput,
+                          small_policy_f32::kGoldenCount, small_policy_f32::kGoldenTolerance};
+  const double err = aeromanip::mlp_golden_error(policy, g);
+  CHECK(err <= small_policy_f32::kGoldenTolerance);
+  CHECK(err > 0.0);  // float evaluation of double references: never exact
+  SECTION("a tolerance below the actual error rejects the policy") {
+    g.tolerance = 0.5 * err;
+    const aeromanip::MlpGoldenCheck c = aeromanip::verify_goldens(policy, g);
+    CHECK_FALSE(c.ok);
+    CHECK(c.worst_error == err);
+    CHECK(policy.rejected());
+    const auto out = policy.update(SmallPolicy<float>::Observation::Ones());
+    CHECK_FALSE(out.valid);
+    CHECK(out.action.isZero(0.0f));  // centre of the identity range after reject()
+    // The same weights through the generated load() pass again and are accepted.
+    REQUIRE(small_policy_f32::load(policy));
+    CHECK_FALSE(policy.rejected());
+    CHECK(policy.update(SmallPolicy<float>::Observation::Ones()).valid);
+  }
+  SECTION("a non-finite reference output counts as a mismatch") {
+    std::vector<double> outputs(small_policy_f32::kGoldenOutput,
+                                small_policy_f32::kGoldenOutput + 10 * g.count);
+    outputs[3] = std::nan("");
+    g.outputs = outputs.data();
+    CHECK(std::isinf(aeromanip::mlp_golden_error(policy, g)));
+    CHECK_FALSE(aeromanip::verify_goldens(policy, g).ok);
+    CHECK(policy.rejected());
+  }
+  SECTION("no goldens: nothing to compare, accepted") {
+    g.count = 0;
+    CHECK(aeromanip::verify_goldens(policy, g).ok);
+    CHECK_FALSE(policy.rejected());
+  }
 }
