@@ -1,4 +1,4 @@
-// Action decoding (policy/action.hpp): hand-computed rescaling, clipping and NaN/Inf handling,
+// Action decoding (policy/action.hpp): hand-computed rescaling, clipping and the non-finite rule,
 // joint limits honoured, encode/decode round trip, parameter validation, no allocation.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -143,32 +143,45 @@ TEMPLATE_TEST_CASE("action: clipping, NaN and Inf", "[policy][action]", float, d
     CHECK(a.valid);
     CHECK(a.physical == (raw.array() > S(0)).select(p.high, p.low));
   }
-  SECTION("NaN: nan_substitute (0 = mid-range), valid = false") {
+  SECTION("NaN anywhere: the whole vector is refused, centre of every range, valid = false") {
     RawAction<S> raw = act_vector<S>({0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5});
     raw(4) = nan;
-    raw(7) = nan;
     const DecodedAction<S, 3> a = decode_action(p, raw);
     CHECK_FALSE(a.valid);
     CHECK_FALSE(a.clipped);
-    CHECK(a.physical.allFinite());
+    CHECK(a.normalized.isZero(0));
     CHECK(a.omega_d_B_rad_s(1) == S(0));
-    CHECK(a.theta_d_rad(0) == S(0));         // mid of [-1.57, 1.57]
-    CHECK(a.a_d_W_m_s2(0) == Approx(S(2)));  // untouched neighbours
-    ActionParams<S, 3> p_low = p;
-    p_low.nan_substitute = S(-1);
-    const DecodedAction<S, 3> b = decode_action(p_low, raw);
-    CHECK(b.theta_d_rad(0) == p.low(7));
-    CHECK(b.omega_d_B_rad_s(1) == S(-3));
+    CHECK(a.theta_d_rad(0) == S(0));  // mid of [-1.57, 1.57]
+    CHECK(a.a_d_W_m_s2(0) == S(0));   // finite neighbours are not flown either
+    CHECK(a.physical == S(0.5) * (p.low + p.high));
   }
-  SECTION("+-Inf: saturate to +-1, clipped and valid = false") {
+  SECTION("+-Inf: refused like NaN (not saturated to +-1)") {
     RawAction<S> raw = RawAction<S>::Zero();
     raw(2) = inf;
     raw(8) = -inf;
     const DecodedAction<S, 3> a = decode_action(p, raw);
     CHECK_FALSE(a.valid);
-    CHECK(a.clipped);
-    CHECK(a.a_d_W_m_s2(2) == S(4));
-    CHECK(a.theta_d_rad(1) == S(-2));
+    CHECK_FALSE(a.clipped);
+    CHECK(a.a_d_W_m_s2(2) == S(0));
+    CHECK(a.theta_d_rad(1) == S(0));
+  }
+  SECTION("stateful form: a refused vector returns the held action, flagged") {
+    const DecodedAction<S, 3> last =
+        decode_action(p, act_vector<S>({0.5, -0.5, 0.25, 0.1, 0.2, 0.3, -0.4, 0.9, -0.9, 0.0}));
+    REQUIRE(last.valid);
+    RawAction<S> raw = RawAction<S>::Constant(S(0.1));
+    raw(7) = nan;
+    const DecodedAction<S, 3> a = decode_action(p, raw, last);
+    CHECK_FALSE(a.valid);
+    CHECK_FALSE(a.clipped);
+    CHECK(a.physical == last.physical);
+    CHECK(a.normalized == last.normalized);
+    CHECK(a.theta_d_rad == last.theta_d_rad);
+    // A finite vector ignores the held one.
+    raw(7) = S(0.1);
+    const DecodedAction<S, 3> b = decode_action(p, raw, last);
+    CHECK(b.valid);
+    CHECK(b.physical == decode_action(p, raw).physical);
   }
   SECTION("recovery: sane data after bad data decodes normally (no latched state)") {
     RawAction<S> raw = RawAction<S>::Constant(nan);
@@ -196,9 +209,10 @@ TEMPLATE_TEST_CASE("action: any input gives a finite command inside the ranges a
         ((a.physical.array() >= p.low.array()) && (a.physical.array() <= p.high.array())).all());
     REQUIRE(arm.within_limits(a.theta_d_rad));
     REQUIRE((a.normalized.array().abs() <= S(1)).all());
+    const bool finite = raw.allFinite();
     const bool any_out = (raw.array().abs() > S(1)).any();
-    CHECK(a.clipped == any_out);
-    CHECK(a.valid == raw.allFinite());
+    CHECK(a.valid == finite);
+    CHECK(a.clipped == (finite && any_out));
   }
 }
 
@@ -221,12 +235,12 @@ TEMPLATE_TEST_CASE("action: encode/decode round trip", "[policy][action]", float
   // Hover (zero acceleration, zero rates, yaw 0, joints mid-range) encodes to zeros.
   RawAction<S> hover = RawAction<S>::Zero();
   CHECK(encode_action(p, hover).isZero(0));
-  // Out-of-range physical values clip; NaN maps to the substitute.
+  // Out-of-range physical values clip; NaN maps to 0 (the centre).
   hover(0) = S(100);
   hover(1) = std::numeric_limits<S>::quiet_NaN();
   const RawAction<S> n = encode_action(p, hover);
   CHECK(n(0) == S(1));
-  CHECK(n(1) == p.nan_substitute);
+  CHECK(n(1) == S(0));
 }
 
 TEMPLATE_TEST_CASE("action: parameter validation", "[policy][action]", float, double) {
@@ -239,12 +253,6 @@ TEMPLATE_TEST_CASE("action: parameter validation", "[policy][action]", float, do
   CHECK_FALSE(p.valid());
   p = good;
   p.high(5) = std::numeric_limits<S>::quiet_NaN();
-  CHECK_FALSE(p.valid());
-  p = good;
-  p.nan_substitute = S(2);
-  CHECK_FALSE(p.valid());
-  p = good;
-  p.nan_substitute = std::numeric_limits<S>::quiet_NaN();
   CHECK_FALSE(p.valid());
   // A joint range wider than the arm's limits is valid() but not valid_for(arm).
   p = good;

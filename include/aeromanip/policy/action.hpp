@@ -4,11 +4,11 @@
 //
 // Stable API (the MLP evaluator, its weight format, the pipeline and the trainers rely on these):
 //   ActionLayout<N>                  offsets (kSize = 7 + N, 10 for N = 3)
-//   ActionParams<Scalar, N>          per-element physical range [low, high] + NaN substitute
+//   ActionParams<Scalar, N>          per-element physical range [low, high]
 //   default_action_params(arm)       the documented defaults below, joints = the arm's limits
-//   decode_action(params, raw)       clip to [-1, 1] and rescale -> DecodedAction {.., clipped,
-//   valid} encode_action(params, physical)  the inverse map (physical -> normalised), for
-//   tests/trainers
+//   decode_action(params, raw[, hold])  clip to [-1, 1] and rescale -> DecodedAction {..,
+//                                    clipped, valid}
+//   encode_action(params, physical)  the inverse map (physical -> normalised), for tests/trainers
 //
 // Element order (network output and decoded action alike):
 //   index        block        meaning                                               unit
@@ -18,8 +18,9 @@
 //   6            psi_d        desired yaw                                            rad
 //   7 .. 6+N     theta_d      desired joint angles                                   rad
 //
-// Decoding, per element i (the rl_games convention, so a policy trained there decodes the same):
-//   n_i = clip(raw_i, -1, 1)                                        (NaN -> nan_substitute)
+// Decoding is clip_and_rescale() of policy/action_scaling.hpp (the rl_games convention, so a
+// policy trained there decodes the same; MlpPolicy uses the same function), per element i:
+//   n_i = clip(raw_i, -1, 1)
 //   x_i = n_i * (high_i - low_i) / 2 + (high_i + low_i) / 2
 // so -1 -> low, +1 -> high, 0 -> mid-range. Defaults (default_action_params; the paper gives no
 // ranges, these are our engineering choices, docs/policy.md):
@@ -29,15 +30,18 @@
 //   psi_d in [-pi, pi]
 //   theta_d in [lower_i, upper_i] of the ArmModel's joint limits (optionally shrunk by a margin)
 //
-// Status: `clipped` is true when any raw element lay outside [-1, 1] (or was +-Inf); `valid` is
-// false when any raw element was non-finite (NaN -> nan_substitute, default 0 = mid-range;
-// +-Inf -> +-1). The result is always finite and inside [low, high]. Nothing allocates or throws.
+// Status: `clipped` is true when some finite raw element lay outside [-1, 1]. A raw vector with any
+// non-finite element (NaN, +-Inf) is never flown: `valid = false` and the result is the `hold`
+// action passed by a stateful caller (its last valid action), or, from the two-argument form, the
+// centre of every range. The result is always finite and inside [low, high]. Nothing allocates
+// or throws.
 
 #include <Eigen/Core>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/so3.hpp"
 #include "aeromanip/kinematics/arm_model.hpp"
+#include "aeromanip/policy/action_scaling.hpp"
 
 namespace aeromanip {
 
@@ -58,14 +62,13 @@ struct ActionParams {
   using Vector = Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>;
   Vector low = -Vector::Ones();
   Vector high = Vector::Ones();
-  Scalar nan_substitute = Scalar(0);  ///< normalised value used for a NaN raw element
 
-  /// Every bound finite, low < high, nan_substitute finite and in [-1, 1].
+  /// Every bound finite, low < high.
   bool valid() const noexcept {
     if (!low.allFinite() || !high.allFinite()) return false;
     for (int i = 0; i < ActionLayout<N>::kSize; ++i)
       if (!(low(i) < high(i))) return false;
-    return is_finite(nan_substitute) && nan_substitute >= Scalar(-1) && nan_substitute <= Scalar(1);
+    return true;
   }
 
   /// valid() and the joint ranges inside the arm's joint limits.
@@ -122,12 +125,14 @@ struct DecodedAction {
   JointVector theta_d_rad = JointVector::Zero();              ///< desired joint angles
   Vector normalized = Vector::Zero();  ///< the clipped network output in [-1, 1]
   Vector physical = Vector::Zero();    ///< [a_d, omega_d, psi_d, theta_d] as one vector
-  bool clipped = false;                ///< some raw element was outside [-1, 1]
-  bool valid = true;                   ///< false: some raw element was non-finite (substituted)
+  bool clipped = false;                ///< some finite raw element was outside [-1, 1]
+  bool valid = true;                   ///< false: some raw element was non-finite (not flown)
 };
 
-/// Clip the network output to [-1, 1] and rescale it to the physical ranges of `params`.
-/// `params` must satisfy valid() (checked at configuration time, asserted in debug builds).
+/// Clip the network output to [-1, 1] and rescale it to the physical ranges of `params`
+/// (clip_and_rescale()). A raw vector with a non-finite element gives the centre of every range
+/// with `valid = false`. `params` must satisfy valid() (checked at configuration time, asserted in
+/// debug builds).
 template <typename Scalar, int N, typename Derived>
 inline DecodedAction<Scalar, N> decode_action(const ActionParams<Scalar, N>& params,
                                               const Eigen::MatrixBase<Derived>& raw) noexcept {
@@ -135,34 +140,13 @@ inline DecodedAction<Scalar, N> decode_action(const ActionParams<Scalar, N>& par
   static_assert(Derived::RowsAtCompileTime == L::kSize && Derived::ColsAtCompileTime == 1,
                 "the raw action must be a fixed-size column vector of ActionLayout<N>::kSize");
   AEROMANIP_ASSERT(params.valid());
+  const ScaledAction<Scalar, L::kSize> s =
+      clip_and_rescale<Scalar, L::kSize>(params.low, params.high, raw);
   DecodedAction<Scalar, N> a;
-  for (int i = 0; i < L::kSize; ++i) {
-    using std::isnan;
-    const Scalar r = Scalar(raw(i));
-    Scalar n;
-    if (isnan(r)) {
-      n = params.nan_substitute;
-      a.valid = false;
-    } else if (r > Scalar(1)) {
-      n = Scalar(1);
-      a.clipped = true;
-      if (!is_finite(r)) a.valid = false;
-    } else if (r < Scalar(-1)) {
-      n = Scalar(-1);
-      a.clipped = true;
-      if (!is_finite(r)) a.valid = false;
-    } else {
-      n = r;
-    }
-    a.normalized(i) = n;
-    const Scalar d = Scalar(0.5) * (params.high(i) - params.low(i));
-    const Scalar m = Scalar(0.5) * (params.high(i) + params.low(i));
-    Scalar x = n * d + m;
-    // Round-off in n * d + m may step past a bound by one ulp; keep the result inside.
-    if (x < params.low(i)) x = params.low(i);
-    if (x > params.high(i)) x = params.high(i);
-    a.physical(i) = x;
-  }
+  a.normalized = s.normalized;
+  a.physical = s.physical;
+  a.clipped = s.clipped;
+  a.valid = s.valid;
   a.a_d_W_m_s2 = a.physical.template segment<3>(L::kAccel);
   a.omega_d_B_rad_s = a.physical.template segment<3>(L::kBodyRate);
   a.psi_d_rad = a.physical(L::kYaw);
@@ -170,9 +154,23 @@ inline DecodedAction<Scalar, N> decode_action(const ActionParams<Scalar, N>& par
   return a;
 }
 
+/// The stateful form: as above, but a raw vector with a non-finite element returns `hold` (the
+/// caller's last valid action) with `valid = false` and `clipped = false`.
+template <typename Scalar, int N, typename Derived>
+inline DecodedAction<Scalar, N> decode_action(const ActionParams<Scalar, N>& params,
+                                              const Eigen::MatrixBase<Derived>& raw,
+                                              const DecodedAction<Scalar, N>& hold) noexcept {
+  DecodedAction<Scalar, N> a = decode_action(params, raw);
+  if (a.valid) return a;
+  a = hold;
+  a.valid = false;
+  a.clipped = false;
+  return a;
+}
+
 /// Inverse map: physical values [a_d, omega_d, psi_d, theta_d] to normalised [-1, 1] (values
-/// outside [low, high] are clipped; NaN maps to nan_substitute). decode(encode(x)) = x inside
-/// the ranges, to round-off.
+/// outside [low, high] are clipped; NaN maps to 0, the centre). decode(encode(x)) = x inside the
+/// ranges, to round-off.
 template <typename Scalar, int N, typename Derived>
 inline Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1> encode_action(
     const ActionParams<Scalar, N>& params, const Eigen::MatrixBase<Derived>& physical) noexcept {
@@ -185,7 +183,7 @@ inline Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1> encode_action(
     const Scalar x = Scalar(physical(i));
     const Scalar d = Scalar(0.5) * (params.high(i) - params.low(i));
     const Scalar m = Scalar(0.5) * (params.high(i) + params.low(i));
-    n(i) = isnan(x) ? params.nan_substitute : clamp_finite((x - m) / d, Scalar(-1), Scalar(1));
+    n(i) = isnan(x) ? Scalar(0) : clamp_finite((x - m) / d, Scalar(-1), Scalar(1));
   }
   return n;
 }

@@ -13,7 +13,9 @@
 //   clip) with eps = 1e-5, clip = 5, evaluated in Scalar after casting the statistics to Scalar
 //   (rl_games keeps them in float64 and casts with .float()).
 // - Output (rl_games player, deterministic): a = clamp(mu, -1, 1); action = a * (high - low) / 2
-//   + (high + low) / 2 (rescale_actions). Defaults low = -1, high = 1: the identity.
+//   + (high + low) / 2 (rescale_actions), by clip_and_rescale() of policy/action_scaling.hpp, the
+//   same function policy/action.hpp decodes with. Defaults low = -1, high = 1: the identity. A
+//   non-finite output is never flown: update() holds the last valid action, valid = false.
 // - Storage: each layer's weights live in a 64-byte aligned std::array inside the object, in
 //   "panel" order: the outputs are grouped in panels of P = 8 SIMD registers (128 floats with
 //   AVX-512, 64 with AVX2, 32 with SSE/NEON; AEROMANIP_MLP_PANEL_BYTES below); panel p stores,
@@ -37,6 +39,7 @@
 #include <limits>
 
 #include "aeromanip/core/config.hpp"
+#include "aeromanip/policy/action_scaling.hpp"
 
 // Panel width: the number of SIMD registers that accumulate one panel of outputs (8: enough
 // independent FMA chains to cover the FMA latency, and half the register file of SSE / AVX2 so
@@ -431,40 +434,6 @@ class ObservationNormalizer {
   bool enabled_;
 };
 
-/// rl_games rescale_actions after clamp(mu, -1, 1): a * (high - low) / 2 + (high + low) / 2.
-template <typename Scalar, int N>
-class ActionScaling {
- public:
-  ActionScaling() noexcept { set_identity(); }
-  void set_identity() noexcept {
-    half_range_.fill(Scalar(1));
-    mid_.fill(Scalar(0));
-  }
-  /// Returns false (unchanged) for non-finite bounds or low > high.
-  bool set(const double* low, const double* high) noexcept {
-    for (int i = 0; i < N; ++i) {
-      if (!is_finite(low[i]) || !is_finite(high[i]) || !(low[i] <= high[i])) return false;
-    }
-    for (int i = 0; i < N; ++i) {
-      const Scalar lo = static_cast<Scalar>(low[i]);
-      const Scalar hi = static_cast<Scalar>(high[i]);
-      half_range_[std::size_t(i)] = (hi - lo) / Scalar(2);
-      mid_[std::size_t(i)] = (hi + lo) / Scalar(2);
-    }
-    return true;
-  }
-  Scalar low(int i) const noexcept { return mid_[std::size_t(i)] - half_range_[std::size_t(i)]; }
-  Scalar high(int i) const noexcept { return mid_[std::size_t(i)] + half_range_[std::size_t(i)]; }
-  /// a in [-1, 1] -> physical range.
-  Scalar apply(int i, Scalar a) const noexcept {
-    return a * half_range_[std::size_t(i)] + mid_[std::size_t(i)];
-  }
-
- private:
-  std::array<Scalar, std::size_t(N)> half_range_;
-  std::array<Scalar, std::size_t(N)> mid_;
-};
-
 /// Normaliser + network + clip + rescale: the deployed deterministic PPO actor.
 template <typename Scalar, Activation Act, int... Sizes>
 class MlpPolicy {
@@ -503,8 +472,9 @@ class MlpPolicy {
 
   /// Forget the last good action (it becomes the centre of the action range, clipped = 0).
   void reset() noexcept {
-    last_clipped_.setZero();
-    for (int i = 0; i < kOutputs; ++i) last_action_(i) = scaling_.apply(i, Scalar(0));
+    const ScaledAction<Scalar, kOutputs> c = scaling_.centre();
+    last_clipped_ = c.normalized;
+    last_action_ = c.physical;
   }
 
   Network& network() noexcept { return net_; }
@@ -523,33 +493,31 @@ class MlpPolicy {
     return y;
   }
 
-  /// One policy step. A non-finite observation (or output) keeps the last good action and
-  /// clears `valid`; the next finite observation recovers.
+  /// One policy step: normalise, forward, clip_and_rescale() (policy/action_scaling.hpp). A
+  /// non-finite observation, or a network output with any non-finite element, is never flown:
+  /// the last valid action is held and `valid` cleared; the next finite step recovers. A rejected
+  /// policy (reject()) holds the centre of the range with `valid = false` on every step.
   Output update(const Observation& o) noexcept {
     Output out;
+    out.saturated = false;
+    out.valid = false;
     if (rejected_) {
       out.mu.setZero();
       out.clipped = last_clipped_;
       out.action = last_action_;
-      out.valid = false;
-      out.saturated = false;
       return out;
     }
     out.mu = o.allFinite() ? mu(o) : Action::Constant(std::numeric_limits<Scalar>::quiet_NaN());
-    out.saturated = false;
-    out.valid = out.mu.allFinite();
-    if (!out.valid) {
+    const ScaledAction<Scalar, kOutputs> a = scaling_.apply(out.mu);
+    if (!a.valid) {
       out.clipped = last_clipped_;
       out.action = last_action_;
       return out;
     }
-    for (int i = 0; i < kOutputs; ++i) {
-      const Scalar m = out.mu(i);
-      const Scalar c = m < Scalar(-1) ? Scalar(-1) : (m > Scalar(1) ? Scalar(1) : m);
-      out.saturated = out.saturated || (c != m);
-      out.clipped(i) = c;
-      out.action(i) = scaling_.apply(i, c);
-    }
+    out.valid = true;
+    out.saturated = a.clipped;
+    out.clipped = a.normalized;
+    out.action = a.physical;
     last_clipped_ = out.clipped;
     last_action_ = out.action;
     return out;
