@@ -41,7 +41,7 @@ struct PolicyStepBench {
 
   void run() {
     const auto obs = aeromanip::build_observation(arm, state, goal);
-    const aeromanip::PaperActorf::Action mu = actor->mu(obs.o);
+    const aeromanip::PaperActorf::ActionVector mu = actor->mu(obs.o);
     action = aeromanip::decode_action(params, mu);
     asm volatile("" : : "g"(&action) : "memory");
   }
@@ -50,7 +50,7 @@ struct PolicyStepBench {
   void run_without_mlp() {
     const auto obs = aeromanip::build_observation(arm, state, goal);
     asm volatile("" : : "g"(&obs) : "memory");
-    action = aeromanip::decode_action(params, aeromanip::PaperActorf::Action::Zero().eval());
+    action = aeromanip::decode_action(params, aeromanip::PaperActorf::ActionVector::Zero().eval());
     asm volatile("" : : "g"(&action) : "memory");
   }
 
@@ -59,5 +59,5 @@ struct PolicyStepBench {
   std::unique_ptr<aeromanip::PaperActorf> actor;
   aeromanip::PolicyState<float, 3> state;
   aeromanip::SE3<float> goal;
-  aeromanip::Action<float, 3> action;
+  aeromanip::DecodedAction<float, 3> action;
 };

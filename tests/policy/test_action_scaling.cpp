@@ -95,7 +95,7 @@ TEMPLATE_TEST_CASE("MlpPolicy and decode_action share one clip, rescale and hold
   aeromanip_test::rng(21);
   DecodedAction<S, 3> held = decode_action(params, Eigen::Matrix<S, 10, 1>::Zero().eval());
   for (int k = 0; k < 500; ++k) {
-    typename Policy::Observation o = aeromanip_test::uniform_vector<S, 10>(S(-1), S(1));
+    typename Policy::InputVector o = aeromanip_test::uniform_vector<S, 10>(S(-1), S(1));
     if (k % 9 == 4) o(k % 10) = std::numeric_limits<S>::quiet_NaN();
     if (k % 9 == 7) o(k % 10) = std::numeric_limits<S>::max();  // 1.5 * max overflows to +inf
     const typename Policy::Output out = policy.update(o);

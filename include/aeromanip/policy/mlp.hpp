@@ -441,13 +441,13 @@ class MlpPolicy {
   using Network = Mlp<Scalar, Act, Sizes...>;
   static constexpr int kInputs = Network::kInputs;
   static constexpr int kOutputs = Network::kOutputs;
-  using Observation = Eigen::Matrix<Scalar, kInputs, 1>;
-  using Action = Eigen::Matrix<Scalar, kOutputs, 1>;
+  using InputVector = Eigen::Matrix<Scalar, kInputs, 1>;
+  using ActionVector = Eigen::Matrix<Scalar, kOutputs, 1>;
 
   struct Output {
-    Action action;   ///< clamp(mu, -1, 1) rescaled to [low, high]
-    Action clipped;  ///< clamp(mu, -1, 1)
-    Action mu;       ///< raw network output (what an ONNX export of the actor returns)
+    ActionVector action;   ///< clamp(mu, -1, 1) rescaled to [low, high]
+    ActionVector clipped;  ///< clamp(mu, -1, 1)
+    ActionVector mu;       ///< raw network output (what an ONNX export of the actor returns)
     bool valid;      ///< false: non-finite observation or output; `action` is the last good one
     bool saturated;  ///< some |mu_i| > 1 was clamped
   };
@@ -485,10 +485,10 @@ class MlpPolicy {
   const ActionScaling<Scalar, kOutputs>& scaling() const noexcept { return scaling_; }
 
   /// Normalise + forward, no clamp: the network's mu for a raw observation.
-  Action mu(const Observation& o) const noexcept {
+  ActionVector mu(const InputVector& o) const noexcept {
     alignas(64) std::array<Scalar, std::size_t(kInputs)> x;
     norm_.apply(o.data(), x.data());
-    Action y;
+    ActionVector y;
     net_.forward(x.data(), y.data());
     return y;
   }
@@ -497,7 +497,7 @@ class MlpPolicy {
   /// non-finite observation, or a network output with any non-finite element, is never flown:
   /// the last valid action is held and `valid` cleared; the next finite step recovers. A rejected
   /// policy (reject()) holds the centre of the range with `valid = false` on every step.
-  Output update(const Observation& o) noexcept {
+  Output update(const InputVector& o) noexcept {
     Output out;
     out.saturated = false;
     out.valid = false;
@@ -507,7 +507,8 @@ class MlpPolicy {
       out.action = last_action_;
       return out;
     }
-    out.mu = o.allFinite() ? mu(o) : Action::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+    out.mu =
+        o.allFinite() ? mu(o) : ActionVector::Constant(std::numeric_limits<Scalar>::quiet_NaN());
     const ScaledAction<Scalar, kOutputs> a = scaling_.apply(out.mu);
     if (!a.valid) {
       out.clipped = last_clipped_;
@@ -527,8 +528,8 @@ class MlpPolicy {
   Network net_;
   ObservationNormalizer<Scalar, kInputs> norm_;
   ActionScaling<Scalar, kOutputs> scaling_;
-  Action last_clipped_;
-  Action last_action_;
+  ActionVector last_clipped_;
+  ActionVector last_action_;
   bool rejected_ = false;
 };
 

@@ -40,15 +40,15 @@ struct MlpGoldenCheck {
 /// comment); +inf when a component is not finite.
 template <class Policy>
 double mlp_golden_error(const Policy& policy, const MlpGoldens& g) noexcept {
-  using S = typename Policy::Observation::Scalar;
+  using S = typename Policy::InputVector::Scalar;
   using std::abs;
   constexpr int kIn = Policy::kInputs;
   constexpr int kOut = Policy::kOutputs;
   double worst = 0.0;
   for (int k = 0; k < g.count; ++k) {
-    typename Policy::Observation o;
+    typename Policy::InputVector o;
     for (int i = 0; i < kIn; ++i) o(i) = static_cast<S>(g.inputs[k * kIn + i]);
-    const typename Policy::Action mu = policy.mu(o);
+    const typename Policy::ActionVector mu = policy.mu(o);
     for (int i = 0; i < kOut; ++i) {
       const double ref = g.outputs[k * kOut + i];
       const double scale = abs(ref) > 1.0 ? abs(ref) : 1.0;

@@ -108,7 +108,7 @@ constexpr bool matches() {
 template <class Policy>
 bool load(Policy& policy) noexcept {
   static_assert(matches<Policy>(), "policy shape or activation differs from the exported network");
-  using S = typename Policy::Observation::Scalar;
+  using S = typename Policy::InputVector::Scalar;
   static_assert(sizeof(S) == sizeof(WeightScalar), "policy scalar differs from the exported dtype");
 )";
   for (std::size_t l = 0; l < d.weights.size(); ++l) {

@@ -54,7 +54,7 @@ double golden_error(const MlpFileData& d, const Policy& policy) {
 template <class Policy>
 MlpLoadResult load_policy(const MlpFileData& d, Policy& policy) {
   using detail::mlp_fail;
-  using S = typename Policy::Observation::Scalar;
+  using S = typename Policy::InputVector::Scalar;
   using Net = typename Policy::Network;
   MlpLoadResult v = validate_mlp_data(d);
   if (!v.ok()) return v;

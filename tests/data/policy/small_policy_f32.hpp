@@ -1272,7 +1272,7 @@ constexpr bool matches() {
 template <class Policy>
 bool load(Policy& policy) noexcept {
   static_assert(matches<Policy>(), "policy shape or activation differs from the exported network");
-  using S = typename Policy::Observation::Scalar;
+  using S = typename Policy::InputVector::Scalar;
   static_assert(sizeof(S) == sizeof(WeightScalar), "policy scalar differs from the exported dtype");
   policy.network().set_layer(0, kWeight0, kBias0);
   policy.network().set_layer(1, kWeight1, kBias1);

@@ -199,7 +199,7 @@ TEMPLATE_TEST_CASE("MlpPolicy clips, rescales, flags and recovers", "[policy][ml
   const double low[2] = {-2.0, 0.0}, high[2] = {4.0, 10.0};
   REQUIRE(p.scaling().set(low, high));
   p.reset();
-  typename Policy::Observation o(S(1), S(1));
+  typename Policy::InputVector o(S(1), S(1));
   auto out = p.update(o);
   CHECK(out.valid);
   CHECK(out.saturated);
@@ -207,7 +207,7 @@ TEMPLATE_TEST_CASE("MlpPolicy clips, rescales, flags and recovers", "[policy][ml
   CHECK(out.clipped(0) == S(1));
   CHECK(out.action(0) == S(4));                           // +1 -> high
   CHECK(out.action(1) == Approx(S(-0.5) * S(5) + S(5)));  // -0.5 -> 2.5
-  const typename Policy::Action good = out.action;
+  const typename Policy::ActionVector good = out.action;
   o(1) = std::numeric_limits<S>::quiet_NaN();
   out = p.update(o);
   CHECK_FALSE(out.valid);
@@ -239,8 +239,8 @@ TEMPLATE_TEST_CASE("Paper actor: sizes, static storage, no heap in forward/updat
   aeromanip_test::rng(77);
   const auto d = random_network<S>({33, 512, 256, 128, 10});
   set_network(actor.network(), d);
-  typename Actor::Observation o = aeromanip_test::uniform_vector<S, 33>(S(-2), S(2));
-  typename Actor::Action y;
+  typename Actor::InputVector o = aeromanip_test::uniform_vector<S, 33>(S(-2), S(2));
+  typename Actor::ActionVector y;
   typename Actor::Output out{};
   {
     AllocationGuard guard;

@@ -38,7 +38,7 @@ TEST_CASE("ONNX import of the torch.onnx small policy matches PyTorch", "[policy
   const auto samples = mlp_test::read_io("small_io_f32.bin");
   REQUIRE(samples.size() == 64);
   for (std::size_t s = 0; s < samples.size(); ++s) {
-    Policy::Observation o;
+    Policy::InputVector o;
     for (int i = 0; i < 33; ++i) o(i) = float(samples[s].obs[std::size_t(i)]);
     const auto mu = policy->mu(o);
     const auto e = mlp_test::forward_error_bound<float>(file, samples[s].obs);

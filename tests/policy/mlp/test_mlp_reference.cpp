@@ -26,12 +26,12 @@ template <class Policy>
 double compare_with_torch(Policy& policy, const aeromanip::MlpFileData& d,
                           const std::vector<mlp_test::Sample>& samples, int* saturated = nullptr,
                           double* max_abs = nullptr) {
-  using S = typename Policy::Observation::Scalar;
+  using S = typename Policy::InputVector::Scalar;
   REQUIRE_FALSE(samples.empty());
   double worst = 0.0, worst_abs = 0.0;
   int n_sat = 0;
   for (std::size_t s = 0; s < samples.size(); ++s) {
-    typename Policy::Observation o;
+    typename Policy::InputVector o;
     for (int i = 0; i < Policy::kInputs; ++i) o(i) = static_cast<S>(samples[s].obs[std::size_t(i)]);
     const std::vector<double> e = mlp_test::forward_error_bound<S>(d, samples[s].obs);
     const std::vector<double> sigma = mlp_test::forward_error_sigma<S>(d, samples[s].obs);
@@ -217,16 +217,16 @@ TEST_CASE("AEROMLP loader reports every kind of bad file", "[policy][mlp]") {
     // A policy whose goldens do not reproduce is rejected: zero network, identity normaliser and
     // scaling, and update() flags every step invalid while holding the centre of the range.
     CHECK(policy.rejected());
-    const auto out = policy.update(SmallPolicy<float>::Observation::Ones());
+    const auto out = policy.update(SmallPolicy<float>::InputVector::Ones());
     CHECK_FALSE(out.valid);
     CHECK(out.action.isZero(0.0f));
-    CHECK(policy.mu(SmallPolicy<float>::Observation::Ones()).isZero(0.0f));
+    CHECK(policy.mu(SmallPolicy<float>::InputVector::Ones()).isZero(0.0f));
     CHECK(policy.scaling().low(0) == -1.0f);
     // A later load that reproduces its goldens makes it flyable again.
     REQUIRE(aeromanip::read_mlp_file(mlp_test::data_path("small_f32.amlp"), d).ok());
     REQUIRE(aeromanip::load_policy(d, policy).ok());
     CHECK_FALSE(policy.rejected());
-    CHECK(policy.update(SmallPolicy<float>::Observation::Ones()).valid);
+    CHECK(policy.update(SmallPolicy<float>::InputVector::Ones()).valid);
   }
   SECTION("non-finite and invalid values are rejected before use") {
     REQUIRE(aeromanip::read_mlp_file(mlp_test::data_path("small_f32.amlp"), d).ok());
@@ -276,13 +276,13 @@ TEST_CASE("Golden check: one rule for the file loader and the generated header",
     CHECK_FALSE(c.ok);
     CHECK(c.worst_error == err);
     CHECK(policy.rejected());
-    const auto out = policy.update(SmallPolicy<float>::Observation::Ones());
+    const auto out = policy.update(SmallPolicy<float>::InputVector::Ones());
     CHECK_FALSE(out.valid);
     CHECK(out.action.isZero(0.0f));  // centre of the identity range after reject()
     // The same weights through the generated load() pass again and are accepted.
     REQUIRE(small_policy_f32::load(policy));
     CHECK_FALSE(policy.rejected());
-    CHECK(policy.update(SmallPolicy<float>::Observation::Ones()).valid);
+    CHECK(policy.update(SmallPolicy<float>::InputVector::Ones()).valid);
   }
   SECTION("a non-finite reference output counts as a mismatch") {
     std::vector<double> outputs(small_policy_f32::kGoldenOutput,
