@@ -1,10 +1,29 @@
 # Thin example and benchmark apps, one folder each; a folder is added when it has a CMakeLists.txt.
 # Optional dependencies (Google Benchmark, MuJoCo, libtorch, ONNX) are found inside each app's
 # folder, and an app whose dependency is missing is skipped with a message.
+# Every app parses its command line with CLI11 (--help) and writes its --json output with
+# nlohmann-json (Debian libcli11-dev, nlohmann-json3-dev): required for the examples, never for
+# the header-only library.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+find_package(CLI11 REQUIRED CONFIG)
+find_package(nlohmann_json 3 REQUIRED CONFIG)
+add_library(aeromanip_app_deps INTERFACE)
+target_link_libraries(aeromanip_app_deps INTERFACE CLI11::CLI11 nlohmann_json::nlohmann_json)
 file(GLOB app_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS app_dirs)
   if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# Every app answers --help with exit status 0.
+if(AEROMANIP_BUILD_TESTS)
+  foreach(app pose_demo bench_inner_loop bench_plant bench_policy policy_tools mjcf_export)
+    if(TARGET ${app})
+      add_test(NAME apps:help:${app}
+               COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:${app}> -P
+                       ${CMAKE_CURRENT_SOURCE_DIR}/help_test.cmake)
+      set_tests_properties(apps:help:${app} PROPERTIES LABELS "apps")
+    endif()
+  endforeach()
+endif()

@@ -8,8 +8,8 @@ if(AEROMANIP_NATIVE)
 endif()
 string(STRIP "${bench_flags}" bench_flags)
 
-add_executable(bench_policy main.cpp)
-target_link_libraries(bench_policy PRIVATE aeromanip aeromanip_warnings ${CMAKE_DL_LIBS})
+add_executable(bench_policy main.cpp harness.cpp roofline.cpp report.cpp)
+target_link_libraries(bench_policy PRIVATE aeromanip aeromanip_warnings aeromanip_app_deps ${CMAKE_DL_LIBS})
 target_compile_definitions(bench_policy PRIVATE "AEROMANIP_BENCH_FLAGS=\"${bench_flags}\"")
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 false positives inside the AVX-512 intrinsics of the peak / bandwidth probes.
