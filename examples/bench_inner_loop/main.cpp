@@ -7,10 +7,12 @@
 // Run pinned for stable numbers: taskset -c 1 bench_inner_loop --json out.json
 #include <benchmark/benchmark.h>
 
+#include <CLI/CLI.hpp>
 #include <array>
 #include <cstdio>
-#include <cstring>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -146,15 +148,19 @@ class Collector : public benchmark::ConsoleReporter {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* json = nullptr;
-  std::vector<char*> args;
-  for (int i = 0; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--json") && i + 1 < argc) {
-      json = argv[++i];
-      continue;
-    }
-    args.push_back(argv[i]);
-  }
+  CLI::App app{
+      "bench_inner_loop: ns per update of each inner loop, Mellinger + allocation and the "
+      "motor model, float and double (Google Benchmark)"};
+  std::string json;
+  app.add_option("--json", json, "also write the per-case medians to this JSON file");
+  app.allow_extras();  // Google Benchmark's own flags (--benchmark_repetitions=9, ...)
+  app.footer(
+      "Other arguments go to Google Benchmark, e.g. --benchmark_repetitions=9 "
+      "--benchmark_min_time=0.2 (see --benchmark_help... of libbenchmark).");
+  CLI11_PARSE(app, argc, argv);
+  std::vector<std::string> extras = app.remaining();
+  std::vector<char*> args{argv[0]};
+  for (auto& e : extras) args.push_back(&e[0]);
   int n = static_cast<int>(args.size());
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
@@ -174,19 +180,19 @@ int main(int argc, char** argv) {
   std::printf("\n%-34s %12s %12s   goal < 1000 ns\n", "ns per update (median)", "float", "double");
   for (const auto& r : rows)
     std::printf("%-34s %12.1f %12.1f\n", r[1], get(r[0], "float"), get(r[0], "double"));
-  if (json) {
-    std::FILE* f = std::fopen(json, "w");
+  if (!json.empty()) {
+    nlohmann::ordered_json cases = nlohmann::ordered_json::object();
+    for (const auto& r : rows) {
+      cases[std::string(r[0] + 3)] = {{"float", get(r[0], "float")},
+                                      {"double", get(r[0], "double")}};
+    }
+    const nlohmann::ordered_json out = {{"unit", "ns_per_update"}, {"cases", cases}};
+    std::ofstream f(json);
+    f << out.dump(2) << "\n";
     if (!f) {
-      std::fprintf(stderr, "cannot write %s\n", json);
+      std::fprintf(stderr, "cannot write %s\n", json.c_str());
       return 1;
     }
-    std::fprintf(f, "{\n  \"unit\": \"ns_per_update\",\n  \"cases\": {\n");
-    const std::size_t nrows = sizeof(rows) / sizeof(rows[0]);
-    for (std::size_t i = 0; i < nrows; ++i)
-      std::fprintf(f, "    \"%s\": {\"float\": %.2f, \"double\": %.2f}%s\n", rows[i][0] + 3,
-                   get(rows[i][0], "float"), get(rows[i][0], "double"), i + 1 < nrows ? "," : "");
-    std::fprintf(f, "  }\n}\n");
-    std::fclose(f);
   }
   return 0;
 }

@@ -4,7 +4,7 @@
 include(${PROJECT_SOURCE_DIR}/examples/mujoco/mujoco.cmake)
 find_package(Threads REQUIRED)
 add_executable(bench_plant main.cpp)
-target_link_libraries(bench_plant PRIVATE aeromanip aeromanip_warnings Threads::Threads)
+target_link_libraries(bench_plant PRIVATE aeromanip aeromanip_warnings aeromanip_app_deps Threads::Threads)
 if(TARGET aeromanip_mujoco)
   target_link_libraries(bench_plant PRIVATE aeromanip_mujoco)
   target_compile_definitions(bench_plant PRIVATE AEROMANIP_BENCH_WITH_MUJOCO=1)

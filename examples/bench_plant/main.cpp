@@ -6,11 +6,13 @@
 // --pin pins the single-thread part to one CPU (Linux); the batch part runs unpinned.
 #include <sched.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -57,25 +59,17 @@ const char* flags() {
 
 int main(int argc, char** argv) {
   int steps = 200000, reps = 5, envs = 512, pin = -1;
-  const char* json = nullptr;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
-      steps = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc)
-      reps = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--envs") && i + 1 < argc)
-      envs = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--json") && i + 1 < argc)
-      json = argv[++i];
-    else if (!std::strcmp(argv[i], "--pin") && i + 1 < argc)
-      pin = std::atoi(argv[++i]);
-    else {
-      std::fprintf(stderr,
-                   "usage: %s [--steps N] [--reps R] [--envs E] [--pin CPU] [--json FILE]\n",
-                   argv[0]);
-      return 2;
-    }
-  }
+  std::string json;
+  CLI::App app{
+      "bench_plant: steps/s of our plant against MuJoCo's mj_step on the same model, "
+      "then batch throughput on 1 and 2 threads"};
+  app.add_option("--steps", steps, "physics steps per repetition")->check(CLI::PositiveNumber);
+  app.add_option("--reps", reps, "repetitions (alternated, medians reported)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--envs", envs, "environments of the batch part")->check(CLI::PositiveNumber);
+  app.add_option("--pin", pin, "pin the single-thread part to this CPU (Linux)");
+  app.add_option("--json", json, "also write the figures to this JSON file");
+  CLI11_PARSE(app, argc, argv);
   if (steps < 1 || reps < 1 || envs < 1) return 2;
 
   // Same model for both engines: one randomised reset (payload in the gripper), Euler,
@@ -209,24 +203,27 @@ int main(int argc, char** argv) {
     std::printf("ratio ours / mj_step (double, single thread): %.2f (goal >= 3)\n",
                 ours_med / mj_med);
 
-  if (json) {
-    std::FILE* f = std::fopen(json, "w");
+  if (!json.empty()) {
+    const nlohmann::ordered_json out = {
+        {"model", "quadrotor + 3-DoF arm + payload, nv 9, Euler, dt 1/300 s"},
+        {"flags", flags()},
+        {"steps", steps},
+        {"reps", reps},
+        {"ours_steps_per_s", ours_med},
+        {"ours_float_steps_per_s", ours_f_med},
+        {"mujoco_steps_per_s", mj_med},
+        {"mujoco_adapter_steps_per_s", ad_med},
+        {"ratio_ours_over_mujoco", mj_med > 0 ? ours_med / mj_med : 0.0},
+        {"batch_envs", envs},
+        {"batch_physics_substeps", pb.physics_substeps},
+        {"batch_1thread_env_steps_per_s", batch_rate[1]},
+        {"batch_2thread_env_steps_per_s", batch_rate[2]}};
+    std::ofstream f(json);
+    f << out.dump(2) << "\n";
     if (!f) {
-      std::fprintf(stderr, "cannot write %s\n", json);
+      std::fprintf(stderr, "cannot write %s\n", json.c_str());
       return 1;
     }
-    std::fprintf(f,
-                 "{\n  \"model\": \"quadrotor + 3-DoF arm + payload, nv 9, Euler, dt 1/300 s\",\n"
-                 "  \"flags\": \"%s\",\n  \"steps\": %d,\n  \"reps\": %d,\n"
-                 "  \"ours_steps_per_s\": %.1f,\n  \"ours_float_steps_per_s\": %.1f,\n"
-                 "  \"mujoco_steps_per_s\": %.1f,\n  \"mujoco_adapter_steps_per_s\": %.1f,\n"
-                 "  \"ratio_ours_over_mujoco\": %.4f,\n  \"batch_envs\": %d,\n"
-                 "  \"batch_physics_substeps\": %d,\n  \"batch_1thread_env_steps_per_s\": %.1f,\n"
-                 "  \"batch_2thread_env_steps_per_s\": %.1f\n}\n",
-                 flags(), steps, reps, ours_med, ours_f_med, mj_med, ad_med,
-                 mj_med > 0 ? ours_med / mj_med : 0.0, envs, pb.physics_substeps, batch_rate[1],
-                 batch_rate[2]);
-    std::fclose(f);
   }
   return 0;
 }

@@ -1,8 +1,7 @@
 // mjcf_export [--seed S] [--out FILE]: MJCF of the plant model (nominal, or randomised by seed)
 // written by sim::write_mjcf; with MuJoCo, the file is loaded back as a check.
+#include <CLI/CLI.hpp>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <string>
 
 #include "aeromanip/sim/mjcf.hpp"
@@ -14,17 +13,14 @@
 int main(int argc, char** argv) {
   using namespace aeromanip::sim;
   long seed = -1;
-  const char* out = "aeromanip.xml";
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--seed") && i + 1 < argc)
-      seed = std::atol(argv[++i]);
-    else if (!std::strcmp(argv[i], "--out") && i + 1 < argc)
-      out = argv[++i];
-    else {
-      std::fprintf(stderr, "usage: %s [--seed S] [--out FILE]\n", argv[0]);
-      return 2;
-    }
-  }
+  std::string out = "aeromanip.xml";
+  CLI::App app{
+      "mjcf_export: MJCF of the plant model (nominal, or randomised by --seed) for "
+      "MuJoCo's viewer; with MuJoCo, the file is loaded back as a check"};
+  app.add_option("--seed", seed, "randomise the platform with this seed (default: nominal)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--out", out, "output file")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
   PlantParams<double, 3> pp;
   if (const char* err = pp.validate()) {
     std::fprintf(stderr, "invalid parameters: %s\n", err);
@@ -39,14 +35,14 @@ int main(int argc, char** argv) {
     plant.reset_nominal(x);
   }
   const std::string xml = write_mjcf(plant.platform(), plant.model());
-  std::FILE* f = std::fopen(out, "w");
+  std::FILE* f = std::fopen(out.c_str(), "w");
   if (!f) {
-    std::fprintf(stderr, "cannot write %s\n", out);
+    std::fprintf(stderr, "cannot write %s\n", out.c_str());
     return 1;
   }
   std::fputs(xml.c_str(), f);
   std::fclose(f);
-  std::printf("wrote %s (%zu bytes)\n", out, xml.size());
+  std::printf("wrote %s (%zu bytes)\n", out.c_str(), xml.size());
 #ifdef AEROMANIP_WITH_MUJOCO
   std::string error;
   mjModel* m = aeromanip::mujoco_adapter::load_mjcf_string(xml, error);

@@ -1,7 +1,7 @@
 # policy_tools: AEROMLP info / export to a C++ header / ONNX import (the last only with Debian's
 # libonnx-dev + libprotobuf; the header-only library never depends on them).
 add_executable(policy_tools main.cpp)
-target_link_libraries(policy_tools PRIVATE aeromanip aeromanip_warnings)
+target_link_libraries(policy_tools PRIVATE aeromanip aeromanip_warnings aeromanip_app_deps)
 # ONNXConfig's onnx_proto links protobuf::libprotobuf, so protobuf must be found first.
 find_package(Protobuf QUIET)
 if(Protobuf_FOUND AND TARGET protobuf::libprotobuf)

@@ -1,4 +1,4 @@
-// policy_tools: AEROMLP file utilities (init-time tooling; see docs/mlp.md).
+// policy_tools: AEROMLP file utilities (init-time tooling; see docs/mlp.md); --help lists them.
 //   policy_tools info FILE.amlp
 //   policy_tools export-header FILE.amlp OUT.hpp NAMESPACE
 //   policy_tools import-onnx MODEL.onnx OUT.amlp [--golden-io IO.bin] [--goldens N]
@@ -6,12 +6,11 @@
 // import-onnx exists when built with Debian's libonnx-dev. Goldens come from a reference io file
 // (u32 n, in, out; per sample f64 obs[in], mu[out], action[out]; e.g. make_fixtures.py); before
 // writing, the tool re-evaluates them in double precision and refuses a mismatch.
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -21,20 +20,6 @@
 #endif
 
 namespace {
-
-int usage() {
-  std::fprintf(stderr,
-               "usage:\n  policy_tools info FILE.amlp\n"
-               "  policy_tools export-header FILE.amlp OUT.hpp NAMESPACE\n"
-#ifdef AEROMANIP_HAVE_ONNX
-               "  policy_tools import-onnx MODEL.onnx OUT.amlp [--golden-io IO.bin] [--goldens N]"
-               " [--action-low a,b,..] [--action-high a,b,..]\n"
-#else
-               "  (import-onnx: not built, libonnx-dev was not found)\n"
-#endif
-  );
-  return 2;
-}
 
 // Double-precision forward of the file's policy (normalisation as rl_games, in double).
 std::vector<double> forward_double(const aeromanip::MlpFileData& d,
@@ -123,34 +108,19 @@ int export_header(const std::string& in, const std::string& out, const std::stri
 }
 
 #ifdef AEROMANIP_HAVE_ONNX
-std::vector<double> parse_list(const std::string& s) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) v.push_back(std::strtod(item.c_str(), nullptr));
-  return v;
-}
-
-int import_onnx(int argc, char** argv) {
-  if (argc < 4) return usage();
-  std::string golden_io;
+struct ImportOptions {
+  std::string model, out, golden_io;
   std::size_t n_golden = 4;
   std::vector<double> low, high;
-  for (int i = 4; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--golden-io" && i + 1 < argc)
-      golden_io = argv[++i];
-    else if (a == "--goldens" && i + 1 < argc)
-      n_golden = std::size_t(std::atoi(argv[++i]));
-    else if (a == "--action-low" && i + 1 < argc)
-      low = parse_list(argv[++i]);
-    else if (a == "--action-high" && i + 1 < argc)
-      high = parse_list(argv[++i]);
-    else
-      return usage();
-  }
+};
+
+int import_onnx(const ImportOptions& o) {
+  const std::string& golden_io = o.golden_io;
+  const std::size_t n_golden = o.n_golden;
+  const std::vector<double>& low = o.low;
+  const std::vector<double>& high = o.high;
   aeromanip::MlpFileData d;
-  auto r = policy_tools::import_onnx_mlp(argv[2], d);
+  auto r = policy_tools::import_onnx_mlp(o.model, d);
   if (!r.ok()) {
     std::fprintf(stderr, "%s\n", r.message.c_str());
     return 1;
@@ -195,24 +165,51 @@ int import_onnx(int argc, char** argv) {
     std::printf("warning: no --golden-io: the file carries no golden vectors\n");
   }
   r = aeromanip::validate_mlp_data(d);
-  if (!r.ok() || !aeromanip::write_mlp_file(argv[3], d)) {
-    std::fprintf(stderr, "cannot write %s: %s\n", argv[3], r.message.c_str());
+  if (!r.ok() || !aeromanip::write_mlp_file(o.out, d)) {
+    std::fprintf(stderr, "cannot write %s: %s\n", o.out.c_str(), r.message.c_str());
     return 1;
   }
-  std::printf("wrote %s\n", argv[3]);
-  return info(argv[3]);
+  std::printf("wrote %s\n", o.out.c_str());
+  return info(o.out);
 }
 #endif
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 3) return usage();
-  const std::string cmd = argv[1];
-  if (cmd == "info") return info(argv[2]);
-  if (cmd == "export-header" && argc == 5) return export_header(argv[2], argv[3], argv[4]);
+  CLI::App app{"policy_tools: AEROMLP weight-file utilities (docs/mlp.md)"};
+  app.require_subcommand(1);
+  std::string info_path;
+  CLI::App* info_cmd = app.add_subcommand("info", "print a file's shape, dtype and golden check");
+  info_cmd->add_option("file", info_path, "AEROMLP file")->required();
+  std::string ex_in, ex_out, ex_ns;
+  CLI::App* ex_cmd = app.add_subcommand(
+      "export-header", "write a self-contained C++ header of constexpr arrays with load()");
+  ex_cmd->add_option("file", ex_in, "AEROMLP file")->required();
+  ex_cmd->add_option("out", ex_out, "header to write")->required();
+  ex_cmd->add_option("namespace", ex_ns, "C++ namespace of the generated arrays")->required();
 #ifdef AEROMANIP_HAVE_ONNX
-  if (cmd == "import-onnx") return import_onnx(argc, argv);
+  ImportOptions im;
+  CLI::App* im_cmd = app.add_subcommand(
+      "import-onnx", "convert a torch.onnx export of a dense actor into an AEROMLP file");
+  im_cmd->add_option("model", im.model, "ONNX model")->required();
+  im_cmd->add_option("out", im.out, "AEROMLP file to write")->required();
+  im_cmd->add_option("--golden-io", im.golden_io,
+                     "reference io file (u32 n, in, out; per sample f64 obs, mu, action)");
+  im_cmd->add_option("--goldens", im.n_golden, "number of golden vectors taken from it")
+      ->capture_default_str();
+  im_cmd->add_option("--action-low", im.low, "action range, low end (comma-separated)")
+      ->delimiter(',');
+  im_cmd->add_option("--action-high", im.high, "action range, high end (comma-separated)")
+      ->delimiter(',');
+#else
+  app.footer("import-onnx is not built: libonnx-dev was not found.");
 #endif
-  return usage();
+  CLI11_PARSE(app, argc, argv);
+  if (info_cmd->parsed()) return info(info_path);
+  if (ex_cmd->parsed()) return export_header(ex_in, ex_out, ex_ns);
+#ifdef AEROMANIP_HAVE_ONNX
+  if (im_cmd->parsed()) return import_onnx(im);
+#endif
+  return 2;
 }

@@ -1,2 +1,2 @@
 add_executable(pose_demo main.cpp)
-target_link_libraries(pose_demo PRIVATE aeromanip aeromanip_warnings)
+target_link_libraries(pose_demo PRIVATE aeromanip aeromanip_warnings aeromanip_app_deps)

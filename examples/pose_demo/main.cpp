@@ -2,10 +2,15 @@
 // yawed by 30 degrees and slightly pitched; the arm sweeps through a few configurations and the
 // demo prints the gripper pose, its twist under a base rotation, and the goal-pose error of the
 // paper's reward (position error and geodesic angle) against a fixed goal.
+#include <CLI/CLI.hpp>
 #include <aeromanip/aeromanip.hpp>
 #include <cstdio>
 
-int main() {
+int main(int argc, char** argv) {
+  CLI::App app{
+      "pose_demo: gripper pose, twist and goal-pose error of the default platform for a few arm "
+      "configurations"};
+  CLI11_PARSE(app, argc, argv);
   using namespace aeromanip;
   const auto platform = default_platform<double>();
   if (!platform.valid()) {
