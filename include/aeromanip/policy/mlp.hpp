@@ -30,7 +30,7 @@
 // - No heap, no exceptions after construction: the object owns all its storage and may be a
 //   static (firmware) or heap object. A paper-size float actor is ~0.75 MB: keep it off the stack
 //   (static storage or std::unique_ptr). No Eigen fixed-size matrix larger than a vector is
-//   instantiated, so EIGEN_STACK_ALLOCATION_LIMIT is never an issue.
+//   instantiated, so EIGEN_STACK_ALLOCATION_LIMIT never matters.
 
 #include <Eigen/Core>
 #include <array>
@@ -175,9 +175,9 @@ class DenseLayer {
       for (std::size_t k = 0; k < P; ++k) acc[k] = bias_[p * P + k];
       for (std::size_t j = 0; j < N; ++j) {
 #if defined(__GNUC__) && AEROMANIP_MLP_PREFETCH_BYTES > 0
-        // Software prefetch a fixed distance ahead of the stream (measured: 2 KiB takes the
-        // paper actor from ~7 us to ~4 us on the AVX-512 dev machine; docs/mlp.md). Prefetches
-        // never fault; the address is formed as an integer so nothing points past the array.
+        // Software prefetch a fixed distance ahead of the stream (its measured effect is in
+        // docs/mlp.md). Prefetches never fault; the address is formed as an integer so nothing
+        // points past the array.
         for (std::size_t k = 0; k < P; k += 64 / sizeof(Scalar)) {
           __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<std::uintptr_t>(w + k) +
                                                            AEROMANIP_MLP_PREFETCH_BYTES),
