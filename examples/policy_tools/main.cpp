@@ -1,12 +1,14 @@
 // policy_tools: AEROMLP file utilities (init-time tooling; see docs/mlp.md); --help lists them.
 //   policy_tools info FILE.amlp
 //   policy_tools export-header FILE.amlp OUT.hpp NAMESPACE
+//   policy_tools to-bf16 FILE.amlp OUT.amlp
 //   policy_tools import-onnx MODEL.onnx OUT.amlp [--golden-io IO.bin] [--goldens N]
 //                [--action-low v0,v1,...] [--action-high v0,v1,...]
 // import-onnx exists when built with Debian's libonnx-dev. Goldens come from a reference io file
 // (u32 n, in, out; per sample f64 obs[in], mu[out], action[out]; e.g. make_fixtures.py); before
 // writing, the tool re-evaluates them in double precision and refuses a mismatch.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -80,8 +82,7 @@ int info(const std::string& path) {
   std::printf(
       "%s: AEROMLP v1, %s, activation %u, %s, normalisation %s (eps %g, clip %g), "
       "action scaling %s, %zu goldens (tolerance %g, double re-evaluation %.3g)\n",
-      path.c_str(), sizes.c_str(), unsigned(d.activation),
-      d.dtype == aeromanip::MlpDtype::kFloat32 ? "float32" : "float64",
+      path.c_str(), sizes.c_str(), unsigned(d.activation), aeromanip::to_string(d.dtype),
       d.has_normalization ? "yes" : "no", d.norm_eps, d.norm_clip,
       d.has_action_scaling ? "yes" : "no", d.golden_inputs.size(), d.golden_tolerance, worst);
   return 0;
@@ -105,6 +106,40 @@ int export_header(const std::string& in, const std::string& out, const std::stri
   }
   std::printf("wrote %s (%zu bytes)\n", out.c_str(), text.size());
   return 0;
+}
+
+// The same network with bfloat16 weights and biases; the goldens are re-evaluated in double on the
+// rounded weights, so the file's golden check tests the bfloat16 evaluator against exactly the
+// network it stores.
+int to_bf16(const std::string& in, const std::string& out) {
+  aeromanip::MlpFileData d;
+  const auto r = aeromanip::read_mlp_file(in, d);
+  if (!r.ok()) {
+    std::fprintf(stderr, "%s\n", r.message.c_str());
+    return 1;
+  }
+  if (d.dtype != aeromanip::MlpDtype::kFloat32) {
+    std::fprintf(stderr, "%s: to-bf16 converts float32 files, this one is %s\n", in.c_str(),
+                 aeromanip::to_string(d.dtype));
+    return 1;
+  }
+  aeromanip::MlpFileData h = aeromanip::to_bfloat16_weights(d);
+  double worst = 0.0;  // how far the rounded network moved the goldens (relative, as the check)
+  for (std::size_t g = 0; g < h.golden_inputs.size(); ++g) {
+    h.golden_outputs[g] = forward_double(h, h.golden_inputs[g]);
+    for (std::size_t i = 0; i < h.golden_outputs[g].size(); ++i) {
+      const double ref = d.golden_outputs[g][i];
+      worst =
+          std::max(worst, std::abs(h.golden_outputs[g][i] - ref) / std::max(1.0, std::abs(ref)));
+    }
+  }
+  if (!aeromanip::write_mlp_file(out, h)) {
+    std::fprintf(stderr, "cannot write %s\n", out.c_str());
+    return 1;
+  }
+  std::printf("wrote %s: bfloat16 weights; goldens moved by up to %.3g (relative) from float32\n",
+              out.c_str(), worst);
+  return info(out);
 }
 
 #ifdef AEROMANIP_HAVE_ONNX
@@ -188,6 +223,11 @@ int main(int argc, char** argv) {
   ex_cmd->add_option("file", ex_in, "AEROMLP file")->required();
   ex_cmd->add_option("out", ex_out, "header to write")->required();
   ex_cmd->add_option("namespace", ex_ns, "C++ namespace of the generated arrays")->required();
+  std::string bf_in, bf_out;
+  CLI::App* bf_cmd = app.add_subcommand(
+      "to-bf16", "store a float32 file's weights as bfloat16 (goldens re-evaluated in double)");
+  bf_cmd->add_option("file", bf_in, "float32 AEROMLP file")->required();
+  bf_cmd->add_option("out", bf_out, "bfloat16 AEROMLP file to write")->required();
 #ifdef AEROMANIP_HAVE_ONNX
   ImportOptions im;
   CLI::App* im_cmd = app.add_subcommand(
@@ -208,6 +248,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (info_cmd->parsed()) return info(info_path);
   if (ex_cmd->parsed()) return export_header(ex_in, ex_out, ex_ns);
+  if (bf_cmd->parsed()) return to_bf16(bf_in, bf_out);
 #ifdef AEROMANIP_HAVE_ONNX
   if (im_cmd->parsed()) return import_onnx(im);
 #endif

@@ -36,7 +36,9 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/policy/action_scaling.hpp"
@@ -66,7 +68,46 @@ namespace aeromanip {
 /// Hidden-layer activation (the output layer is always linear).
 enum class Activation : std::uint32_t { kIdentity = 0, kRelu = 1, kElu = 2, kTanh = 3 };
 
+/// Weight-storage tag: weights and biases stored as bfloat16 (the upper 16 bits of an IEEE
+/// float32: 8 exponent bits, 8 significant bits, unit round-off 2^-8), multiplied and accumulated
+/// in Scalar. Half the
+/// bytes of float32, so half the memory traffic of a cold, bandwidth-bound batch-1 forward.
+struct Bfloat16Weights {};
+
+/// float32 -> bfloat16 bits, round to nearest, ties to even (a NaN stays a quiet NaN).
+inline std::uint16_t bfloat16_from_float(float x) noexcept {
+  std::uint32_t u = 0;
+  std::memcpy(&u, &x, 4);
+  if ((u & 0x7FFFFFFFu) > 0x7F800000u) return std::uint16_t((u >> 16) | 0x0040u);
+  u += 0x7FFFu + ((u >> 16) & 1u);
+  return std::uint16_t(u >> 16);
+}
+
+/// bfloat16 bits -> float32 (exact).
+inline float bfloat16_to_float(std::uint16_t h) noexcept {
+  const std::uint32_t u = std::uint32_t(h) << 16;
+  float x = 0.0f;
+  std::memcpy(&x, &u, 4);
+  return x;
+}
+
 namespace detail {
+
+/// How a layer stores its parameters: as Scalar (WeightTag = Scalar), or as bfloat16 bits.
+template <typename Scalar, typename WeightTag>
+struct MlpStorage {
+  static_assert(std::is_same<Scalar, WeightTag>::value,
+                "weights are stored as the evaluator's Scalar or as Bfloat16Weights");
+  using type = Scalar;
+  static Scalar load(type w) noexcept { return w; }
+  static type store(Scalar x) noexcept { return x; }
+};
+template <typename Scalar>
+struct MlpStorage<Scalar, Bfloat16Weights> {
+  using type = std::uint16_t;
+  static Scalar load(type w) noexcept { return static_cast<Scalar>(bfloat16_to_float(w)); }
+  static type store(Scalar x) noexcept { return bfloat16_from_float(static_cast<float>(x)); }
+};
 
 constexpr int mlp_round_up(int n, int m) { return ((n + m - 1) / m) * m; }
 constexpr int mlp_min(int a, int b) { return a < b ? a : b; }
@@ -129,10 +170,12 @@ inline void mlp_activate(std::array<Scalar, std::size_t(N)>& y) noexcept {
 }
 
 /// One dense layer y = W x + b with weights in panel order.
-template <typename Scalar, int In, int Out>
+template <typename Scalar, int In, int Out, typename WeightTag = Scalar>
 class DenseLayer {
  public:
   using Layout = DenseLayout<Scalar, In, Out>;
+  using Storage = MlpStorage<Scalar, WeightTag>;
+  using Stored = typename Storage::type;
   static constexpr int kIn = In;
   static constexpr int kOut = Out;
   static constexpr int kOutPadded = Layout::kOutPadded;
@@ -140,21 +183,32 @@ class DenseLayer {
   DenseLayer() noexcept { clear(); }
 
   void clear() noexcept {
-    weights_.fill(Scalar(0));
+    weights_.fill(Storage::store(Scalar(0)));
     bias_.fill(Scalar(0));
   }
 
-  /// W in row-major [out][in] order (torch.nn.Linear.weight), b[out].
+  /// W in row-major [out][in] order (torch.nn.Linear.weight), b[out]; rounded to the storage
+  /// type (bias included, so the layer is exactly the stored network).
   void set(const Scalar* weight_row_major, const Scalar* bias) noexcept {
+    for (int o = 0; o < Out; ++o) {
+      for (int i = 0; i < In; ++i) {
+        weights_[index(o, i)] =
+            Storage::store(weight_row_major[std::size_t(o) * std::size_t(In) + std::size_t(i)]);
+      }
+      bias_[std::size_t(o)] = Storage::load(Storage::store(bias[o]));
+    }
+  }
+  /// The same from values already in the storage type (e.g. bfloat16 bits of a generated header).
+  void set_stored(const Stored* weight_row_major, const Stored* bias) noexcept {
     for (int o = 0; o < Out; ++o) {
       for (int i = 0; i < In; ++i) {
         weights_[index(o, i)] = weight_row_major[std::size_t(o) * std::size_t(In) + std::size_t(i)];
       }
-      bias_[std::size_t(o)] = bias[o];
+      bias_[std::size_t(o)] = Storage::load(bias[o]);
     }
   }
 
-  Scalar weight(int o, int i) const noexcept { return weights_[index(o, i)]; }
+  Scalar weight(int o, int i) const noexcept { return Storage::load(weights_[index(o, i)]); }
   Scalar bias(int o) const noexcept { return bias_[std::size_t(o)]; }
 
   /// y[0..kOutPadded) = W x + b (padding rows give 0). x needs In entries.
@@ -170,7 +224,7 @@ class DenseLayer {
     constexpr std::size_t P = std::size_t(Layout::kPanel);
     constexpr std::size_t N = std::size_t(In);
     for (std::size_t p = 0; p < std::size_t(Layout::kPanels); ++p) {
-      const Scalar* __restrict w = weights_.data() + p * P * N;
+      const Stored* __restrict w = weights_.data() + p * P * N;
       alignas(64) Scalar acc[P];
       for (std::size_t k = 0; k < P; ++k) acc[k] = bias_[p * P + k];
       for (std::size_t j = 0; j < N; ++j) {
@@ -178,14 +232,14 @@ class DenseLayer {
         // Software prefetch a fixed distance ahead of the stream (its measured effect is in
         // docs/mlp.md). Prefetches never fault; the address is formed as an integer so nothing
         // points past the array.
-        for (std::size_t k = 0; k < P; k += 64 / sizeof(Scalar)) {
+        for (std::size_t k = 0; k < P; k += 64 / sizeof(Stored)) {
           __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<std::uintptr_t>(w + k) +
                                                            AEROMANIP_MLP_PREFETCH_BYTES),
                              0, 3);
         }
 #endif
         const Scalar xj = x[j];
-        for (std::size_t k = 0; k < P; ++k) acc[k] += xj * w[k];
+        for (std::size_t k = 0; k < P; ++k) acc[k] += xj * Storage::load(w[k]);
         w += P;
       }
       for (std::size_t k = 0; k < P; ++k) y[p * P + k] = acc[k];
@@ -197,7 +251,7 @@ class DenseLayer {
   void apply_narrow(const Scalar* __restrict x, Scalar* __restrict y) const noexcept {
     constexpr std::size_t P = std::size_t(Layout::kPanel);
     constexpr std::size_t N = std::size_t(In);
-    const Scalar* __restrict w = weights_.data();
+    const Stored* __restrict w = weights_.data();
     alignas(64) Scalar a0[P], a1[P], a2[P], a3[P];
     for (std::size_t k = 0; k < P; ++k) {
       a0[k] = bias_[k];
@@ -209,17 +263,17 @@ class DenseLayer {
     for (std::size_t j = 0; j < N4; j += 4) {
       const Scalar x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
       for (std::size_t k = 0; k < P; ++k) {
-        a0[k] += x0 * w[k];
-        a1[k] += x1 * w[P + k];
-        a2[k] += x2 * w[2 * P + k];
-        a3[k] += x3 * w[3 * P + k];
+        a0[k] += x0 * Storage::load(w[k]);
+        a1[k] += x1 * Storage::load(w[P + k]);
+        a2[k] += x2 * Storage::load(w[2 * P + k]);
+        a3[k] += x3 * Storage::load(w[3 * P + k]);
       }
       w += 4 * P;
     }
     if constexpr (N4 < N) {
       for (std::size_t j = N4; j < N; ++j) {
         const Scalar xj = x[j];
-        for (std::size_t k = 0; k < P; ++k) a0[k] += xj * w[k];
+        for (std::size_t k = 0; k < P; ++k) a0[k] += xj * Storage::load(w[k]);
         w += P;
       }
     }
@@ -233,16 +287,16 @@ class DenseLayer {
            std::size_t(o % P);
   }
 
-  alignas(64) std::array<Scalar, Layout::kWeightCount> weights_;
+  alignas(64) std::array<Stored, Layout::kWeightCount> weights_;
   alignas(64) std::array<Scalar, std::size_t(Layout::kOutPadded)> bias_;
 };
 
-template <typename Scalar, Activation Act, int... Sizes>
+template <typename Scalar, typename WeightTag, Activation Act, int... Sizes>
 class MlpChain;
 
 // Last layer: linear output.
-template <typename Scalar, Activation Act, int In, int Out>
-class MlpChain<Scalar, Act, In, Out> {
+template <typename Scalar, typename WeightTag, Activation Act, int In, int Out>
+class MlpChain<Scalar, WeightTag, Act, In, Out> {
  public:
   static constexpr int kLayers = 1;
   void run(const Scalar* x, Scalar* out) const noexcept {
@@ -260,20 +314,27 @@ class MlpChain<Scalar, Act, In, Out> {
     layer_.clear();
     return true;
   }
+  template <typename Stored>
+  bool set_layer_stored(int index, const Stored* w, const Stored* b) noexcept {
+    if (index != 0) return false;
+    layer_.set_stored(w, b);
+    return true;
+  }
   Scalar weight(int index, int o, int i) const noexcept {
     return index == 0 ? layer_.weight(o, i) : Scalar(0);
   }
   Scalar bias(int index, int o) const noexcept { return index == 0 ? layer_.bias(o) : Scalar(0); }
 
  private:
-  using Layer = DenseLayer<Scalar, In, Out>;
+  using Layer = DenseLayer<Scalar, In, Out, WeightTag>;
   Layer layer_;
 };
 
-template <typename Scalar, Activation Act, int In, int Mid, int Next, int... Rest>
-class MlpChain<Scalar, Act, In, Mid, Next, Rest...> {
+template <typename Scalar, typename WeightTag, Activation Act, int In, int Mid, int Next,
+          int... Rest>
+class MlpChain<Scalar, WeightTag, Act, In, Mid, Next, Rest...> {
  public:
-  static constexpr int kLayers = 1 + MlpChain<Scalar, Act, Mid, Next, Rest...>::kLayers;
+  static constexpr int kLayers = 1 + MlpChain<Scalar, WeightTag, Act, Mid, Next, Rest...>::kLayers;
   void run(const Scalar* x, Scalar* out) const noexcept {
     alignas(64) std::array<Scalar, std::size_t(Layer::kOutPadded)> y;
     layer_.apply(x, y.data());
@@ -294,6 +355,14 @@ class MlpChain<Scalar, Act, In, Mid, Next, Rest...> {
     }
     return next_.clear_layer(index - 1);
   }
+  template <typename Stored>
+  bool set_layer_stored(int index, const Stored* w, const Stored* b) noexcept {
+    if (index == 0) {
+      layer_.set_stored(w, b);
+      return true;
+    }
+    return next_.set_layer_stored(index - 1, w, b);
+  }
   Scalar weight(int index, int o, int i) const noexcept {
     return index == 0 ? layer_.weight(o, i) : next_.weight(index - 1, o, i);
   }
@@ -302,9 +371,9 @@ class MlpChain<Scalar, Act, In, Mid, Next, Rest...> {
   }
 
  private:
-  using Layer = DenseLayer<Scalar, In, Mid>;
+  using Layer = DenseLayer<Scalar, In, Mid, WeightTag>;
   Layer layer_;
-  MlpChain<Scalar, Act, Mid, Next, Rest...> next_;
+  MlpChain<Scalar, WeightTag, Act, Mid, Next, Rest...> next_;
 };
 
 template <int First, int... Rest>
@@ -318,9 +387,11 @@ struct MlpLast {
 
 }  // namespace detail
 
-/// The network alone: Sizes = (input, hidden..., output), at least one layer.
-template <typename Scalar, Activation Act, int... Sizes>
-class Mlp {
+/// The network alone: Sizes = (input, hidden..., output), at least one layer; parameters stored
+/// as WeightTag (Scalar, or Bfloat16Weights), arithmetic in Scalar. Use the aliases Mlp and
+/// MlpBf16 below.
+template <typename Scalar, typename WeightTag, Activation Act, int... Sizes>
+class BasicMlp {
   static_assert(sizeof...(Sizes) >= 2, "an MLP needs an input and an output size");
 
  public:
@@ -330,6 +401,9 @@ class Mlp {
   static constexpr Activation kActivation = Act;
   static constexpr std::array<int, sizeof...(Sizes)> kSizes{{Sizes...}};
   using value_type = Scalar;
+  using weight_tag = WeightTag;
+  /// What one stored parameter is: Scalar, or std::uint16_t (bfloat16 bits).
+  using stored_type = typename detail::MlpStorage<Scalar, WeightTag>::type;
   using Input = Eigen::Matrix<Scalar, kInputs, 1>;
   using Output = Eigen::Matrix<Scalar, kOutputs, 1>;
 
@@ -340,6 +414,11 @@ class Mlp {
       n += std::size_t(kSizes[i + 1]) * std::size_t(kSizes[i] + 1);
     }
     return n;
+  }
+
+  /// Bytes of stored parameters (what a batch-1 forward streams from memory, padding excluded).
+  static constexpr std::size_t parameter_bytes() noexcept {
+    return parameter_count() * sizeof(stored_type);
   }
 
   /// Multiply-adds of one forward pass, counted as 2 FLOP each (excluding activations).
@@ -355,6 +434,12 @@ class Mlp {
   /// Returns false for an index out of range.
   bool set_layer(int index, const Scalar* weight_row_major, const Scalar* bias) noexcept {
     return chain_.set_layer(index, weight_row_major, bias);
+  }
+  /// Load layer `index` from values already in the storage type (bfloat16 bits for MlpBf16), as
+  /// a generated header holds them. Returns false for an index out of range.
+  bool set_layer_stored(int index, const stored_type* weight_row_major,
+                        const stored_type* bias) noexcept {
+    return chain_.set_layer_stored(index, weight_row_major, bias);
   }
   /// Zero layer `index` (weights and bias). Returns false for an index out of range.
   bool clear_layer(int index) noexcept { return chain_.clear_layer(index); }
@@ -373,8 +458,15 @@ class Mlp {
   }
 
  private:
-  detail::MlpChain<Scalar, Act, Sizes...> chain_;
+  detail::MlpChain<Scalar, WeightTag, Act, Sizes...> chain_;
 };
+
+/// Float or double weights and arithmetic.
+template <typename Scalar, Activation Act, int... Sizes>
+using Mlp = BasicMlp<Scalar, Scalar, Act, Sizes...>;
+/// bfloat16 weights, float arithmetic and accumulation.
+template <Activation Act, int... Sizes>
+using MlpBf16 = BasicMlp<float, Bfloat16Weights, Act, Sizes...>;
 
 /// rl_games-style observation normaliser: clamp((x - mean) / sqrt(var + eps), -clip, clip).
 template <typename Scalar, int N>
@@ -434,11 +526,12 @@ class ObservationNormalizer {
   bool enabled_;
 };
 
-/// Normaliser + network + clip + rescale: the deployed deterministic PPO actor.
-template <typename Scalar, Activation Act, int... Sizes>
-class MlpPolicy {
+/// Normaliser + network + clip + rescale: the deployed deterministic PPO actor. Use the aliases
+/// MlpPolicy (float / double weights) and MlpPolicyBf16 (bfloat16 weights) below.
+template <typename Scalar, typename WeightTag, Activation Act, int... Sizes>
+class BasicMlpPolicy {
  public:
-  using Network = Mlp<Scalar, Act, Sizes...>;
+  using Network = BasicMlp<Scalar, WeightTag, Act, Sizes...>;
   static constexpr int kInputs = Network::kInputs;
   static constexpr int kOutputs = Network::kOutputs;
   using InputVector = Eigen::Matrix<Scalar, kInputs, 1>;
@@ -452,7 +545,7 @@ class MlpPolicy {
     bool saturated;  ///< some |mu_i| > 1 was clamped
   };
 
-  MlpPolicy() noexcept { reset(); }
+  BasicMlpPolicy() noexcept { reset(); }
 
   /// Mark the policy unfit to fly (a loader does this when the golden vectors do not reproduce,
   /// policy/mlp_golden.hpp): the network is zeroed, the normaliser and the scaling become the
@@ -533,10 +626,17 @@ class MlpPolicy {
   bool rejected_ = false;
 };
 
-/// The paper's actor: 33 -> 512 -> 256 -> 128 -> 10, ELU (~0.73 MB in float: not on the stack).
+template <typename Scalar, Activation Act, int... Sizes>
+using MlpPolicy = BasicMlpPolicy<Scalar, Scalar, Act, Sizes...>;
+template <Activation Act, int... Sizes>
+using MlpPolicyBf16 = BasicMlpPolicy<float, Bfloat16Weights, Act, Sizes...>;
+
+/// The paper's actor: 33 -> 512 -> 256 -> 128 -> 10, ELU (~0.73 MB in float: not on the stack;
+/// ~0.37 MB with bfloat16 weights).
 template <typename Scalar>
 using PaperActor = MlpPolicy<Scalar, Activation::kElu, 33, 512, 256, 128, 10>;
 using PaperActorf = PaperActor<float>;
 using PaperActord = PaperActor<double>;
+using PaperActorBf16 = MlpPolicyBf16<Activation::kElu, 33, 512, 256, 128, 10>;
 
 }  // namespace aeromanip

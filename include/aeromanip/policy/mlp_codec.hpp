@@ -58,6 +58,12 @@ class ByteReader {
     v = static_cast<double>(f);
     return true;
   }
+  bool u16(std::uint16_t& v) {
+    if (pos_ + 2 > n_) return false;
+    v = std::uint16_t(std::uint32_t(p_[pos_]) | (std::uint32_t(p_[pos_ + 1]) << 8));
+    pos_ += 2;
+    return true;
+  }
   bool f64s(std::vector<double>& v, std::size_t count) {
     v.resize(count);
     for (auto& x : v) {
@@ -82,6 +88,10 @@ class ByteWriter {
     std::uint64_t b = 0;
     std::memcpy(&b, &v, 8);
     for (int i = 0; i < 8; ++i) bytes.push_back(std::uint8_t((b >> (8 * i)) & 0xFFu));
+  }
+  void u16(std::uint16_t v) {
+    bytes.push_back(std::uint8_t(v & 0xFFu));
+    bytes.push_back(std::uint8_t(v >> 8));
   }
   void f32(float v) {
     std::uint32_t b = 0;

@@ -14,7 +14,11 @@
 namespace aeromanip {
 
 /// Storage type of the weights in a file.
-enum class MlpDtype : std::uint32_t { kFloat32 = 1, kFloat64 = 2 };
+enum class MlpDtype : std::uint32_t { kFloat32 = 1, kFloat64 = 2, kBfloat16 = 3 };
+
+inline const char* to_string(MlpDtype t) noexcept {
+  return t == MlpDtype::kFloat32 ? "float32" : (t == MlpDtype::kFloat64 ? "float64" : "bfloat16");
+}
 
 /// Everything a file holds, in double (exact for float32 weights).
 struct MlpFileData {
@@ -49,8 +53,10 @@ inline bool all_finite_values(const std::vector<double>& v) {
 /// parser guarantees).
 inline MlpLoadResult validate_mlp_data(const MlpFileData& d) {
   using detail::mlp_fail;
-  if (d.dtype != MlpDtype::kFloat32 && d.dtype != MlpDtype::kFloat64) {
-    return mlp_fail(MlpLoadError::kBadHeader, "dtype must be 1 (float32) or 2 (float64)");
+  if (d.dtype != MlpDtype::kFloat32 && d.dtype != MlpDtype::kFloat64 &&
+      d.dtype != MlpDtype::kBfloat16) {
+    return mlp_fail(MlpLoadError::kBadHeader,
+                    "dtype must be 1 (float32), 2 (float64) or 3 (bfloat16)");
   }
   if (std::uint32_t(d.activation) > 3u) {
     return mlp_fail(MlpLoadError::kBadHeader, "activation must be 0..3");
@@ -126,6 +132,21 @@ inline MlpLoadResult validate_mlp_data(const MlpFileData& d) {
     }
   }
   return {};
+}
+
+/// The same network with weights and biases rounded to bfloat16 (dtype kBfloat16; round to
+/// nearest even from float32, as MlpBf16 stores them). Statistics, ranges and goldens are copied
+/// unchanged: the goldens describe the unrounded network, so a producer re-evaluates them on the
+/// rounded weights before writing (policy_tools to-bf16 does, in double precision).
+inline MlpFileData to_bfloat16_weights(const MlpFileData& d) {
+  MlpFileData r = d;
+  r.dtype = MlpDtype::kBfloat16;
+  for (auto* layers : {&r.weights, &r.biases}) {
+    for (auto& v : *layers) {
+      for (double& x : v) x = double(bfloat16_to_float(bfloat16_from_float(float(x))));
+    }
+  }
+  return r;
 }
 
 }  // namespace aeromanip

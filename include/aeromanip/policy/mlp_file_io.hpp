@@ -5,7 +5,8 @@
 // Format "AEROMLP" version 1 (docs/mlp.md), little-endian, fields packed in this order:
 //   char[8]  magic "AEROMLP\0"
 //   u32      version (1)
-//   u32      dtype of weights: 1 = float32, 2 = float64
+//   u32      dtype of weights and biases: 1 = float32, 2 = float64, 3 = bfloat16 (u16: the upper
+//            half of a float32)
 //   u32      hidden activation: 0 identity, 1 ReLU, 2 ELU(alpha 1), 3 tanh (output is linear)
 //   u32      n_sizes (layers + 1), 2..16;  u32 sizes[n_sizes] each 1..65536
 //   u32      flags: bit 0 observation normalisation present, bit 1 action scaling present
@@ -51,7 +52,7 @@ inline MlpLoadResult parse_mlp_bytes(const std::uint8_t* p, std::size_t n, MlpFi
     return mlp_fail(MlpLoadError::kUnsupportedVersion, "version " + std::to_string(version));
   }
   if (!r.u32(dtype) || !r.u32(act) || !r.u32(n_sizes)) return truncated();
-  if (dtype != 1u && dtype != 2u) {
+  if (dtype < 1u || dtype > 3u) {
     return mlp_fail(MlpLoadError::kBadHeader, "dtype " + std::to_string(dtype));
   }
   if (act > 3u) return mlp_fail(MlpLoadError::kBadHeader, "activation " + std::to_string(act));
@@ -77,7 +78,7 @@ inline MlpLoadResult parse_mlp_bytes(const std::uint8_t* p, std::size_t n, MlpFi
 
   // Expected total size from the header alone: detect truncation / trailing bytes before the
   // checksum so the error says what happened.
-  const std::size_t wsize = dtype == 1u ? 4 : 8;
+  const std::size_t wsize = dtype == 1u ? 4 : (dtype == 2u ? 8 : 2);
   std::size_t expected = 8 + 4 * (6 + std::size_t(n_sizes)) + 16;
   if (out.has_normalization) expected += 16 * in;
   if (out.has_action_scaling) expected += 16 * nout;
@@ -115,11 +116,19 @@ inline MlpLoadResult parse_mlp_bytes(const std::uint8_t* p, std::size_t n, MlpFi
   for (std::size_t l = 0; l + 1 < out.sizes.size(); ++l) {
     const std::size_t rows = std::size_t(out.sizes[l + 1]), cols = std::size_t(out.sizes[l]);
     std::vector<double> w(rows * cols), b(rows);
+    const auto read = [&r, dtype](double& x) {
+      if (dtype == 1u) return r.f32(x);
+      if (dtype == 2u) return r.f64(x);
+      std::uint16_t h = 0;
+      if (!r.u16(h)) return false;
+      x = static_cast<double>(bfloat16_to_float(h));
+      return true;
+    };
     for (auto& x : w) {
-      if (!(dtype == 1u ? r.f32(x) : r.f64(x))) return truncated();
+      if (!read(x)) return truncated();
     }
     for (auto& x : b) {
-      if (!(dtype == 1u ? r.f32(x) : r.f64(x))) return truncated();
+      if (!read(x)) return truncated();
     }
     out.weights.push_back(std::move(w));
     out.biases.push_back(std::move(b));
@@ -172,8 +181,10 @@ inline std::vector<std::uint8_t> serialize_mlp(const MlpFileData& d) {
       for (double x : *v) {
         if (d.dtype == MlpDtype::kFloat32) {
           w.f32(static_cast<float>(x));
-        } else {
+        } else if (d.dtype == MlpDtype::kFloat64) {
           w.f64(x);
+        } else {
+          w.u16(bfloat16_from_float(static_cast<float>(x)));
         }
       }
     }

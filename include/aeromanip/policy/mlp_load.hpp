@@ -58,12 +58,13 @@ MlpLoadResult load_policy(const MlpFileData& d, Policy& policy) {
   using Net = typename Policy::Network;
   MlpLoadResult v = validate_mlp_data(d);
   if (!v.ok()) return v;
-  const MlpDtype want = std::is_same<S, float>::value ? MlpDtype::kFloat32 : MlpDtype::kFloat64;
+  const MlpDtype want =
+      std::is_same<typename Net::weight_tag, Bfloat16Weights>::value
+          ? MlpDtype::kBfloat16
+          : (std::is_same<S, float>::value ? MlpDtype::kFloat32 : MlpDtype::kFloat64);
   if (d.dtype != want) {
-    return mlp_fail(MlpLoadError::kDtypeMismatch,
-                    std::string("file is ") +
-                        (d.dtype == MlpDtype::kFloat32 ? "float32" : "float64") +
-                        ", evaluator is " + (want == MlpDtype::kFloat32 ? "float32" : "float64"));
+    return mlp_fail(MlpLoadError::kDtypeMismatch, std::string("file is ") + to_string(d.dtype) +
+                                                      ", evaluator is " + to_string(want));
   }
   const std::vector<int> expect(Net::kSizes.begin(), Net::kSizes.end());
   if (d.sizes != expect) {

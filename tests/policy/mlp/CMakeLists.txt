@@ -1,7 +1,7 @@
 # MLP evaluator, AEROMLP format, header exporter (test_policy_mlp) and the ONNX importer
 # (test_policy_mlp_onnx, only when Debian's libonnx-dev / libprotobuf are installed).
 set(policy_data_dir ${PROJECT_SOURCE_DIR}/tests/data/policy)
-aeromanip_add_test(test_policy_mlp test_mlp.cpp test_mlp_reference.cpp LABELS policy)
+aeromanip_add_test(test_policy_mlp test_mlp.cpp test_mlp_reference.cpp test_mlp_bf16.cpp LABELS policy)
 target_include_directories(test_policy_mlp PRIVATE ${policy_data_dir})
 target_compile_definitions(test_policy_mlp PRIVATE
   AEROMANIP_POLICY_DATA_DIR="${policy_data_dir}" AEROMANIP_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}")
