@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
   report.torch_description = v->torch_description();
   report.flops = double(OursF::flops());
   report.bytes = double(OursF::parameter_count() * sizeof(float));
+  report.bytes_bf16 = double(OursBf16::parameter_bytes());
   report.small_flops = double(OursSmall::flops());
   report.small_bytes = double(OursSmall::parameter_count() * sizeof(float));
   report.machine = measure_machine(std::size_t(report.bytes));

@@ -42,6 +42,8 @@ using OursF = aeromanip::Mlp<float, aeromanip::Activation::kElu, 33, 512, 256, 1
 constexpr int kSmallSizes[] = {33, 128, 128, 64, 10};
 using OursSmall = aeromanip::Mlp<float, aeromanip::Activation::kElu, 33, 128, 128, 64, 10>;
 using OursD = aeromanip::Mlp<double, aeromanip::Activation::kElu, 33, 512, 256, 128, 10>;
+// bfloat16 weights, float accumulation: half the bytes to stream.
+using OursBf16 = aeromanip::MlpBf16<aeromanip::Activation::kElu, 33, 512, 256, 128, 10>;
 
 struct Naive {
   const Weights* W;

@@ -69,8 +69,13 @@ void print_report(const ReportInput& in) {
       "flush, median) %.1f GB/s\n",
       m.peak_avx512_flops * 1e-9, m.peak_avx2_flops * 1e-9, in.bytes / 1024.0,
       m.bandwidth_warm_Bps * 1e-9, m.bandwidth_cold_Bps * 1e-9);
-  std::printf("roofline = max(FLOP/peak, bytes/bandwidth): warm %.0f ns, cold %.0f ns\n\n",
+  std::printf("roofline = max(FLOP/peak, bytes/bandwidth): warm %.0f ns, cold %.0f ns\n",
               in.roofline_ns, in.roofline_cold_ns);
+  std::printf(
+      "bfloat16 weights: %.0f bytes, roofline warm %.0f ns, cold %.0f ns (the ratios below use "
+      "the float32 roofline)\n\n",
+      in.bytes_bf16, m.roofline_ns(in.flops, in.bytes_bf16, false),
+      m.roofline_ns(in.flops, in.bytes_bf16, true));
   std::printf("| %-46s | %10s | %8s | %9s | %10s | %8s | %9s |\n", "variant", "warm ns", "x ours",
               "x roofline", "cold ns", "x ours", "x roofline");
   std::printf("|%s|%s|%s|%s|%s|%s|%s|\n", std::string(48, '-').c_str(),
@@ -114,19 +119,23 @@ nlohmann::ordered_json number(double v) {
 
 bool write_json(const ReportInput& in, const std::string& path) {
   const MachineFigures& m = in.machine;
-  nlohmann::ordered_json js = {{"network", "33-512-256-128-10 elu"},
-                               {"flags", in.flags},
-                               {"openblas_core", openblas_core()},
-                               {"flops", in.flops},
-                               {"bytes", in.bytes},
-                               {"peak_gflops_avx512", number(m.peak_avx512_flops * 1e-9)},
-                               {"peak_gflops_avx2", number(m.peak_avx2_flops * 1e-9)},
-                               {"bandwidth_warm_gbs", number(m.bandwidth_warm_Bps * 1e-9)},
-                               {"bandwidth_cold_gbs", number(m.bandwidth_cold_Bps * 1e-9)},
-                               {"roofline_ns", number(in.roofline_ns)},
-                               {"roofline_cold_ns", number(in.roofline_cold_ns)},
-                               {"libtorch_ns", nullptr},
-                               {"libtorch_cold_ns", nullptr}};
+  nlohmann::ordered_json js = {
+      {"network", "33-512-256-128-10 elu"},
+      {"flags", in.flags},
+      {"openblas_core", openblas_core()},
+      {"flops", in.flops},
+      {"bytes", in.bytes},
+      {"peak_gflops_avx512", number(m.peak_avx512_flops * 1e-9)},
+      {"peak_gflops_avx2", number(m.peak_avx2_flops * 1e-9)},
+      {"bandwidth_warm_gbs", number(m.bandwidth_warm_Bps * 1e-9)},
+      {"bandwidth_cold_gbs", number(m.bandwidth_cold_Bps * 1e-9)},
+      {"roofline_ns", number(in.roofline_ns)},
+      {"roofline_cold_ns", number(in.roofline_cold_ns)},
+      {"bytes_bf16", in.bytes_bf16},
+      {"roofline_bf16_ns", number(m.roofline_ns(in.flops, in.bytes_bf16, false))},
+      {"roofline_bf16_cold_ns", number(m.roofline_ns(in.flops, in.bytes_bf16, true))},
+      {"libtorch_ns", nullptr},
+      {"libtorch_cold_ns", nullptr}};
   for (const Row& r : in.rows) {
     std::string cold_key = r.json_key;
     cold_key.insert(cold_key.size() - 3, "_cold");  // "x_ns" -> "x_cold_ns"

@@ -13,7 +13,8 @@ struct ReportInput {
   std::vector<Row> rows;  ///< timed; rows [0, first_small) are the paper actor
   std::size_t first_small = 0;
   MachineFigures machine;
-  double flops = 0.0, bytes = 0.0;              ///< paper actor
+  double flops = 0.0, bytes = 0.0;              ///< paper actor, float32 parameters
+  double bytes_bf16 = 0.0;                      ///< paper actor, bfloat16 parameters
   double small_flops = 0.0, small_bytes = 0.0;  ///< small actor
   double roofline_ns = 0.0, roofline_cold_ns = 0.0;
   int rounds = 0, cold_samples = 0;

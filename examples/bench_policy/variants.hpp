@@ -29,6 +29,7 @@ class Variants {
         Ws(random_weights(kSmallSizes, 4)),
         ours_f(std::make_unique<OursF>()),
         ours_d(std::make_unique<OursD>()),
+        ours_bf16(std::make_unique<OursBf16>()),
         ours_small(std::make_unique<OursSmall>()),
         naive{&W, {}, {}},
         eig_dyn(W),
@@ -38,6 +39,7 @@ class Variants {
       std::vector<double> wd(W.w[std::size_t(l)].begin(), W.w[std::size_t(l)].end());
       std::vector<double> bd(W.b[std::size_t(l)].begin(), W.b[std::size_t(l)].end());
       ours_d->set_layer(l, wd.data(), bd.data());
+      ours_bf16->set_layer(l, W.w[std::size_t(l)].data(), W.b[std::size_t(l)].data());
     }
 
     std::mt19937 g(7u);
@@ -51,6 +53,14 @@ class Variants {
         "ours_f32_ns",
         [this] {
           ours_f->forward(xf, yf);
+          escape(yf);
+        },
+    });
+    rows.push_back({
+        "ours bf16 weights, f32 accumulation",
+        "ours_f16_ns",
+        [this] {
+          ours_bf16->forward(xf, yf);
           escape(yf);
         },
     });
@@ -194,6 +204,7 @@ class Variants {
   Weights W, Ws;
   std::unique_ptr<OursF> ours_f;
   std::unique_ptr<OursD> ours_d;
+  std::unique_ptr<OursBf16> ours_bf16;
   std::unique_ptr<OursSmall> ours_small;
   Naive naive;
   EigenDynamic eig_dyn;

@@ -26,3 +26,17 @@ execute_process(COMMAND ${TOOL} info ${OUT}/does_not_exist.amlp RESULT_VARIABLE 
 if(rc EQUAL 0 OR NOT err MATCHES "cannot open")
   message(FATAL_ERROR "info on a missing file: rc ${rc}, '${err}'")
 endif()
+# to-bf16 must reproduce the committed bfloat16 fixture byte for byte, and export-header of it the
+# committed bfloat16 header.
+run(${TOOL} to-bf16 ${DATA}/small_f32.amlp ${OUT}/small_bf16.amlp)
+execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${OUT}/small_bf16.amlp
+                        ${DATA}/small_bf16.amlp RESULT_VARIABLE same)
+if(NOT same EQUAL 0)
+  message(FATAL_ERROR "to-bf16 output differs from the committed small_bf16.amlp")
+endif()
+run(${TOOL} export-header ${DATA}/small_bf16.amlp ${OUT}/small_policy_bf16.hpp small_policy_bf16)
+execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${OUT}/small_policy_bf16.hpp
+                        ${DATA}/small_policy_bf16.hpp RESULT_VARIABLE same)
+if(NOT same EQUAL 0)
+  message(FATAL_ERROR "export-header output differs from the committed small_policy_bf16.hpp")
+endif()

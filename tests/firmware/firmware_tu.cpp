@@ -98,6 +98,24 @@ extern "C" int fw_policy_mlp_step(const float* obs, float* action) {
 }
 }  // namespace fw
 
+// The same small policy with bfloat16 weights (half the flash), from its generated header.
+#include "../data/policy/small_policy_bf16.hpp"
+
+namespace fw {
+namespace {
+aeromanip::MlpPolicyBf16<aeromanip::Activation::kElu, 33, 64, 64, 10> g_fw_policy_bf16;
+}  // namespace
+
+extern "C" bool fw_policy_bf16_init() { return small_policy_bf16::load(g_fw_policy_bf16); }
+
+extern "C" int fw_policy_bf16_step(const float* obs, float* action) {
+  const Eigen::Map<const Eigen::Matrix<float, 33, 1>> o(obs);
+  const auto out = g_fw_policy_bf16.update(o);
+  for (int i = 0; i < 10; ++i) action[i] = out.action(i);
+  return out.valid ? 1 : 0;
+}
+}  // namespace fw
+
 // ---- control/ (issue 3): Mellinger -> delay-estimator inner loop -> quad-X allocation -> motors,
 // plus the two baselines, all in float.
 #include "aeromanip/control/allocation.hpp"
