@@ -25,6 +25,9 @@
 //   which is what a memory-bound batch-1 matvec needs. Outputs are zero-padded to whole panels.
 //   A narrow layer (one panel of at most a quarter of that width, e.g. 128 -> 10) runs four
 //   interleaved accumulator chains over the inputs instead, so it is not FMA-latency bound.
+// - Weight storage (BasicMlp's WeightTag): Scalar, or Bfloat16Weights: every weight and bias kept
+//   as bfloat16 bits (half the bytes of float), widened by a 16-bit shift inside the same panel
+//   loop and accumulated in Scalar; set_layer() rounds to nearest even.
 // - Hidden ELU uses a vectorised expm1 (exp below -0.7, a Taylor polynomial above): <= 1.1 eps
 //   relative error, measured.
 // - No heap, no exceptions after construction: the object owns all its storage and may be a
