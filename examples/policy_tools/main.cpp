@@ -1,17 +1,18 @@
-// policy_tools: AEROMLP file utilities (init-time tooling; see docs/mlp.md).
+// policy_tools: AEROMLP file utilities (init-time tooling; see docs/mlp.md); --help lists them.
 //   policy_tools info FILE.amlp
 //   policy_tools export-header FILE.amlp OUT.hpp NAMESPACE
+//   policy_tools to-bf16 FILE.amlp OUT.amlp
 //   policy_tools import-onnx MODEL.onnx OUT.amlp [--golden-io IO.bin] [--goldens N]
 //                [--action-low v0,v1,...] [--action-high v0,v1,...]
 // import-onnx exists when built with Debian's libonnx-dev. Goldens come from a reference io file
 // (u32 n, in, out; per sample f64 obs[in], mu[out], action[out]; e.g. make_fixtures.py); before
 // writing, the tool re-evaluates them in double precision and refuses a mismatch.
+#include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -21,20 +22,6 @@
 #endif
 
 namespace {
-
-int usage() {
-  std::fprintf(stderr,
-               "usage:\n  policy_tools info FILE.amlp\n"
-               "  policy_tools export-header FILE.amlp OUT.hpp NAMESPACE\n"
-#ifdef AEROMANIP_HAVE_ONNX
-               "  policy_tools import-onnx MODEL.onnx OUT.amlp [--golden-io IO.bin] [--goldens N]"
-               " [--action-low a,b,..] [--action-high a,b,..]\n"
-#else
-               "  (import-onnx: not built, libonnx-dev was not found)\n"
-#endif
-  );
-  return 2;
-}
 
 // Double-precision forward of the file's policy (normalisation as rl_games, in double).
 std::vector<double> forward_double(const aeromanip::MlpFileData& d,
@@ -95,8 +82,7 @@ int info(const std::string& path) {
   std::printf(
       "%s: AEROMLP v1, %s, activation %u, %s, normalisation %s (eps %g, clip %g), "
       "action scaling %s, %zu goldens (tolerance %g, double re-evaluation %.3g)\n",
-      path.c_str(), sizes.c_str(), unsigned(d.activation),
-      d.dtype == aeromanip::MlpDtype::kFloat32 ? "float32" : "float64",
+      path.c_str(), sizes.c_str(), unsigned(d.activation), aeromanip::to_string(d.dtype),
       d.has_normalization ? "yes" : "no", d.norm_eps, d.norm_clip,
       d.has_action_scaling ? "yes" : "no", d.golden_inputs.size(), d.golden_tolerance, worst);
   return 0;
@@ -122,35 +108,54 @@ int export_header(const std::string& in, const std::string& out, const std::stri
   return 0;
 }
 
-#ifdef AEROMANIP_HAVE_ONNX
-std::vector<double> parse_list(const std::string& s) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) v.push_back(std::strtod(item.c_str(), nullptr));
-  return v;
+// The same network with bfloat16 weights and biases; the goldens are re-evaluated in double on the
+// rounded weights, so the file's golden check tests the bfloat16 evaluator against exactly the
+// network it stores.
+int to_bf16(const std::string& in, const std::string& out) {
+  aeromanip::MlpFileData d;
+  const auto r = aeromanip::read_mlp_file(in, d);
+  if (!r.ok()) {
+    std::fprintf(stderr, "%s\n", r.message.c_str());
+    return 1;
+  }
+  if (d.dtype != aeromanip::MlpDtype::kFloat32) {
+    std::fprintf(stderr, "%s: to-bf16 converts float32 files, this one is %s\n", in.c_str(),
+                 aeromanip::to_string(d.dtype));
+    return 1;
+  }
+  aeromanip::MlpFileData h = aeromanip::to_bfloat16_weights(d);
+  double worst = 0.0;  // how far the rounded network moved the goldens (relative, as the check)
+  for (std::size_t g = 0; g < h.golden_inputs.size(); ++g) {
+    h.golden_outputs[g] = forward_double(h, h.golden_inputs[g]);
+    for (std::size_t i = 0; i < h.golden_outputs[g].size(); ++i) {
+      const double ref = d.golden_outputs[g][i];
+      worst =
+          std::max(worst, std::abs(h.golden_outputs[g][i] - ref) / std::max(1.0, std::abs(ref)));
+    }
+  }
+  if (!aeromanip::write_mlp_file(out, h)) {
+    std::fprintf(stderr, "cannot write %s\n", out.c_str());
+    return 1;
+  }
+  std::printf("wrote %s: bfloat16 weights; goldens moved by up to %.3g (relative) from float32\n",
+              out.c_str(), worst);
+  return info(out);
 }
 
-int import_onnx(int argc, char** argv) {
-  if (argc < 4) return usage();
-  std::string golden_io;
+#ifdef AEROMANIP_HAVE_ONNX
+struct ImportOptions {
+  std::string model, out, golden_io;
   std::size_t n_golden = 4;
   std::vector<double> low, high;
-  for (int i = 4; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--golden-io" && i + 1 < argc)
-      golden_io = argv[++i];
-    else if (a == "--goldens" && i + 1 < argc)
-      n_golden = std::size_t(std::atoi(argv[++i]));
-    else if (a == "--action-low" && i + 1 < argc)
-      low = parse_list(argv[++i]);
-    else if (a == "--action-high" && i + 1 < argc)
-      high = parse_list(argv[++i]);
-    else
-      return usage();
-  }
+};
+
+int import_onnx(const ImportOptions& o) {
+  const std::string& golden_io = o.golden_io;
+  const std::size_t n_golden = o.n_golden;
+  const std::vector<double>& low = o.low;
+  const std::vector<double>& high = o.high;
   aeromanip::MlpFileData d;
-  auto r = policy_tools::import_onnx_mlp(argv[2], d);
+  auto r = policy_tools::import_onnx_mlp(o.model, d);
   if (!r.ok()) {
     std::fprintf(stderr, "%s\n", r.message.c_str());
     return 1;
@@ -195,24 +200,57 @@ int import_onnx(int argc, char** argv) {
     std::printf("warning: no --golden-io: the file carries no golden vectors\n");
   }
   r = aeromanip::validate_mlp_data(d);
-  if (!r.ok() || !aeromanip::write_mlp_file(argv[3], d)) {
-    std::fprintf(stderr, "cannot write %s: %s\n", argv[3], r.message.c_str());
+  if (!r.ok() || !aeromanip::write_mlp_file(o.out, d)) {
+    std::fprintf(stderr, "cannot write %s: %s\n", o.out.c_str(), r.message.c_str());
     return 1;
   }
-  std::printf("wrote %s\n", argv[3]);
-  return info(argv[3]);
+  std::printf("wrote %s\n", o.out.c_str());
+  return info(o.out);
 }
 #endif
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 3) return usage();
-  const std::string cmd = argv[1];
-  if (cmd == "info") return info(argv[2]);
-  if (cmd == "export-header" && argc == 5) return export_header(argv[2], argv[3], argv[4]);
+  CLI::App app{"policy_tools: AEROMLP weight-file utilities (docs/mlp.md)"};
+  app.require_subcommand(1);
+  std::string info_path;
+  CLI::App* info_cmd = app.add_subcommand("info", "print a file's shape, dtype and golden check");
+  info_cmd->add_option("file", info_path, "AEROMLP file")->required();
+  std::string ex_in, ex_out, ex_ns;
+  CLI::App* ex_cmd = app.add_subcommand(
+      "export-header", "write a self-contained C++ header of constexpr arrays with load()");
+  ex_cmd->add_option("file", ex_in, "AEROMLP file")->required();
+  ex_cmd->add_option("out", ex_out, "header to write")->required();
+  ex_cmd->add_option("namespace", ex_ns, "C++ namespace of the generated arrays")->required();
+  std::string bf_in, bf_out;
+  CLI::App* bf_cmd = app.add_subcommand(
+      "to-bf16", "store a float32 file's weights as bfloat16 (goldens re-evaluated in double)");
+  bf_cmd->add_option("file", bf_in, "float32 AEROMLP file")->required();
+  bf_cmd->add_option("out", bf_out, "bfloat16 AEROMLP file to write")->required();
 #ifdef AEROMANIP_HAVE_ONNX
-  if (cmd == "import-onnx") return import_onnx(argc, argv);
+  ImportOptions im;
+  CLI::App* im_cmd = app.add_subcommand(
+      "import-onnx", "convert a torch.onnx export of a dense actor into an AEROMLP file");
+  im_cmd->add_option("model", im.model, "ONNX model")->required();
+  im_cmd->add_option("out", im.out, "AEROMLP file to write")->required();
+  im_cmd->add_option("--golden-io", im.golden_io,
+                     "reference io file (u32 n, in, out; per sample f64 obs, mu, action)");
+  im_cmd->add_option("--goldens", im.n_golden, "number of golden vectors taken from it")
+      ->capture_default_str();
+  im_cmd->add_option("--action-low", im.low, "action range, low end (comma-separated)")
+      ->delimiter(',');
+  im_cmd->add_option("--action-high", im.high, "action range, high end (comma-separated)")
+      ->delimiter(',');
+#else
+  app.footer("import-onnx is not built: libonnx-dev was not found.");
 #endif
-  return usage();
+  CLI11_PARSE(app, argc, argv);
+  if (info_cmd->parsed()) return info(info_path);
+  if (ex_cmd->parsed()) return export_header(ex_in, ex_out, ex_ns);
+  if (bf_cmd->parsed()) return to_bf16(bf_in, bf_out);
+#ifdef AEROMANIP_HAVE_ONNX
+  if (im_cmd->parsed()) return import_onnx(im);
+#endif
+  return 2;
 }

@@ -84,7 +84,8 @@ namespace {
 aeromanip::MlpPolicy<float, aeromanip::Activation::kElu, 33, 64, 64, 10> g_fw_policy;
 }  // namespace
 
-// Returns false when the exported goldens do not reproduce (do not fly the policy).
+// Returns false when the exported goldens do not reproduce: the policy is then rejected and every
+// step returns the centre of the action range flagged invalid.
 extern "C" bool fw_policy_mlp_init() { return small_policy_f32::load(g_fw_policy); }
 
 // obs[33] raw observation -> action[10]; returns 1 when valid, 0 when the last good action was
@@ -92,6 +93,24 @@ extern "C" bool fw_policy_mlp_init() { return small_policy_f32::load(g_fw_policy
 extern "C" int fw_policy_mlp_step(const float* obs, float* action) {
   const Eigen::Map<const Eigen::Matrix<float, 33, 1>> o(obs);
   const auto out = g_fw_policy.update(o);
+  for (int i = 0; i < 10; ++i) action[i] = out.action(i);
+  return out.valid ? 1 : 0;
+}
+}  // namespace fw
+
+// The same small policy with bfloat16 weights (half the flash), from its generated header.
+#include "../data/policy/small_policy_bf16.hpp"
+
+namespace fw {
+namespace {
+aeromanip::MlpPolicyBf16<aeromanip::Activation::kElu, 33, 64, 64, 10> g_fw_policy_bf16;
+}  // namespace
+
+extern "C" bool fw_policy_bf16_init() { return small_policy_bf16::load(g_fw_policy_bf16); }
+
+extern "C" int fw_policy_bf16_step(const float* obs, float* action) {
+  const Eigen::Map<const Eigen::Matrix<float, 33, 1>> o(obs);
+  const auto out = g_fw_policy_bf16.update(o);
   for (int i = 0; i < 10; ++i) action[i] = out.action(i);
   return out.valid ? 1 : 0;
 }

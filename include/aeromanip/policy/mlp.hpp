@@ -13,7 +13,9 @@
 //   clip) with eps = 1e-5, clip = 5, evaluated in Scalar after casting the statistics to Scalar
 //   (rl_games keeps them in float64 and casts with .float()).
 // - Output (rl_games player, deterministic): a = clamp(mu, -1, 1); action = a * (high - low) / 2
-//   + (high + low) / 2 (rescale_actions). Defaults low = -1, high = 1: the identity.
+//   + (high + low) / 2 (rescale_actions), by clip_and_rescale() of policy/action_scaling.hpp, the
+//   same function policy/action.hpp decodes with. Defaults low = -1, high = 1: the identity. A
+//   non-finite output is never flown: update() holds the last valid action, valid = false.
 // - Storage: each layer's weights live in a 64-byte aligned std::array inside the object, in
 //   "panel" order: the outputs are grouped in panels of P = 8 SIMD registers (128 floats with
 //   AVX-512, 64 with AVX2, 32 with SSE/NEON; AEROMANIP_MLP_PANEL_BYTES below); panel p stores,
@@ -23,20 +25,26 @@
 //   which is what a memory-bound batch-1 matvec needs. Outputs are zero-padded to whole panels.
 //   A narrow layer (one panel of at most a quarter of that width, e.g. 128 -> 10) runs four
 //   interleaved accumulator chains over the inputs instead, so it is not FMA-latency bound.
+// - Weight storage (BasicMlp's WeightTag): Scalar, or Bfloat16Weights: every weight and bias kept
+//   as bfloat16 bits (half the bytes of float), widened by a 16-bit shift inside the same panel
+//   loop and accumulated in Scalar; set_layer() rounds to nearest even.
 // - Hidden ELU uses a vectorised expm1 (exp below -0.7, a Taylor polynomial above): <= 1.1 eps
 //   relative error, measured.
 // - No heap, no exceptions after construction: the object owns all its storage and may be a
 //   static (firmware) or heap object. A paper-size float actor is ~0.75 MB: keep it off the stack
 //   (static storage or std::unique_ptr). No Eigen fixed-size matrix larger than a vector is
-//   instantiated, so EIGEN_STACK_ALLOCATION_LIMIT is never an issue.
+//   instantiated, so EIGEN_STACK_ALLOCATION_LIMIT never matters.
 
 #include <Eigen/Core>
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "aeromanip/core/config.hpp"
+#include "aeromanip/policy/action_scaling.hpp"
 
 // Panel width: the number of SIMD registers that accumulate one panel of outputs (8: enough
 // independent FMA chains to cover the FMA latency, and half the register file of SSE / AVX2 so
@@ -63,7 +71,46 @@ namespace aeromanip {
 /// Hidden-layer activation (the output layer is always linear).
 enum class Activation : std::uint32_t { kIdentity = 0, kRelu = 1, kElu = 2, kTanh = 3 };
 
+/// Weight-storage tag: weights and biases stored as bfloat16 (the upper 16 bits of an IEEE
+/// float32: 8 exponent bits, 8 significant bits, unit round-off 2^-8), multiplied and accumulated
+/// in Scalar. Half the
+/// bytes of float32, so half the memory traffic of a cold, bandwidth-bound batch-1 forward.
+struct Bfloat16Weights {};
+
+/// float32 -> bfloat16 bits, round to nearest, ties to even (a NaN stays a quiet NaN).
+inline std::uint16_t bfloat16_from_float(float x) noexcept {
+  std::uint32_t u = 0;
+  std::memcpy(&u, &x, 4);
+  if ((u & 0x7FFFFFFFu) > 0x7F800000u) return std::uint16_t((u >> 16) | 0x0040u);
+  u += 0x7FFFu + ((u >> 16) & 1u);
+  return std::uint16_t(u >> 16);
+}
+
+/// bfloat16 bits -> float32 (exact).
+inline float bfloat16_to_float(std::uint16_t h) noexcept {
+  const std::uint32_t u = std::uint32_t(h) << 16;
+  float x = 0.0f;
+  std::memcpy(&x, &u, 4);
+  return x;
+}
+
 namespace detail {
+
+/// How a layer stores its parameters: as Scalar (WeightTag = Scalar), or as bfloat16 bits.
+template <typename Scalar, typename WeightTag>
+struct MlpStorage {
+  static_assert(std::is_same<Scalar, WeightTag>::value,
+                "weights are stored as the evaluator's Scalar or as Bfloat16Weights");
+  using type = Scalar;
+  static Scalar load(type w) noexcept { return w; }
+  static type store(Scalar x) noexcept { return x; }
+};
+template <typename Scalar>
+struct MlpStorage<Scalar, Bfloat16Weights> {
+  using type = std::uint16_t;
+  static Scalar load(type w) noexcept { return static_cast<Scalar>(bfloat16_to_float(w)); }
+  static type store(Scalar x) noexcept { return bfloat16_from_float(static_cast<float>(x)); }
+};
 
 constexpr int mlp_round_up(int n, int m) { return ((n + m - 1) / m) * m; }
 constexpr int mlp_min(int a, int b) { return a < b ? a : b; }
@@ -126,30 +173,45 @@ inline void mlp_activate(std::array<Scalar, std::size_t(N)>& y) noexcept {
 }
 
 /// One dense layer y = W x + b with weights in panel order.
-template <typename Scalar, int In, int Out>
+template <typename Scalar, int In, int Out, typename WeightTag = Scalar>
 class DenseLayer {
  public:
   using Layout = DenseLayout<Scalar, In, Out>;
+  using Storage = MlpStorage<Scalar, WeightTag>;
+  using Stored = typename Storage::type;
   static constexpr int kIn = In;
   static constexpr int kOut = Out;
   static constexpr int kOutPadded = Layout::kOutPadded;
 
-  DenseLayer() noexcept {
-    weights_.fill(Scalar(0));
+  DenseLayer() noexcept { clear(); }
+
+  void clear() noexcept {
+    weights_.fill(Storage::store(Scalar(0)));
     bias_.fill(Scalar(0));
   }
 
-  /// W in row-major [out][in] order (torch.nn.Linear.weight), b[out].
+  /// W in row-major [out][in] order (torch.nn.Linear.weight), b[out]; rounded to the storage
+  /// type (bias included, so the layer is exactly the stored network).
   void set(const Scalar* weight_row_major, const Scalar* bias) noexcept {
+    for (int o = 0; o < Out; ++o) {
+      for (int i = 0; i < In; ++i) {
+        weights_[index(o, i)] =
+            Storage::store(weight_row_major[std::size_t(o) * std::size_t(In) + std::size_t(i)]);
+      }
+      bias_[std::size_t(o)] = Storage::load(Storage::store(bias[o]));
+    }
+  }
+  /// The same from values already in the storage type (e.g. bfloat16 bits of a generated header).
+  void set_stored(const Stored* weight_row_major, const Stored* bias) noexcept {
     for (int o = 0; o < Out; ++o) {
       for (int i = 0; i < In; ++i) {
         weights_[index(o, i)] = weight_row_major[std::size_t(o) * std::size_t(In) + std::size_t(i)];
       }
-      bias_[std::size_t(o)] = bias[o];
+      bias_[std::size_t(o)] = Storage::load(bias[o]);
     }
   }
 
-  Scalar weight(int o, int i) const noexcept { return weights_[index(o, i)]; }
+  Scalar weight(int o, int i) const noexcept { return Storage::load(weights_[index(o, i)]); }
   Scalar bias(int o) const noexcept { return bias_[std::size_t(o)]; }
 
   /// y[0..kOutPadded) = W x + b (padding rows give 0). x needs In entries.
@@ -165,22 +227,22 @@ class DenseLayer {
     constexpr std::size_t P = std::size_t(Layout::kPanel);
     constexpr std::size_t N = std::size_t(In);
     for (std::size_t p = 0; p < std::size_t(Layout::kPanels); ++p) {
-      const Scalar* __restrict w = weights_.data() + p * P * N;
+      const Stored* __restrict w = weights_.data() + p * P * N;
       alignas(64) Scalar acc[P];
       for (std::size_t k = 0; k < P; ++k) acc[k] = bias_[p * P + k];
       for (std::size_t j = 0; j < N; ++j) {
 #if defined(__GNUC__) && AEROMANIP_MLP_PREFETCH_BYTES > 0
-        // Software prefetch a fixed distance ahead of the stream (measured: 2 KiB takes the
-        // paper actor from ~7 us to ~4 us on the AVX-512 dev machine; docs/mlp.md). Prefetches
-        // never fault; the address is formed as an integer so nothing points past the array.
-        for (std::size_t k = 0; k < P; k += 64 / sizeof(Scalar)) {
+        // Software prefetch a fixed distance ahead of the stream (its measured effect is in
+        // docs/mlp.md). Prefetches never fault; the address is formed as an integer so nothing
+        // points past the array.
+        for (std::size_t k = 0; k < P; k += 64 / sizeof(Stored)) {
           __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<std::uintptr_t>(w + k) +
                                                            AEROMANIP_MLP_PREFETCH_BYTES),
                              0, 3);
         }
 #endif
         const Scalar xj = x[j];
-        for (std::size_t k = 0; k < P; ++k) acc[k] += xj * w[k];
+        for (std::size_t k = 0; k < P; ++k) acc[k] += xj * Storage::load(w[k]);
         w += P;
       }
       for (std::size_t k = 0; k < P; ++k) y[p * P + k] = acc[k];
@@ -192,7 +254,7 @@ class DenseLayer {
   void apply_narrow(const Scalar* __restrict x, Scalar* __restrict y) const noexcept {
     constexpr std::size_t P = std::size_t(Layout::kPanel);
     constexpr std::size_t N = std::size_t(In);
-    const Scalar* __restrict w = weights_.data();
+    const Stored* __restrict w = weights_.data();
     alignas(64) Scalar a0[P], a1[P], a2[P], a3[P];
     for (std::size_t k = 0; k < P; ++k) {
       a0[k] = bias_[k];
@@ -204,17 +266,17 @@ class DenseLayer {
     for (std::size_t j = 0; j < N4; j += 4) {
       const Scalar x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
       for (std::size_t k = 0; k < P; ++k) {
-        a0[k] += x0 * w[k];
-        a1[k] += x1 * w[P + k];
-        a2[k] += x2 * w[2 * P + k];
-        a3[k] += x3 * w[3 * P + k];
+        a0[k] += x0 * Storage::load(w[k]);
+        a1[k] += x1 * Storage::load(w[P + k]);
+        a2[k] += x2 * Storage::load(w[2 * P + k]);
+        a3[k] += x3 * Storage::load(w[3 * P + k]);
       }
       w += 4 * P;
     }
     if constexpr (N4 < N) {
       for (std::size_t j = N4; j < N; ++j) {
         const Scalar xj = x[j];
-        for (std::size_t k = 0; k < P; ++k) a0[k] += xj * w[k];
+        for (std::size_t k = 0; k < P; ++k) a0[k] += xj * Storage::load(w[k]);
         w += P;
       }
     }
@@ -228,16 +290,16 @@ class DenseLayer {
            std::size_t(o % P);
   }
 
-  alignas(64) std::array<Scalar, Layout::kWeightCount> weights_;
+  alignas(64) std::array<Stored, Layout::kWeightCount> weights_;
   alignas(64) std::array<Scalar, std::size_t(Layout::kOutPadded)> bias_;
 };
 
-template <typename Scalar, Activation Act, int... Sizes>
+template <typename Scalar, typename WeightTag, Activation Act, int... Sizes>
 class MlpChain;
 
 // Last layer: linear output.
-template <typename Scalar, Activation Act, int In, int Out>
-class MlpChain<Scalar, Act, In, Out> {
+template <typename Scalar, typename WeightTag, Activation Act, int In, int Out>
+class MlpChain<Scalar, WeightTag, Act, In, Out> {
  public:
   static constexpr int kLayers = 1;
   void run(const Scalar* x, Scalar* out) const noexcept {
@@ -250,20 +312,32 @@ class MlpChain<Scalar, Act, In, Out> {
     layer_.set(w, b);
     return true;
   }
+  bool clear_layer(int index) noexcept {
+    if (index != 0) return false;
+    layer_.clear();
+    return true;
+  }
+  template <typename Stored>
+  bool set_layer_stored(int index, const Stored* w, const Stored* b) noexcept {
+    if (index != 0) return false;
+    layer_.set_stored(w, b);
+    return true;
+  }
   Scalar weight(int index, int o, int i) const noexcept {
     return index == 0 ? layer_.weight(o, i) : Scalar(0);
   }
   Scalar bias(int index, int o) const noexcept { return index == 0 ? layer_.bias(o) : Scalar(0); }
 
  private:
-  using Layer = DenseLayer<Scalar, In, Out>;
+  using Layer = DenseLayer<Scalar, In, Out, WeightTag>;
   Layer layer_;
 };
 
-template <typename Scalar, Activation Act, int In, int Mid, int Next, int... Rest>
-class MlpChain<Scalar, Act, In, Mid, Next, Rest...> {
+template <typename Scalar, typename WeightTag, Activation Act, int In, int Mid, int Next,
+          int... Rest>
+class MlpChain<Scalar, WeightTag, Act, In, Mid, Next, Rest...> {
  public:
-  static constexpr int kLayers = 1 + MlpChain<Scalar, Act, Mid, Next, Rest...>::kLayers;
+  static constexpr int kLayers = 1 + MlpChain<Scalar, WeightTag, Act, Mid, Next, Rest...>::kLayers;
   void run(const Scalar* x, Scalar* out) const noexcept {
     alignas(64) std::array<Scalar, std::size_t(Layer::kOutPadded)> y;
     layer_.apply(x, y.data());
@@ -277,6 +351,21 @@ class MlpChain<Scalar, Act, In, Mid, Next, Rest...> {
     }
     return next_.set_layer(index - 1, w, b);
   }
+  bool clear_layer(int index) noexcept {
+    if (index == 0) {
+      layer_.clear();
+      return true;
+    }
+    return next_.clear_layer(index - 1);
+  }
+  template <typename Stored>
+  bool set_layer_stored(int index, const Stored* w, const Stored* b) noexcept {
+    if (index == 0) {
+      layer_.set_stored(w, b);
+      return true;
+    }
+    return next_.set_layer_stored(index - 1, w, b);
+  }
   Scalar weight(int index, int o, int i) const noexcept {
     return index == 0 ? layer_.weight(o, i) : next_.weight(index - 1, o, i);
   }
@@ -285,9 +374,9 @@ class MlpChain<Scalar, Act, In, Mid, Next, Rest...> {
   }
 
  private:
-  using Layer = DenseLayer<Scalar, In, Mid>;
+  using Layer = DenseLayer<Scalar, In, Mid, WeightTag>;
   Layer layer_;
-  MlpChain<Scalar, Act, Mid, Next, Rest...> next_;
+  MlpChain<Scalar, WeightTag, Act, Mid, Next, Rest...> next_;
 };
 
 template <int First, int... Rest>
@@ -301,9 +390,11 @@ struct MlpLast {
 
 }  // namespace detail
 
-/// The network alone: Sizes = (input, hidden..., output), at least one layer.
-template <typename Scalar, Activation Act, int... Sizes>
-class Mlp {
+/// The network alone: Sizes = (input, hidden..., output), at least one layer; parameters stored
+/// as WeightTag (Scalar, or Bfloat16Weights), arithmetic in Scalar. Use the aliases Mlp and
+/// MlpBf16 below.
+template <typename Scalar, typename WeightTag, Activation Act, int... Sizes>
+class BasicMlp {
   static_assert(sizeof...(Sizes) >= 2, "an MLP needs an input and an output size");
 
  public:
@@ -313,6 +404,9 @@ class Mlp {
   static constexpr Activation kActivation = Act;
   static constexpr std::array<int, sizeof...(Sizes)> kSizes{{Sizes...}};
   using value_type = Scalar;
+  using weight_tag = WeightTag;
+  /// What one stored parameter is: Scalar, or std::uint16_t (bfloat16 bits).
+  using stored_type = typename detail::MlpStorage<Scalar, WeightTag>::type;
   using Input = Eigen::Matrix<Scalar, kInputs, 1>;
   using Output = Eigen::Matrix<Scalar, kOutputs, 1>;
 
@@ -323,6 +417,11 @@ class Mlp {
       n += std::size_t(kSizes[i + 1]) * std::size_t(kSizes[i] + 1);
     }
     return n;
+  }
+
+  /// Bytes of stored parameters (what a batch-1 forward streams from memory, padding excluded).
+  static constexpr std::size_t parameter_bytes() noexcept {
+    return parameter_count() * sizeof(stored_type);
   }
 
   /// Multiply-adds of one forward pass, counted as 2 FLOP each (excluding activations).
@@ -339,6 +438,14 @@ class Mlp {
   bool set_layer(int index, const Scalar* weight_row_major, const Scalar* bias) noexcept {
     return chain_.set_layer(index, weight_row_major, bias);
   }
+  /// Load layer `index` from values already in the storage type (bfloat16 bits for MlpBf16), as
+  /// a generated header holds them. Returns false for an index out of range.
+  bool set_layer_stored(int index, const stored_type* weight_row_major,
+                        const stored_type* bias) noexcept {
+    return chain_.set_layer_stored(index, weight_row_major, bias);
+  }
+  /// Zero layer `index` (weights and bias). Returns false for an index out of range.
+  bool clear_layer(int index) noexcept { return chain_.clear_layer(index); }
   Scalar weight(int layer, int o, int i) const noexcept { return chain_.weight(layer, o, i); }
   Scalar bias(int layer, int o) const noexcept { return chain_.bias(layer, o); }
 
@@ -354,8 +461,15 @@ class Mlp {
   }
 
  private:
-  detail::MlpChain<Scalar, Act, Sizes...> chain_;
+  detail::MlpChain<Scalar, WeightTag, Act, Sizes...> chain_;
 };
+
+/// Float or double weights and arithmetic.
+template <typename Scalar, Activation Act, int... Sizes>
+using Mlp = BasicMlp<Scalar, Scalar, Act, Sizes...>;
+/// bfloat16 weights, float arithmetic and accumulation.
+template <Activation Act, int... Sizes>
+using MlpBf16 = BasicMlp<float, Bfloat16Weights, Act, Sizes...>;
 
 /// rl_games-style observation normaliser: clamp((x - mean) / sqrt(var + eps), -clip, clip).
 template <typename Scalar, int N>
@@ -415,64 +529,48 @@ class ObservationNormalizer {
   bool enabled_;
 };
 
-/// rl_games rescale_actions after clamp(mu, -1, 1): a * (high - low) / 2 + (high + low) / 2.
-template <typename Scalar, int N>
-class ActionScaling {
+/// Normaliser + network + clip + rescale: the deployed deterministic PPO actor. Use the aliases
+/// MlpPolicy (float / double weights) and MlpPolicyBf16 (bfloat16 weights) below.
+template <typename Scalar, typename WeightTag, Activation Act, int... Sizes>
+class BasicMlpPolicy {
  public:
-  ActionScaling() noexcept { set_identity(); }
-  void set_identity() noexcept {
-    half_range_.fill(Scalar(1));
-    mid_.fill(Scalar(0));
-  }
-  /// Returns false (unchanged) for non-finite bounds or low > high.
-  bool set(const double* low, const double* high) noexcept {
-    for (int i = 0; i < N; ++i) {
-      if (!is_finite(low[i]) || !is_finite(high[i]) || !(low[i] <= high[i])) return false;
-    }
-    for (int i = 0; i < N; ++i) {
-      const Scalar lo = static_cast<Scalar>(low[i]);
-      const Scalar hi = static_cast<Scalar>(high[i]);
-      half_range_[std::size_t(i)] = (hi - lo) / Scalar(2);
-      mid_[std::size_t(i)] = (hi + lo) / Scalar(2);
-    }
-    return true;
-  }
-  Scalar low(int i) const noexcept { return mid_[std::size_t(i)] - half_range_[std::size_t(i)]; }
-  Scalar high(int i) const noexcept { return mid_[std::size_t(i)] + half_range_[std::size_t(i)]; }
-  /// a in [-1, 1] -> physical range.
-  Scalar apply(int i, Scalar a) const noexcept {
-    return a * half_range_[std::size_t(i)] + mid_[std::size_t(i)];
-  }
-
- private:
-  std::array<Scalar, std::size_t(N)> half_range_;
-  std::array<Scalar, std::size_t(N)> mid_;
-};
-
-/// Normaliser + network + clip + rescale: the deployed deterministic PPO actor.
-template <typename Scalar, Activation Act, int... Sizes>
-class MlpPolicy {
- public:
-  using Network = Mlp<Scalar, Act, Sizes...>;
+  using Network = BasicMlp<Scalar, WeightTag, Act, Sizes...>;
   static constexpr int kInputs = Network::kInputs;
   static constexpr int kOutputs = Network::kOutputs;
-  using Observation = Eigen::Matrix<Scalar, kInputs, 1>;
-  using Action = Eigen::Matrix<Scalar, kOutputs, 1>;
+  using InputVector = Eigen::Matrix<Scalar, kInputs, 1>;
+  using ActionVector = Eigen::Matrix<Scalar, kOutputs, 1>;
 
   struct Output {
-    Action action;   ///< clamp(mu, -1, 1) rescaled to [low, high]
-    Action clipped;  ///< clamp(mu, -1, 1)
-    Action mu;       ///< raw network output (what an ONNX export of the actor returns)
+    ActionVector action;   ///< clamp(mu, -1, 1) rescaled to [low, high]
+    ActionVector clipped;  ///< clamp(mu, -1, 1)
+    ActionVector mu;       ///< raw network output (what an ONNX export of the actor returns)
     bool valid;      ///< false: non-finite observation or output; `action` is the last good one
     bool saturated;  ///< some |mu_i| > 1 was clamped
   };
 
-  MlpPolicy() noexcept { reset(); }
+  BasicMlpPolicy() noexcept { reset(); }
+
+  /// Mark the policy unfit to fly (a loader does this when the golden vectors do not reproduce,
+  /// policy/mlp_golden.hpp): the network is zeroed, the normaliser and the scaling become the
+  /// identity, and update() returns the centre of the action range with `valid = false` until
+  /// accept() is called.
+  void reject() noexcept {
+    for (int l = 0; l < Network::kLayers; ++l) net_.clear_layer(l);
+    norm_.set_identity();
+    scaling_.set_identity();
+    rejected_ = true;
+    reset();
+  }
+  /// Clear the rejection (loaders call it once the goldens reproduce; a caller that fills the
+  /// network by hand after a rejection calls it too).
+  void accept() noexcept { rejected_ = false; }
+  bool rejected() const noexcept { return rejected_; }
 
   /// Forget the last good action (it becomes the centre of the action range, clipped = 0).
   void reset() noexcept {
-    last_clipped_.setZero();
-    for (int i = 0; i < kOutputs; ++i) last_action_(i) = scaling_.apply(i, Scalar(0));
+    const ScaledAction<Scalar, kOutputs> c = scaling_.centre();
+    last_clipped_ = c.normalized;
+    last_action_ = c.physical;
   }
 
   Network& network() noexcept { return net_; }
@@ -483,33 +581,40 @@ class MlpPolicy {
   const ActionScaling<Scalar, kOutputs>& scaling() const noexcept { return scaling_; }
 
   /// Normalise + forward, no clamp: the network's mu for a raw observation.
-  Action mu(const Observation& o) const noexcept {
+  ActionVector mu(const InputVector& o) const noexcept {
     alignas(64) std::array<Scalar, std::size_t(kInputs)> x;
     norm_.apply(o.data(), x.data());
-    Action y;
+    ActionVector y;
     net_.forward(x.data(), y.data());
     return y;
   }
 
-  /// One policy step. A non-finite observation (or output) keeps the last good action and
-  /// clears `valid`; the next finite observation recovers.
-  Output update(const Observation& o) noexcept {
+  /// One policy step: normalise, forward, clip_and_rescale() (policy/action_scaling.hpp). A
+  /// non-finite observation, or a network output with any non-finite element, is never flown:
+  /// the last valid action is held and `valid` cleared; the next finite step recovers. A rejected
+  /// policy (reject()) holds the centre of the range with `valid = false` on every step.
+  Output update(const InputVector& o) noexcept {
     Output out;
-    out.mu = o.allFinite() ? mu(o) : Action::Constant(std::numeric_limits<Scalar>::quiet_NaN());
     out.saturated = false;
-    out.valid = out.mu.allFinite();
-    if (!out.valid) {
+    out.valid = false;
+    if (rejected_) {
+      out.mu.setZero();
       out.clipped = last_clipped_;
       out.action = last_action_;
       return out;
     }
-    for (int i = 0; i < kOutputs; ++i) {
-      const Scalar m = out.mu(i);
-      const Scalar c = m < Scalar(-1) ? Scalar(-1) : (m > Scalar(1) ? Scalar(1) : m);
-      out.saturated = out.saturated || (c != m);
-      out.clipped(i) = c;
-      out.action(i) = scaling_.apply(i, c);
+    out.mu =
+        o.allFinite() ? mu(o) : ActionVector::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+    const ScaledAction<Scalar, kOutputs> a = scaling_.apply(out.mu);
+    if (!a.valid) {
+      out.clipped = last_clipped_;
+      out.action = last_action_;
+      return out;
     }
+    out.valid = true;
+    out.saturated = a.clipped;
+    out.clipped = a.normalized;
+    out.action = a.physical;
     last_clipped_ = out.clipped;
     last_action_ = out.action;
     return out;
@@ -519,14 +624,22 @@ class MlpPolicy {
   Network net_;
   ObservationNormalizer<Scalar, kInputs> norm_;
   ActionScaling<Scalar, kOutputs> scaling_;
-  Action last_clipped_;
-  Action last_action_;
+  ActionVector last_clipped_;
+  ActionVector last_action_;
+  bool rejected_ = false;
 };
 
-/// The paper's actor: 33 -> 512 -> 256 -> 128 -> 10, ELU (~0.73 MB in float: not on the stack).
+template <typename Scalar, Activation Act, int... Sizes>
+using MlpPolicy = BasicMlpPolicy<Scalar, Scalar, Act, Sizes...>;
+template <Activation Act, int... Sizes>
+using MlpPolicyBf16 = BasicMlpPolicy<float, Bfloat16Weights, Act, Sizes...>;
+
+/// The paper's actor: 33 -> 512 -> 256 -> 128 -> 10, ELU (~0.73 MB in float: not on the stack;
+/// ~0.37 MB with bfloat16 weights).
 template <typename Scalar>
 using PaperActor = MlpPolicy<Scalar, Activation::kElu, 33, 512, 256, 128, 10>;
 using PaperActorf = PaperActor<float>;
 using PaperActord = PaperActor<double>;
+using PaperActorBf16 = MlpPolicyBf16<Activation::kElu, 33, 512, 256, 128, 10>;
 
 }  // namespace aeromanip
