@@ -163,3 +163,51 @@ extern "C" int fw_control_step(const float* in, float* out) {
   return static_cast<int>(c.status) + (c.valid ? 0 : 16) + (r.saturated ? 32 : 0);
 }
 }  // namespace fw_control
+
+// ---- pipeline/: the composed flight controller (observation -> small MLP actor -> decode ->
+// Mellinger -> delay-estimator inner loop -> allocation), float, one step per 300 Hz tick.
+#include "aeromanip/pipeline/flight_controller.hpp"
+
+namespace fw_pipeline {
+using namespace aeromanip;
+using Actor = MlpPolicy<float, Activation::kElu, 33, 64, 64, 10>;
+using Pipeline = FlightController<DelayEstimatorController<float, 3>, Actor>;
+namespace {
+Actor g_actor;
+}  // namespace
+
+// Builds the controller once (set-up: factories, validation) and arms it; returns false when the
+// configuration or the actor's goldens are rejected.
+extern "C" bool fw_pipeline_init();
+// in: p_WB(3), q_WB w,x,y,z (4), v_WB(3), omega_B(3), theta(3), theta_dot(3), goal p(3), goal
+// rpy(3); out: rotor thrusts (4), joint torques (3). Returns the status bits.
+extern "C" unsigned fw_pipeline_step(const float* in, float* out);
+
+Pipeline& pipeline() {
+  static Pipeline p(Pipeline::default_params(default_platform<float>()), g_actor);
+  return p;
+}
+
+extern "C" bool fw_pipeline_init() {
+  if (!small_policy_f32::load(g_actor)) return false;
+  if (pipeline().params().validate() != nullptr) return false;
+  pipeline().arm();
+  return true;
+}
+
+extern "C" unsigned fw_pipeline_step(const float* in, float* out) {
+  FlightMeasurement<float, 3> m;
+  m.p_WB = Vector3<float>(in[0], in[1], in[2]);
+  m.q_WB = Quaternion<float>(in[3], in[4], in[5], in[6]);
+  m.v_WB = Vector3<float>(in[7], in[8], in[9]);
+  m.omega_B = Vector3<float>(in[10], in[11], in[12]);
+  m.theta_rad = Eigen::Vector3f(in[13], in[14], in[15]);
+  m.theta_dot_rad_s = Eigen::Vector3f(in[16], in[17], in[18]);
+  const SE3<float> T_WG = goal_from_position_rpy(Vector3<float>(in[19], in[20], in[21]),
+                                                 Vector3<float>(in[22], in[23], in[24]));
+  const auto& o = pipeline().step(m, T_WG);
+  for (int i = 0; i < 4; ++i) out[i] = o.rotor_thrust_N(i);
+  for (int i = 0; i < 3; ++i) out[4 + i] = o.joint_torque_Nm(i);
+  return o.status.bits;
+}
+}  // namespace fw_pipeline

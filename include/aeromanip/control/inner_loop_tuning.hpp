@@ -19,6 +19,7 @@
 #include "aeromanip/geometry/se3.hpp"
 #include "aeromanip/geometry/so3.hpp"
 #include "aeromanip/kinematics/forward_kinematics.hpp"
+#include "aeromanip/kinematics/inertia.hpp"
 #include "aeromanip/kinematics/platform.hpp"
 
 namespace aeromanip {
@@ -74,8 +75,7 @@ inline Eigen::Matrix<Scalar, 3 + N, 1> nominal_inertia_diagonal(
     const auto& link = p.arm.joints[static_cast<std::size_t>(j)].link;
     const auto& T = f.T_W_link[static_cast<std::size_t>(j)];
     const Vector3<Scalar> c = T.rotation() * link.com_m + T.translation();
-    const Matrix3<Scalar> I_c = T.rotation() * link.inertia_com_kgm2 * T.rotation().transpose();
-    J += I_c + link.mass_kg * (c.squaredNorm() * Matrix3<Scalar>::Identity() - c * c.transpose());
+    J += rotate_inertia(T.rotation(), link.inertia_com_kgm2) + parallel_axis_term(link.mass_kg, c);
   }
   m.template head<3>() = J.diagonal();
   for (int i = 0; i < N; ++i) {

@@ -150,6 +150,69 @@ struct ExternalPolicy {
   void reset() noexcept {}
 };
 
+/// Everything a FlightController is configured with (see the header comment); independent of
+/// the outer policy type. Build it with FlightController<...>::default_params().
+template <typename InnerLoop>
+struct FlightControllerParams {
+  using Scalar = typename InnerLoop::Scalar;
+  static constexpr int N = InnerLoop::kJoints;
+
+  PlatformParams<Scalar, N> platform;  ///< arm kinematics, rotors (thrust curve, limits)
+  ActionParams<Scalar, N> action;      ///< physical ranges of the decoded action
+  MellingerParams<Scalar> mellinger;
+  typename InnerLoop::Params inner;
+  QuadXAllocatorParams<Scalar> allocation;
+  Scalar inner_rate_Hz = Scalar(300);   ///< step() is called at this rate
+  Scalar policy_rate_Hz = Scalar(100);  ///< must divide inner_rate_Hz (1, 2, 3, ... ticks)
+  bool project_thrust = true;           ///< collective = f_d . z_B (Mellinger's u1)
+  int failsafe_ticks = 30;              ///< consecutive bad-measurement ticks before failsafe
+
+  /// Inner ticks per policy tick (inner_rate_Hz / policy_rate_Hz rounded).
+  int policy_divisor() const noexcept {
+    using std::floor;
+    return static_cast<int>(floor(inner_rate_Hz / policy_rate_Hz + Scalar(0.5)));
+  }
+  Scalar dt_s() const noexcept { return Scalar(1) / inner_rate_Hz; }
+
+  /// nullptr when the whole configuration is consistent, otherwise what is wrong.
+  const char* validate() const {
+    using std::abs;
+    if (!platform.valid()) return "flight controller: platform parameters invalid";
+    if (!action.valid()) return "flight controller: action ranges invalid";
+    if (!action.valid_for(platform.arm))
+      return "flight controller: action joint ranges exceed the arm's joint limits";
+    if (const char* m = mellinger.validate()) return m;
+    if (const char* m = validate_inner()) return m;
+    if (const char* m = allocation.validate()) return m;
+    if (!is_finite(inner_rate_Hz) || !(inner_rate_Hz > Scalar(0)))
+      return "flight controller: inner_rate_Hz must be positive";
+    if (!is_finite(policy_rate_Hz) || !(policy_rate_Hz > Scalar(0)) ||
+        policy_rate_Hz > inner_rate_Hz)
+      return "flight controller: policy_rate_Hz must be in (0, inner_rate_Hz]";
+    const Scalar ratio = inner_rate_Hz / policy_rate_Hz;
+    if (abs(ratio - Scalar(policy_divisor())) > Scalar(1e-4) * ratio)
+      return "flight controller: inner_rate_Hz must be an integer multiple of policy_rate_Hz";
+    if (failsafe_ticks < 1) return "flight controller: failsafe_ticks must be >= 1";
+    if constexpr (detail::has_dt_nominal<typename InnerLoop::Params>::value) {
+      // The inner loop's filters are designed for dt_nominal_s: it must be the period the
+      // loop actually runs at.
+      if (abs(inner.dt_nominal_s * inner_rate_Hz - Scalar(1)) > Scalar(1e-4))
+        return "flight controller: inner.dt_nominal_s differs from 1 / inner_rate_Hz";
+    }
+    return nullptr;
+  }
+  bool valid() const { return validate() == nullptr; }
+
+ private:
+  const char* validate_inner() const {
+    if constexpr (detail::has_validate<typename InnerLoop::Params>::value) {
+      return inner.validate();
+    } else {
+      return inner.valid() ? nullptr : "flight controller: inner-loop parameters invalid";
+    }
+  }
+};
+
 template <typename InnerLoop, typename OuterPolicy>
 class FlightController {
   static_assert(is_inner_loop_v<InnerLoop>,
@@ -168,62 +231,7 @@ class FlightController {
   using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
   using JointVector = Eigen::Matrix<Scalar, N, 1>;
 
-  struct Params {
-    PlatformParams<Scalar, N> platform;  ///< arm kinematics, rotors (thrust curve, limits)
-    ActionParams<Scalar, N> action;      ///< physical ranges of the decoded action
-    MellingerParams<Scalar> mellinger;
-    typename InnerLoop::Params inner;
-    QuadXAllocatorParams<Scalar> allocation;
-    Scalar inner_rate_Hz = Scalar(300);   ///< step() is called at this rate
-    Scalar policy_rate_Hz = Scalar(100);  ///< must divide inner_rate_Hz (1, 2, 3, ... ticks)
-    bool project_thrust = true;           ///< collective = f_d . z_B (Mellinger's u1)
-    int failsafe_ticks = 30;              ///< consecutive bad-measurement ticks before failsafe
-
-    /// Inner ticks per policy tick (inner_rate_Hz / policy_rate_Hz rounded).
-    int policy_divisor() const noexcept {
-      using std::floor;
-      return static_cast<int>(floor(inner_rate_Hz / policy_rate_Hz + Scalar(0.5)));
-    }
-    Scalar dt_s() const noexcept { return Scalar(1) / inner_rate_Hz; }
-
-    /// nullptr when the whole configuration is consistent, otherwise what is wrong.
-    const char* validate() const {
-      using std::abs;
-      if (!platform.valid()) return "flight controller: platform parameters invalid";
-      if (!action.valid()) return "flight controller: action ranges invalid";
-      if (!action.valid_for(platform.arm))
-        return "flight controller: action joint ranges exceed the arm's joint limits";
-      if (const char* m = mellinger.validate()) return m;
-      if (const char* m = validate_inner()) return m;
-      if (const char* m = allocation.validate()) return m;
-      if (!is_finite(inner_rate_Hz) || !(inner_rate_Hz > Scalar(0)))
-        return "flight controller: inner_rate_Hz must be positive";
-      if (!is_finite(policy_rate_Hz) || !(policy_rate_Hz > Scalar(0)) ||
-          policy_rate_Hz > inner_rate_Hz)
-        return "flight controller: policy_rate_Hz must be in (0, inner_rate_Hz]";
-      const Scalar ratio = inner_rate_Hz / policy_rate_Hz;
-      if (abs(ratio - Scalar(policy_divisor())) > Scalar(1e-4) * ratio)
-        return "flight controller: inner_rate_Hz must be an integer multiple of policy_rate_Hz";
-      if (failsafe_ticks < 1) return "flight controller: failsafe_ticks must be >= 1";
-      if constexpr (detail::has_dt_nominal<typename InnerLoop::Params>::value) {
-        // The inner loop's filters are designed for dt_nominal_s: it must be the period the
-        // loop actually runs at.
-        if (abs(inner.dt_nominal_s * inner_rate_Hz - Scalar(1)) > Scalar(1e-4))
-          return "flight controller: inner.dt_nominal_s differs from 1 / inner_rate_Hz";
-      }
-      return nullptr;
-    }
-    bool valid() const { return validate() == nullptr; }
-
-   private:
-    const char* validate_inner() const {
-      if constexpr (detail::has_validate<typename InnerLoop::Params>::value) {
-        return inner.validate();
-      } else {
-        return inner.valid() ? nullptr : "flight controller: inner-loop parameters invalid";
-      }
-    }
-  };
+  using Params = FlightControllerParams<InnerLoop>;
 
   /// Parameters from the platform: the shared inner-loop tuning at the given inner rate
   /// (InnerLoop::default_params), the default action ranges, Mellinger and allocation from the

@@ -1,0 +1,191 @@
+// Closed-loop flights: the composed flight controller (pipeline/) with each inner loop flies the
+// coupled multibody plant with its sensors (sim::Environment), driven by the model-based outer
+// loop (pipeline/model_based_outer_loop.hpp; the trained policy is not needed here). Bounds are
+// set well above the measured values (docs/pipeline.md) and well below what a broken wiring
+// gives: a wrong sign anywhere in the chain (thrust axis, torque frame, joint direction, action
+// decoding) diverges within a second, a wrong rate gating leaves the gripper metres away.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "aeromanip/control/delay_estimator_controller.hpp"
+#include "aeromanip/control/indi.hpp"
+#include "aeromanip/control/pid.hpp"
+#include "aeromanip/pipeline/flight_controller.hpp"
+#include "aeromanip/pipeline/model_based_outer_loop.hpp"
+#include "aeromanip/sim/environment.hpp"
+#include "aeromanip/sim/flight_measurement.hpp"
+#include "support/alloc_counter.hpp"
+
+namespace {
+
+using namespace aeromanip;
+
+struct FlightStats {
+  bool finite = true;
+  double tilt_max_deg = 0;
+  double ee_final_m = 0;       ///< rms over the last second
+  double ori_final_deg = 0;    ///< rms over the last second
+  double joint_err_final = 0;  ///< rms |theta - theta_d| over the last second [rad]
+  std::uint64_t allocations = 0;
+};
+
+struct Goal {
+  double t_s;
+  Eigen::Vector3d p;
+  Eigen::Vector3d rpy;
+};
+
+// Flies `goals` (each active from its t_s) for duration_s; optional grasp/release times.
+template <typename S, typename Inner>
+FlightStats fly(std::uint64_t seed, bool randomize, const std::vector<Goal>& goals,
+                double duration_s, double payload_kg = 0, double grasp_s = -1,
+                double release_s = -1) {
+  using Outer = ModelBasedOuterLoop<S, 3>;
+  using Pipe = FlightController<Inner, Outer>;
+  const auto plat = default_platform<S>();
+  sim::PlantParams<S, 3> pp;
+  pp.platform = plat;
+  pp.randomization.enabled = randomize;
+  pp.randomization.payload_at_reset = false;
+  pp.randomization.position_half_range_m = Vector3<S>(S(0.3), S(0.3), S(0.2));
+  pp.randomization.roll_pitch_half_range_rad = S(0.1);
+  pp.randomization.yaw_half_range_rad = S(0.3);
+  pp.randomization.velocity_half_range_m_s = S(0.2);
+  pp.randomization.rate_half_range_rad_s = S(0.2);
+  pp.randomization.joint_range_fraction = S(0.1);
+  pp.randomization.joint_rate_half_range_rad_s = S(0.1);
+  REQUIRE(pp.validate() == nullptr);
+  sim::Environment<S, 3> env(pp, sim::SensorParams<S>());
+  env.reset(seed);
+  typename Outer::Params op;
+  op.arm = plat.arm;
+  op.action = default_action_params(plat.arm);
+  REQUIRE(op.validate() == nullptr);
+  Outer outer(op);
+  const auto params = Pipe::default_params(plat);
+  REQUIRE(params.validate() == nullptr);
+  Pipe pipe(params, outer);
+  pipe.arm();
+  FlightStats st;
+  const double dt = 1.0 / 300.0;
+  const int ticks = static_cast<int>(duration_s / dt);
+  int n_final = 0;
+  bool grasped = false, released = false;
+  for (int k = 0; k < ticks; ++k) {
+    const double t = k * dt;
+    std::size_t g = 0;
+    while (g + 1 < goals.size() && t >= goals[g + 1].t_s) ++g;
+    if (!grasped && grasp_s >= 0 && t >= grasp_s) {
+      REQUIRE(env.plant().grasp(S(payload_kg)));
+      grasped = true;
+    }
+    if (!released && release_s >= 0 && t >= release_s) {
+      env.plant().release();
+      released = true;
+    }
+    const SE3<S> T_WG = goal_from_position_rpy<S>(goals[g].p.cast<S>(), goals[g].rpy.cast<S>());
+    const auto m = sim::measurement_from_readings(env.readings());
+    aeromanip_test::AllocationGuard guard;
+    const auto& out = pipe.step(m, T_WG);
+    st.allocations += guard.count();
+    st.finite = st.finite && out.rotor_thrust_N.allFinite() && out.joint_torque_Nm.allFinite() &&
+                out.motor_command.allFinite();
+    env.step(out.rotor_thrust_N, out.joint_torque_Nm);
+    const auto& x = env.plant().state();
+    if (!x.finite()) {
+      st.finite = false;
+      break;
+    }
+    const double tilt = std::acos(std::min(1.0, double(x.q_WB.toRotationMatrix()(2, 2))));
+    st.tilt_max_deg = std::max(st.tilt_max_deg, tilt * 180 / kPi<double>);
+    if (t >= duration_s - 1.0) {
+      const SE3<S> T_WE = env.plant().end_effector_pose();
+      const double e = double((T_WE.translation() - T_WG.translation()).norm());
+      const double o =
+          double(geodesic_angle(Quaternion<S>(T_WE.rotation()), Quaternion<S>(T_WG.rotation())));
+      const double j = double((x.q - pipe.telemetry().reference.theta_d).norm());
+      st.ee_final_m += e * e;
+      st.ori_final_deg += o * o;
+      st.joint_err_final += j * j;
+      ++n_final;
+    }
+  }
+  if (n_final > 0) {
+    st.ee_final_m = std::sqrt(st.ee_final_m / n_final);
+    st.ori_final_deg = std::sqrt(st.ori_final_deg / n_final) * 180 / kPi<double>;
+    st.joint_err_final = std::sqrt(st.joint_err_final / n_final);
+  }
+  return st;
+}
+
+void report(const char* what, const FlightStats& s) {
+  if (std::getenv("AEROMANIP_VERBOSE"))
+    std::printf("%-40s ee %.2f cm ori %.2f deg joints %.3f rad tilt max %.1f deg\n", what,
+                100 * s.ee_final_m, s.ori_final_deg, s.joint_err_final, s.tilt_max_deg);
+}
+
+const std::vector<Goal> kHover = {{0, {0.45, 0.0, 1.25}, {0, 0, 0}}};
+const std::vector<Goal> kSteps = {{0, {0.45, 0.0, 1.25}, {0, 0, 0}},
+                                  {3, {-0.1, 0.5, 1.45}, {-0.26, 0.35, 0.7}},
+                                  {7, {0.3, -0.3, 1.1}, {0.2, -0.3, -0.5}}};
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("Closed loop on the coupled plant: hover and step goals", "[integration]",
+                   (DelayEstimatorController<double, 3>), (IndiController<double, 3>),
+                   (CascadedPidController<double, 3>), (DelayEstimatorController<float, 3>)) {
+  using Inner = TestType;
+  using S = typename Inner::Scalar;
+  SECTION("hover at a gripper goal") {
+    const auto s = fly<S, Inner>(1, false, kHover, 5.0);
+    report("hover", s);
+    REQUIRE(s.finite);
+    REQUIRE(s.allocations == 0);
+    REQUIRE(s.tilt_max_deg < 30);
+    REQUIRE(s.ee_final_m < 0.06);  // measured 1.2-4 cm
+    REQUIRE(s.ori_final_deg < 5);  // measured 0.6-1.6 deg
+  }
+  SECTION("three step goals in position and orientation (the arm through its range)") {
+    const auto s = fly<S, Inner>(2, false, kSteps, 11.0);
+    report("steps", s);
+    REQUIRE(s.finite);
+    REQUIRE(s.tilt_max_deg < 35);
+    REQUIRE(s.ee_final_m < 0.15);
+    REQUIRE(s.ori_final_deg < 10);
+  }
+}
+
+TEMPLATE_TEST_CASE("Closed loop: a payload grasped and released in flight", "[integration]",
+                   (DelayEstimatorController<double, 3>), (IndiController<double, 3>),
+                   (CascadedPidController<double, 3>)) {
+  using Inner = TestType;
+  using S = typename Inner::Scalar;
+  // 0.4 kg grasped at 2 s while holding the goal, released at 6 s; the last second (t >= 12 s)
+  // is back to the empty arm (the outer loop's integral, wound up by the payload, needs a few
+  // seconds to unwind: ~10 cm remain 4 s after the release).
+  const auto s = fly<S, Inner>(3, false, kHover, 13.0, 0.4, 2.0, 6.0);
+  report("grasp/release", s);
+  REQUIRE(s.finite);
+  REQUIRE(s.tilt_max_deg < 35);
+  REQUIRE(s.ee_final_m < 0.08);
+  REQUIRE(s.ori_final_deg < 6);
+}
+
+TEMPLATE_TEST_CASE("Closed loop over randomised plants (the paper's domain randomisation)",
+                   "[integration][randomized]", (DelayEstimatorController<double, 3>),
+                   (IndiController<double, 3>), (CascadedPidController<double, 3>)) {
+  using Inner = TestType;
+  using S = typename Inner::Scalar;
+  int converged = 0;
+  const int trials = 8;
+  for (int seed = 100; seed < 100 + trials; ++seed) {
+    const auto s = fly<S, Inner>(std::uint64_t(seed), true, kHover, 6.0);
+    REQUIRE(s.finite);
+    REQUIRE(s.tilt_max_deg < 45);
+    if (s.ee_final_m < 0.08 && s.ori_final_deg < 8) ++converged;
+  }
+  if (std::getenv("AEROMANIP_VERBOSE")) std::printf("randomised: %d of %d\n", converged, trials);
+  REQUIRE(converged >= trials - 1);
+}
