@@ -44,6 +44,9 @@ add_test(NAME firmware:no_heap_no_throw
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/firmware/check_symbols.cmake)
 set_tests_properties(firmware:no_heap_no_throw PROPERTIES LABELS "firmware")
 
+# The firmware port: host replay, trace generator, Cortex-M7 image run in QEMU (docs/firmware.md).
+add_subdirectory(firmware)
+
 # Test groups: one subdirectory per floor of the house plan, added when present.
 foreach(group core geometry kinematics filters control policy sim pipeline integration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${group}/CMakeLists.txt)
