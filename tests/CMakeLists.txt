@@ -46,6 +46,8 @@ set_tests_properties(firmware:no_heap_no_throw PROPERTIES LABELS "firmware")
 
 # The firmware port: host replay, trace generator, Cortex-M7 image run in QEMU (docs/firmware.md).
 add_subdirectory(firmware)
+# Fuzz targets of the loaders; their seed corpora replay in every test build.
+add_subdirectory(fuzz)
 
 # Test groups: one subdirectory per floor of the house plan, added when present.
 foreach(group core geometry kinematics filters control policy sim pipeline integration)
