@@ -27,8 +27,15 @@ struct Tensor {
 
 bool to_tensor(const onnx::TensorProto& t, Tensor& out) {
   out.dims.assign(t.dims().begin(), t.dims().end());
+  // Negative dimensions, or a product that wraps around, would let a tiny tensor claim a huge
+  // shape (and the layer copy below index past its data): refused. 2^31 elements is far beyond
+  // any policy layer.
+  constexpr std::size_t kMaxElements = std::size_t(1) << 31;
   std::size_t n = 1;
-  for (auto d : out.dims) n *= std::size_t(d);
+  for (auto d : out.dims) {
+    if (d < 0 || (d > 0 && n > kMaxElements / std::size_t(d))) return false;
+    n *= std::size_t(d);
+  }
   out.values.clear();
   if (t.data_type() == onnx::TensorProto::FLOAT) {
     if (!t.raw_data().empty()) {
@@ -107,6 +114,9 @@ MlpLoadResult import_onnx_mlp(const std::string& path, aeromanip::MlpFileData& o
 
   for (const auto& n : g.node()) {
     const std::string& op = n.op_type();
+    if (n.output_size() < 1) {
+      return fail(MlpLoadError::kBadHeader, "node " + n.name() + " (" + op + ") has no output");
+    }
     if (op == "Constant") {
       for (const auto& a : n.attribute()) {
         if (a.name() == "value") {

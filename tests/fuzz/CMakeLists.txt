@@ -20,7 +20,8 @@ endif()
 add_executable(fuzz_replay_amlp replay_main.cpp fuzz_amlp_loader.cpp)
 target_link_libraries(fuzz_replay_amlp PRIVATE aeromanip aeromanip_warnings)
 add_test(NAME fuzz:amlp_seeds
-         COMMAND fuzz_replay_amlp ${fuzz_corpus}/amlp ${policy_data}/small_f32.amlp
+         COMMAND fuzz_replay_amlp ${fuzz_corpus}/amlp ${CMAKE_CURRENT_SOURCE_DIR}/regressions/amlp
+                 ${policy_data}/small_f32.amlp
                  ${policy_data}/small_f64.amlp ${policy_data}/paper_f32.amlp)
 set_tests_properties(fuzz:amlp_seeds PROPERTIES LABELS "fuzz" TIMEOUT 120)
 if(fuzz_have_onnx)
@@ -29,7 +30,8 @@ if(fuzz_have_onnx)
   target_include_directories(fuzz_replay_onnx PRIVATE ${onnx_import_dir})
   target_link_libraries(fuzz_replay_onnx PRIVATE aeromanip aeromanip_warnings onnx_proto)
   add_test(NAME fuzz:onnx_seeds
-           COMMAND fuzz_replay_onnx ${fuzz_corpus}/onnx ${policy_data}/small_f32.onnx)
+           COMMAND fuzz_replay_onnx ${fuzz_corpus}/onnx ${CMAKE_CURRENT_SOURCE_DIR}/regressions/onnx
+                   ${policy_data}/small_f32.onnx)
   set_tests_properties(fuzz:onnx_seeds PROPERTIES LABELS "fuzz" TIMEOUT 120)
 else()
   message(STATUS "fuzz: libonnx-dev not found, the ONNX importer target is skipped")

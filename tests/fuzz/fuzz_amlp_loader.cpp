@@ -5,7 +5,8 @@
 //  - a rejected input carries one of the parser's specific error codes and a message;
 //  - an accepted input validates, serialises and re-parses to the same data;
 //  - loading it into fixed policy types either fails with a load-specific code (dtype, shape,
-//    activation, golden mismatch) or yields a policy whose action for any observation is finite.
+//    activation, golden mismatch, statistics not representable in the policy's scalar) or yields a
+//    policy whose action for any observation is finite.
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -43,7 +44,8 @@ bool is_parse_error(MlpLoadError e) {
 
 bool is_load_error(MlpLoadError e) {
   return e == MlpLoadError::kDtypeMismatch || e == MlpLoadError::kShapeMismatch ||
-         e == MlpLoadError::kActivationMismatch || e == MlpLoadError::kGoldenMismatch;
+         e == MlpLoadError::kActivationMismatch || e == MlpLoadError::kGoldenMismatch ||
+         e == MlpLoadError::kInvalidStatistics;
 }
 
 template <class Policy>

@@ -375,18 +375,27 @@ class ObservationNormalizer {
 
   /// Statistics as the trainer keeps them (float64), cast to Scalar as rl_games does. Returns
   /// false (and leaves the normaliser unchanged) for a negative / non-finite variance, a
-  /// non-finite mean, eps <= 0 or clip <= 0.
+  /// non-finite mean, eps <= 0 or clip <= 0, also after the cast to Scalar.
   bool set(const double* mean, const double* var, double eps = 1e-5, double clip = 5.0) noexcept {
     using std::sqrt;
     if (!(eps > 0.0) || !(clip > 0.0) || !is_finite(eps) || !is_finite(clip)) return false;
     for (int i = 0; i < N; ++i) {
       if (!is_finite(mean[i]) || !is_finite(var[i]) || !(var[i] >= 0.0)) return false;
     }
+    // Finite in double but not representable in Scalar (e.g. 1e300 in float, or an eps that
+    // rounds to 0 and leaves a zero denominator): refused too.
+    const Scalar clip_s = static_cast<Scalar>(clip);
+    if (!is_finite(clip_s) || !(clip_s > Scalar(0))) return false;
+    for (int i = 0; i < N; ++i) {
+      const Scalar d = sqrt(static_cast<Scalar>(var[i]) + static_cast<Scalar>(eps));
+      if (!is_finite(static_cast<Scalar>(mean[i])) || !is_finite(d) || !(d > Scalar(0)))
+        return false;
+    }
     for (int i = 0; i < N; ++i) {
       mean_[std::size_t(i)] = static_cast<Scalar>(mean[i]);
       denom_[std::size_t(i)] = sqrt(static_cast<Scalar>(var[i]) + static_cast<Scalar>(eps));
     }
-    clip_ = static_cast<Scalar>(clip);
+    clip_ = clip_s;
     enabled_ = true;
     return true;
   }
@@ -424,10 +433,18 @@ class ActionScaling {
     half_range_.fill(Scalar(1));
     mid_.fill(Scalar(0));
   }
-  /// Returns false (unchanged) for non-finite bounds or low > high.
+  /// Returns false (unchanged) for non-finite bounds, low > high, or a range that overflows
+  /// Scalar.
   bool set(const double* low, const double* high) noexcept {
     for (int i = 0; i < N; ++i) {
       if (!is_finite(low[i]) || !is_finite(high[i]) || !(low[i] <= high[i])) return false;
+      // Bounds finite in double whose range overflows Scalar (e.g. +-3e38 in float) would make
+      // every action non-finite: refused.
+      const Scalar lo = static_cast<Scalar>(low[i]);
+      const Scalar hi = static_cast<Scalar>(high[i]);
+      const Scalar half = (hi - lo) / Scalar(2), mid = (hi + lo) / Scalar(2);
+      if (!is_finite(half) || !is_finite(mid) || !is_finite(mid + half) || !is_finite(mid - half))
+        return false;
     }
     for (int i = 0; i < N; ++i) {
       const Scalar lo = static_cast<Scalar>(low[i]);
