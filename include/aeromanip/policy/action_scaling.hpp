@@ -77,6 +77,11 @@ class ActionScaling {
   bool set(const double* low, const double* high) noexcept {
     for (int i = 0; i < N; ++i) {
       if (!is_finite(low[i]) || !is_finite(high[i]) || !(low[i] <= high[i])) return false;
+      // Bounds finite in double whose range overflows Scalar (e.g. +-3e38 in float) would make
+      // every action non-finite: refused.
+      const Scalar lo = static_cast<Scalar>(low[i]), hi = static_cast<Scalar>(high[i]);
+      const Scalar half = (hi - lo) / Scalar(2), mid = (hi + lo) / Scalar(2);
+      if (!is_finite(lo) || !is_finite(hi) || !is_finite(half) || !is_finite(mid)) return false;
     }
     for (int i = 0; i < N; ++i) {
       low_(i) = static_cast<Scalar>(low[i]);

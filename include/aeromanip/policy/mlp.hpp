@@ -495,6 +495,10 @@ class ObservationNormalizer {
     if (!(eps > 0.0) || !(clip > 0.0) || !is_finite(eps) || !is_finite(clip)) return false;
     for (int i = 0; i < N; ++i) {
       if (!is_finite(mean[i]) || !is_finite(var[i]) || !(var[i] >= 0.0)) return false;
+      // Statistics finite in double but not in Scalar (e.g. 1e300 in float) are refused.
+      if (!is_finite(static_cast<Scalar>(mean[i])) ||
+          !is_finite(sqrt(static_cast<Scalar>(var[i]) + static_cast<Scalar>(eps))))
+        return false;
     }
     for (int i = 0; i < N; ++i) {
       mean_[std::size_t(i)] = static_cast<Scalar>(mean[i]);

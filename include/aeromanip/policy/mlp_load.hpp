@@ -84,12 +84,20 @@ MlpLoadResult load_policy(const MlpFileData& d, Policy& policy) {
     policy.network().set_layer(l, w.data(), b.data());
   }
   if (d.has_normalization) {
-    policy.normalizer().set(d.obs_mean.data(), d.obs_var.data(), d.norm_eps, d.norm_clip);
+    if (!policy.normalizer().set(d.obs_mean.data(), d.obs_var.data(), d.norm_eps, d.norm_clip)) {
+      policy.reject();
+      return mlp_fail(MlpLoadError::kInvalidStatistics,
+                      "normalisation statistics not representable in the evaluator's scalar");
+    }
   } else {
     policy.normalizer().set_identity();
   }
   if (d.has_action_scaling) {
-    policy.scaling().set(d.action_low.data(), d.action_high.data());
+    if (!policy.scaling().set(d.action_low.data(), d.action_high.data())) {
+      policy.reject();
+      return mlp_fail(MlpLoadError::kInvalidStatistics,
+                      "action range not representable in the evaluator's scalar");
+    }
   } else {
     policy.scaling().set_identity();
   }
