@@ -51,6 +51,7 @@
 #include "aeromanip/control/inner_loop.hpp"
 #include "aeromanip/control/inner_loop_tuning.hpp"
 #include "aeromanip/control/mellinger.hpp"
+#include "aeromanip/control/motor_model.hpp"
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/euler.hpp"
 #include "aeromanip/geometry/se3.hpp"
@@ -166,6 +167,11 @@ struct FlightControllerParams {
   Scalar policy_rate_Hz = Scalar(100);  ///< must divide inner_rate_Hz (1, 2, 3, ... ticks)
   bool project_thrust = true;           ///< collective = f_d . z_B (Mellinger's u1)
   int failsafe_ticks = 30;              ///< consecutive bad-measurement ticks before failsafe
+  /// Tell the inner loop the torque the rotors actually produced over the last period (the
+  /// mixer's achieved torque through the rotor lag, InnerLoopMeasurement::applied_*) instead of
+  /// letting it assume its own saturated command: differs when the mixer gives up yaw or
+  /// roll/pitch (docs/pipeline.md).
+  bool feed_back_achieved_torque = true;
 
   /// Inner ticks per policy tick (inner_rate_Hz / policy_rate_Hz rounded).
   int policy_divisor() const noexcept {
@@ -396,6 +402,11 @@ class FlightController {
       return o;
     }
 
+    if (p_.feed_back_achieved_torque && usable && have_applied_) {
+      im.applied_valid = true;
+      im.applied_torque_B_Nm = applied_.mean();
+      im.applied_joint_torque_Nm = applied_joint_;
+    }
     tel_.inner = inner_.update(tel_.reference, im, dt_);
     if (usable) {
       const Scalar T =
@@ -405,6 +416,9 @@ class FlightController {
     Vector4 w;
     w << tel_.collective_N, tel_.inner.torque_B_Nm;
     tel_.allocation = alloc_.allocate(w);
+    applied_.step(Vector3<Scalar>(tel_.allocation.wrench_achieved.template tail<3>()), dt_);
+    applied_joint_ = tel_.inner.joint_torque_Nm;
+    have_applied_ = true;
 
     if (tel_.inner.status == InnerLoopStatus::kStarting)
       o.status.set(FlightFlag::kInnerLoopStarting);
@@ -443,6 +457,10 @@ class FlightController {
     bad_ticks_ = 0;
     have_action_ = false;
     have_reference_ = false;
+    have_applied_ = false;
+    applied_.set_time_constants(Vector3<Scalar>::Constant(p_.platform.rotor.tau_up_s));
+    applied_.reset();
+    applied_joint_.setZero();
     tel_ = Telemetry{};
     out_ = Output{};
   }
@@ -496,6 +514,9 @@ class FlightController {
   int bad_ticks_ = 0;
   bool have_action_ = false;
   bool have_reference_ = false;
+  bool have_applied_ = false;
+  FirstOrderLagModel<Scalar, 3> applied_;  ///< achieved body torque through the rotor lag
+  JointVector applied_joint_ = JointVector::Zero();
   Telemetry tel_;
   Output out_;
 };
