@@ -45,7 +45,7 @@ add_test(NAME firmware:no_heap_no_throw
 set_tests_properties(firmware:no_heap_no_throw PROPERTIES LABELS "firmware")
 
 # Test groups: one subdirectory per floor of the house plan, added when present.
-foreach(group core geometry kinematics filters control policy sim pipeline integration)
+foreach(group core geometry kinematics filters control policy sim pipeline learning integration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${group}/CMakeLists.txt)
     add_subdirectory(${group})
   endif()

@@ -1,0 +1,426 @@
+#pragma once
+// PPO driver (rl_games a2c_continuous): rollout buffer, rollout collection over a batched
+// environment, and the minibatch update loop, on the maths of the other learning/ headers.
+//
+// Batched environment concept (E environments that reset themselves when an episode ends):
+//   int num_envs() const; int observation_size() const; int action_size() const;
+//   void reset(std::uint64_t seed, BatchMatrix<Scalar>& obs);            // obs: O x E
+//   void step(const BatchMatrix<Scalar>& actions, EnvStep<Scalar>& out); // actions: A x E
+// `actions` are the sampled actions clamped to [-1, 1] (rl_games clip_actions); the environment
+// maps them to its physical range. `out.obs` is the observation after the step (the first of the
+// next episode where one ended), `terminated` marks a terminal state, `truncated` a time limit.
+//
+// What one iteration does (docs/learning.md has the rl_games correspondence):
+//   collect: for t < horizon: x = normalise(obs) (statistics frozen), mu = actor(x), v =
+//     denormalise(critic(x)), a = mu + exp(log_std) N(0, 1), step the environments with
+//     clamp(a, -1, 1); then GAE with the time-out bootstrap (gae.hpp).
+//   update: value statistics updated with the values, then with the returns (both normalised
+//     right after their own update, rl_games prepare_dataset); advantages normalised over the
+//     whole batch; then mini_epochs passes over contiguous minibatches of the env-major batch
+//     (rl_games does not shuffle): the observation statistics are updated with the minibatch
+//     (rl_games normalises in training mode), forward, losses, backward, global gradient-norm
+//     clipping, one Adam step over actor, log-std and critic together; the stored mu / sigma of
+//     the minibatch become the current ones (rl_games update_mu_sigma) and the learning rate is
+//     adapted with the minibatch KL.
+// Memory: init() sizes every buffer; collect() and update() reuse them (no buffer is resized;
+// Eigen's GEMM may still take packing workspace for large products, docs/learning.md).
+// Deterministic: same seed, same build and thread count give bit-identical iterations.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "aeromanip/learning/adam.hpp"
+#include "aeromanip/learning/batched_mlp.hpp"
+#include "aeromanip/learning/gae.hpp"
+#include "aeromanip/learning/gaussian_policy.hpp"
+#include "aeromanip/learning/lr_schedule.hpp"
+#include "aeromanip/learning/ppo_loss.hpp"
+#include "aeromanip/learning/running_mean_std.hpp"
+#include "aeromanip/sim/random.hpp"
+
+namespace aeromanip {
+namespace learning {
+
+/// What an environment writes in step(): E columns / entries.
+template <typename Scalar>
+struct EnvStep {
+  BatchMatrix<Scalar> obs;                                    ///< O x E
+  BatchVector<Scalar> reward;                                 ///< E
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> terminated;  ///< E, 0/1
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> truncated;   ///< E, 0/1
+};
+
+/// Settings. Defaults: the paper's where it states them (network [512, 256, 128] ELU, horizon
+/// 32, minibatch 8192, 4 epochs, gamma 0.99, lr 1e-4 adaptive with KL threshold 0.008, clip
+/// 0.1), rl_games' otherwise (docs/learning.md lists each choice).
+struct PpoConfig {
+  std::vector<int> actor_hidden{512, 256, 128};
+  std::vector<int> critic_hidden{512, 256, 128};
+  Activation activation = Activation::kElu;
+  int horizon = 32;
+  int minibatch_size = 8192;
+  int mini_epochs = 4;
+  double gamma = 0.99;
+  double tau = 0.95;  ///< GAE lambda
+  AdamParams adam{};
+  AdaptiveLrParams schedule{};
+  PpoLossParams loss{};
+  bool truncate_grads = true;
+  double grad_norm = 1.0;
+  bool normalize_input = true;
+  bool normalize_value = true;
+  bool normalize_advantage = true;
+  bool value_bootstrap = true;
+  double sigma_init = 0.0;  ///< initial log-std (rl_games const_initializer 0: std 1)
+  std::uint64_t seed = 1;
+
+  bool valid() const noexcept {
+    return horizon >= 1 && minibatch_size >= 2 && mini_epochs >= 1 && gamma >= 0.0 &&
+           gamma <= 1.0 && tau >= 0.0 && tau <= 1.0 && adam.valid() && schedule.valid() &&
+           loss.valid() && grad_norm > 0.0 && std::isfinite(sigma_init);
+  }
+};
+
+/// Figures of one iteration.
+struct PpoIterationStats {
+  long iteration = 0;
+  long long samples = 0;   ///< environment steps so far
+  int episodes = 0;        ///< episodes completed during the collection
+  double mean_return = 0;  ///< undiscounted, over those episodes (NaN when none)
+  double mean_length = 0;  ///< steps, over those episodes (NaN when none)
+  double mean_reward = 0;  ///< per step, over the collection
+  double actor_loss = 0, critic_loss = 0, entropy = 0, bounds_loss = 0;  ///< last epoch means
+  double kl = 0;             ///< mean minibatch KL of the last epoch
+  double clip_fraction = 0;  ///< last epoch mean
+  double grad_norm = 0;      ///< mean pre-clipping norm over all minibatches
+  double lr = 0;             ///< learning rate after the update
+};
+
+template <typename Scalar>
+class PpoTrainer {
+ public:
+  using Matrix = BatchMatrix<Scalar>;
+  using Vector = BatchVector<Scalar>;
+  using RowMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  using Flags = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1>;
+
+  /// Sizes every buffer (init time). False for an invalid config or when the minibatch size
+  /// does not divide horizon * num_envs (rl_games requires the same).
+  bool init(const PpoConfig& c, int observation_size, int action_size, int num_envs) {
+    if (!c.valid() || observation_size < 1 || action_size < 1 || num_envs < 1) return false;
+    const long long batch = static_cast<long long>(c.horizon) * num_envs;
+    if (batch % c.minibatch_size != 0 || c.minibatch_size > batch) return false;
+    cfg_ = c;
+    O_ = observation_size;
+    A_ = action_size;
+    E_ = num_envs;
+    T_ = c.horizon;
+    N_ = int(batch);
+    const int max_batch = std::max(E_, c.minibatch_size);
+    std::vector<int> as{O_}, cs{O_};
+    as.insert(as.end(), c.actor_hidden.begin(), c.actor_hidden.end());
+    cs.insert(cs.end(), c.critic_hidden.begin(), c.critic_hidden.end());
+    as.push_back(A_);
+    cs.push_back(1);
+    if (!actor_.init(as, c.activation, max_batch) || !critic_.init(cs, c.activation, max_batch)) {
+      return false;
+    }
+    actor_offset_ = 0;
+    log_std_offset_ = actor_.parameter_count();
+    critic_offset_ = log_std_offset_ + std::size_t(A_);
+    params_.setZero(Eigen::Index(critic_offset_ + critic_.parameter_count()));
+    grads_.setZero(params_.size());
+    sim::Rng init_rng(c.seed ^ 0x9b1d0a3c5e7f2468ULL);
+    actor_.initialize(params_.data() + actor_offset_, init_rng);
+    critic_.initialize(params_.data() + critic_offset_, init_rng);
+    log_std().setConstant(static_cast<Scalar>(c.sigma_init));
+    if (!adam_.init(std::size_t(params_.size()), c.adam)) return false;
+    lr_ = c.adam.lr;
+    obs_rms_.init(O_);
+    value_rms_.init(1);
+    rng_.seed_with(c.seed);
+    step_.obs.setZero(O_, E_);
+    step_.reward.setZero(E_);
+    step_.terminated.setZero(E_);
+    step_.truncated.setZero(E_);
+    obs_.setZero(O_, E_);
+    x_env_.setZero(O_, E_);
+    act_env_.setZero(A_, E_);
+    clipped_env_.setZero(A_, E_);
+    nl_env_.setZero(E_);
+    v_env_.setZero(1, E_);
+    b_obs_.setZero(O_, N_);
+    b_act_.setZero(A_, N_);
+    b_mu_.setZero(A_, N_);
+    b_sigma_.setZero(A_, N_);
+    b_nlp_.setZero(N_);
+    b_val_.setZero(N_);
+    b_rew_.setZero(N_);
+    b_done_.setZero(N_);
+    b_trunc_.setZero(N_);
+    b_adv_.setZero(N_);
+    b_ret_.setZero(N_);
+    b_val_n_.setZero(N_);
+    b_ret_n_.setZero(N_);
+    last_v_.setZero(E_);
+    x_mb_.setZero(O_, c.minibatch_size);
+    d_mu_.setZero(A_, c.minibatch_size);
+    d_v_.setZero(1, c.minibatch_size);
+    d_ls_.setZero(A_);
+    ep_return_.setZero(E_);
+    ep_length_.setZero(E_);
+    iteration_ = 0;
+    samples_ = 0;
+    have_obs_ = false;
+    return true;
+  }
+
+  const PpoConfig& config() const noexcept { return cfg_; }
+  int observation_size() const noexcept { return O_; }
+  int action_size() const noexcept { return A_; }
+  int num_envs() const noexcept { return E_; }
+  int batch_size() const noexcept { return N_; }
+
+  BatchedMlp<Scalar>& actor() noexcept { return actor_; }
+  BatchedMlp<Scalar>& critic() noexcept { return critic_; }
+  const BatchedMlp<Scalar>& actor() const noexcept { return actor_; }
+  const BatchedMlp<Scalar>& critic() const noexcept { return critic_; }
+  /// All trainable parameters: [actor | log_std (A) | critic], each network in its own layout.
+  Vector& parameters() noexcept { return params_; }
+  const Vector& parameters() const noexcept { return params_; }
+  const Vector& gradients() const noexcept { return grads_; }
+  Scalar* actor_parameters() noexcept { return params_.data() + actor_offset_; }
+  const Scalar* actor_parameters() const noexcept { return params_.data() + actor_offset_; }
+  Scalar* critic_parameters() noexcept { return params_.data() + critic_offset_; }
+  const Scalar* critic_parameters() const noexcept { return params_.data() + critic_offset_; }
+  Eigen::Map<Vector> log_std() noexcept {
+    return Eigen::Map<Vector>(params_.data() + log_std_offset_, A_);
+  }
+  Eigen::Map<const Vector> log_std() const noexcept {
+    return Eigen::Map<const Vector>(params_.data() + log_std_offset_, A_);
+  }
+  RunningMeanStd& observation_statistics() noexcept { return obs_rms_; }
+  const RunningMeanStd& observation_statistics() const noexcept { return obs_rms_; }
+  RunningMeanStd& value_statistics() noexcept { return value_rms_; }
+  const RunningMeanStd& value_statistics() const noexcept { return value_rms_; }
+  Adam<Scalar>& optimizer() noexcept { return adam_; }
+  double learning_rate() const noexcept { return lr_; }
+  long iteration() const noexcept { return iteration_; }
+
+  /// Deterministic action mu (before any clamp) for raw observations (O x n, n <= the max
+  /// batch), with the current statistics (not updated): what the exported evaluator computes.
+  template <typename Derived>
+  void deterministic_action(const Eigen::MatrixBase<Derived>& obs, Matrix& mu) {
+    const Eigen::Index n = obs.cols();
+    AEROMANIP_ASSERT(n <= x_mb_.cols());
+    auto x = x_mb_.leftCols(n);
+    normalize_obs(obs, x);
+    mu = actor_.forward(actor_parameters(), x);
+  }
+
+  /// Reset the environments with `seed` (call once before the first iteration).
+  template <class Env>
+  void reset(Env& env, std::uint64_t seed) {
+    env.reset(seed, obs_);
+    ep_return_.setZero();
+    ep_length_.setZero();
+    have_obs_ = true;
+  }
+
+  /// One iteration: collect horizon * num_envs samples, then update.
+  template <class Env>
+  PpoIterationStats iterate(Env& env) {
+    PpoIterationStats s;
+    collect(env, s);
+    update(s);
+    s.iteration = ++iteration_;
+    s.samples = samples_;
+    s.lr = lr_;
+    return s;
+  }
+
+  template <class Env>
+  void collect(Env& env, PpoIterationStats& s) {
+    if (!have_obs_) reset(env, cfg_.seed);
+    double ret_sum = 0.0, len_sum = 0.0, rew_sum = 0.0;
+    int episodes = 0;
+    for (int t = 0; t < T_; ++t) {
+      normalize_obs(obs_, x_env_);
+      const auto mu = actor_.forward(actor_parameters(), x_env_);
+      const auto v = critic_.forward(critic_parameters(), x_env_);
+      value_to_env_scale(v, v_env_);
+      gaussian_sample<Scalar>(mu, log_std(), rng_, act_env_);
+      gaussian_neglogp<Scalar>(act_env_, mu, log_std(), nl_env_);
+      for (int e = 0; e < E_; ++e) {
+        const Eigen::Index k = Eigen::Index(e) * T_ + t;  // env-major, as rl_games flattens
+        b_obs_.col(k) = obs_.col(e);
+        b_act_.col(k) = act_env_.col(e);
+        b_mu_.col(k) = mu.col(e);
+        for (int a = 0; a < A_; ++a) {
+          using std::exp;
+          b_sigma_(a, k) = exp(log_std()(a));
+        }
+        b_nlp_(k) = nl_env_(e);
+        b_val_(k) = v_env_(0, e);
+      }
+      clipped_env_ = act_env_.cwiseMax(Scalar(-1)).cwiseMin(Scalar(1));
+      env.step(clipped_env_, step_);
+      obs_ = step_.obs;
+      for (int e = 0; e < E_; ++e) {
+        const Eigen::Index k = Eigen::Index(e) * T_ + t;
+        const bool trunc = step_.truncated(e) != 0;
+        const bool done = trunc || step_.terminated(e) != 0;
+        b_rew_(k) = step_.reward(e);
+        b_done_(k) = done ? 1 : 0;
+        b_trunc_(k) = trunc ? 1 : 0;
+        rew_sum += double(step_.reward(e));
+        ep_return_(e) += double(step_.reward(e));
+        ep_length_(e) += 1.0;
+        if (done) {
+          ret_sum += ep_return_(e);
+          len_sum += ep_length_(e);
+          ++episodes;
+          ep_return_(e) = 0.0;
+          ep_length_(e) = 0.0;
+        }
+      }
+    }
+    samples_ += N_;
+    normalize_obs(obs_, x_env_);
+    value_to_env_scale(critic_.forward(critic_parameters(), x_env_), v_env_);
+    last_v_ = v_env_.row(0).transpose();
+    Eigen::Map<RowMatrix> rew(b_rew_.data(), E_, T_), val(b_val_.data(), E_, T_);
+    Eigen::Map<RowMatrix> adv(b_adv_.data(), E_, T_), ret(b_ret_.data(), E_, T_);
+    Eigen::Map<const Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
+        done(b_done_.data(), E_, T_), trunc(b_trunc_.data(), E_, T_);
+    bootstrap_and_gae(static_cast<Scalar>(cfg_.gamma), static_cast<Scalar>(cfg_.tau), rew, val,
+                      done, trunc, last_v_, adv, ret, cfg_.value_bootstrap);
+    s.episodes = episodes;
+    s.mean_return = episodes > 0 ? ret_sum / episodes : std::nan("");
+    s.mean_length = episodes > 0 ? len_sum / episodes : std::nan("");
+    s.mean_reward = rew_sum / double(N_);
+  }
+
+  /// The PPO update over the collected batch (see the header comment).
+  void update(PpoIterationStats& s) {
+    // rl_games prepare_dataset: advantages are returns - values before any normalisation.
+    if (cfg_.normalize_value) {
+      const Eigen::Map<const Matrix> val(b_val_.data(), 1, N_), ret(b_ret_.data(), 1, N_);
+      Eigen::Map<Matrix> val_n(b_val_n_.data(), 1, N_), ret_n(b_ret_n_.data(), 1, N_);
+      value_rms_.update(val);
+      value_rms_.normalize(val, val_n);
+      value_rms_.update(ret);
+      value_rms_.normalize(ret, ret_n);
+    } else {
+      b_val_n_ = b_val_;
+      b_ret_n_ = b_ret_;
+    }
+    if (cfg_.normalize_advantage) normalize_advantages(b_adv_);
+    const int M = cfg_.minibatch_size;
+    const int n_mb = N_ / M;
+    double gn_sum = 0.0;
+    for (int ep = 0; ep < cfg_.mini_epochs; ++ep) {
+      PpoLosses sum;
+      for (int mb = 0; mb < n_mb; ++mb) {
+        const Eigen::Index k0 = Eigen::Index(mb) * M;
+        const auto obs = b_obs_.middleCols(k0, M);
+        if (cfg_.normalize_input) obs_rms_.update(obs);
+        normalize_obs(obs, x_mb_);
+        const PpoLosses l = minibatch_step(k0, M, gn_sum);
+        sum.actor += l.actor;
+        sum.critic += l.critic;
+        sum.entropy += l.entropy;
+        sum.bounds += l.bounds;
+        sum.kl += l.kl;
+        sum.clip_fraction += l.clip_fraction;
+        lr_ = adaptive_lr_update(cfg_.schedule, lr_, l.kl);
+        adam_.set_lr(lr_);
+      }
+      s.actor_loss = sum.actor / n_mb;
+      s.critic_loss = sum.critic / n_mb;
+      s.entropy = sum.entropy / n_mb;
+      s.bounds_loss = sum.bounds / n_mb;
+      s.kl = sum.kl / n_mb;
+      s.clip_fraction = sum.clip_fraction / n_mb;
+    }
+    s.grad_norm = gn_sum / double(n_mb * cfg_.mini_epochs);
+  }
+
+  /// Rollout buffers (env-major: column e * horizon + t), for inspection and tests.
+  const Matrix& batch_observations() const noexcept { return b_obs_; }
+  const Vector& batch_advantages() const noexcept { return b_adv_; }
+  const Vector& batch_returns() const noexcept { return b_ret_; }
+  const Vector& batch_values() const noexcept { return b_val_; }
+
+ private:
+  template <typename DX, typename DO>
+  void normalize_obs(const Eigen::MatrixBase<DX>& obs, DO&& out) const {
+    if (cfg_.normalize_input) {
+      obs_rms_.normalize(obs, out);
+    } else {
+      out = obs;
+    }
+  }
+
+  template <typename DV>
+  void value_to_env_scale(const DV& v, Matrix& out) const {
+    if (cfg_.normalize_value) {
+      value_rms_.denormalize(v, out);
+    } else {
+      out = v;
+    }
+  }
+
+  // Forward, losses, backward, clipping, Adam on the minibatch at k0 (x_mb_ holds its
+  // normalised observations); stores the current mu / sigma as the minibatch's old ones.
+  PpoLosses minibatch_step(Eigen::Index k0, int M, double& gn_sum) {
+    const auto mu = actor_.forward(actor_parameters(), x_mb_);
+    const auto v = critic_.forward(critic_parameters(), x_mb_);
+    const PpoLosses l = ppo_loss<Scalar>(
+        cfg_.loss, mu, log_std(), v, b_act_.middleCols(k0, M), b_nlp_.segment(k0, M),
+        b_val_n_.segment(k0, M), b_adv_.segment(k0, M), b_ret_n_.segment(k0, M),
+        b_mu_.middleCols(k0, M), b_sigma_.middleCols(k0, M), d_mu_, d_ls_, d_v_);
+    actor_.backward(actor_parameters(), x_mb_, d_mu_, grads_.data() + actor_offset_);
+    critic_.backward(critic_parameters(), x_mb_, d_v_, grads_.data() + critic_offset_);
+    grads_.segment(Eigen::Index(log_std_offset_), A_) = d_ls_;
+    if (cfg_.truncate_grads) {
+      gn_sum += clip_gradient_norm(grads_.data(), std::size_t(grads_.size()), cfg_.grad_norm);
+    } else {
+      gn_sum += gradient_norm(grads_.data(), std::size_t(grads_.size()));
+    }
+    b_mu_.middleCols(k0, M) = mu;
+    for (int a = 0; a < A_; ++a) {
+      using std::exp;
+      b_sigma_.block(a, k0, 1, M).setConstant(exp(log_std()(a)));
+    }
+    adam_.step(params_.data(), grads_.data());
+    return l;
+  }
+
+  PpoConfig cfg_;
+  int O_ = 0, A_ = 0, E_ = 0, T_ = 0, N_ = 0;
+  BatchedMlp<Scalar> actor_, critic_;
+  std::size_t actor_offset_ = 0, log_std_offset_ = 0, critic_offset_ = 0;
+  Vector params_, grads_;
+  Adam<Scalar> adam_;
+  double lr_ = 0;
+  RunningMeanStd obs_rms_, value_rms_;
+  sim::Rng rng_;
+  EnvStep<Scalar> step_;
+  Matrix obs_, x_env_, act_env_, clipped_env_, v_env_;
+  Vector nl_env_, last_v_;
+  Matrix b_obs_, b_act_, b_mu_, b_sigma_;
+  Vector b_nlp_, b_val_, b_rew_, b_adv_, b_ret_, b_val_n_, b_ret_n_;
+  Flags b_done_, b_trunc_;
+  Matrix x_mb_, d_mu_, d_v_;
+  Vector d_ls_;
+  Eigen::VectorXd ep_return_, ep_length_;
+  long iteration_ = 0;
+  long long samples_ = 0;
+  bool have_obs_ = false;
+};
+
+}  // namespace learning
+}  // namespace aeromanip

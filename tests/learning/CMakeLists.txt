@@ -1,0 +1,7 @@
+# Learning core (include/aeromanip/learning/): exactness against PyTorch and hand-computed cases
+# in test_learning; the PPO learning test (a small reach task solved within a bounded budget,
+# and the broken variants that must not solve it) in test_learning_ppo.
+set(learning_data_dir ${PROJECT_SOURCE_DIR}/tests/data/learning)
+set(policy_data_dir ${PROJECT_SOURCE_DIR}/tests/data/policy)
+aeromanip_add_test(test_learning test_ppo_loss.cpp LABELS learning)
+target_compile_definitions(test_learning PRIVATE AEROMANIP_LEARNING_DATA_DIR="${learning_data_dir}")
