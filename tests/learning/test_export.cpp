@@ -1,0 +1,209 @@
+// The batched MLP against the static evaluator on the same weights (export is a copy), export
+// of a trained actor to AEROMLP with its normaliser and goldens (the evaluator reproduces the
+// trainer's deterministic action), and the PPO driver's reproducibility and memory behaviour.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "aeromanip/learning/batched_mlp.hpp"
+#include "aeromanip/learning/export.hpp"
+#include "aeromanip/learning/ppo.hpp"
+#include "aeromanip/policy/mlp.hpp"
+#include "aeromanip/policy/mlp_format.hpp"
+#include "reach_env.hpp"
+#include "support/alloc_counter.hpp"
+
+namespace {
+
+using aeromanip::Activation;
+using namespace aeromanip::learning;
+
+// A-priori bound on |evaluator - trainer| for one output (docs/learning.md): each side is
+// within e_L of the exact network output, with, per layer with K inputs and u the unit
+// round-off, e_y = |W| e + gamma_{K+1} (|W| (|x| + e) + |b|) and e_elu = e_y + 8 u |elu(y)| + 2 u
+// (ELU is 1-Lipschitz; the last terms cover expm1 or exp(z) - 1). So the two differ by at most
+// 2 e_L. Computed in double from the actual weights and activations.
+template <typename Scalar>
+Eigen::VectorXd forward_bound(const BatchedMlp<Scalar>& net, const Scalar* params,
+                              const Eigen::VectorXd& x0) {
+  const double u = double(std::numeric_limits<Scalar>::epsilon()) / 2.0;
+  Eigen::VectorXd x = x0, e = Eigen::VectorXd::Zero(x0.size());
+  for (int l = 0; l < net.layers(); ++l) {
+    const Eigen::MatrixXd W = net.weight(params, l).template cast<double>();
+    const Eigen::VectorXd b = net.bias(params, l).template cast<double>();
+    const double K = double(net.in_size(l) + 1);
+    const double gamma = K * u / (1.0 - K * u);
+    Eigen::VectorXd y = W * x + b;
+    Eigen::VectorXd ey =
+        W.cwiseAbs() * e + gamma * (W.cwiseAbs() * (x.cwiseAbs() + e) + b.cwiseAbs());
+    if (l + 1 < net.layers()) {
+      for (Eigen::Index i = 0; i < y.size(); ++i) {
+        y(i) = y(i) > 0 ? y(i) : std::expm1(y(i));
+        ey(i) += 8 * u * std::abs(y(i)) + 2 * u;
+      }
+    }
+    x = y;
+    e = ey;
+  }
+  return 2.0 * e;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("Batched MLP forward equals the static evaluator on the same weights",
+                   "[learning][mlp]", float, double) {
+  using S = TestType;
+  using Net = aeromanip::Mlp<S, Activation::kElu, 33, 96, 48, 10>;
+  BatchedMlp<S> net;
+  REQUIRE(net.init({33, 96, 48, 10}, Activation::kElu, 40));
+  REQUIRE(net.parameter_count() == Net::parameter_count());
+  std::vector<S> params(net.parameter_count());
+  aeromanip::sim::Rng rng(5);
+  net.initialize(params.data(), rng, S(3));
+  for (int l = 0; l < net.layers(); ++l) {  // non-zero biases
+    for (int o = 0; o < net.out_size(l); ++o) {
+      params[net.bias_offset(l) + std::size_t(o)] = rng.uniform(S(-0.5), S(0.5));
+    }
+  }
+  auto eval = std::make_unique<Net>();
+  for (int l = 0; l < net.layers(); ++l) {  // the copy that export does
+    REQUIRE(eval->set_layer(l, params.data() + net.weight_offset(l),
+                            params.data() + net.bias_offset(l)));
+  }
+  BatchMatrix<S> X(33, 40);
+  for (Eigen::Index i = 0; i < X.size(); ++i) X(i) = rng.uniform(S(-3), S(3));
+  // the full batch, then a smaller one on the same (reused) buffers
+  for (const int n : {40, 5}) {
+    const BatchMatrix<S> Y = net.forward(params.data(), X.leftCols(n));
+    REQUIRE(Y.cols() == n);
+    for (int j = 0; j < n; ++j) {
+      Eigen::Matrix<S, 10, 1> y;
+      eval->forward(X.col(j).data(), y.data());
+      const Eigen::VectorXd bound =
+          forward_bound(net, params.data(), X.col(j).template cast<double>());
+      for (int i = 0; i < 10; ++i) {
+        INFO("batch " << n << " sample " << j << " output " << i);
+        CHECK(std::abs(double(Y(i, j)) - double(y(i))) <= bound(i));
+      }
+    }
+  }
+}
+
+namespace {
+
+PpoConfig small_config() {
+  PpoConfig c;
+  c.actor_hidden = {32, 32};
+  c.critic_hidden = {32, 32};
+  c.horizon = 16;
+  c.minibatch_size = 128;
+  c.seed = 11;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("Exported actor: the evaluator reproduces the trainer's deterministic action",
+          "[learning][export]") {
+  learning_test::ReachEnv<float> env(32);
+  PpoTrainer<float> tr;
+  REQUIRE(tr.init(small_config(), 4, 2, 32));
+  tr.reset(env, 1);
+  for (int i = 0; i < 3; ++i) tr.iterate(env);  // non-trivial weights and statistics
+  REQUIRE(tr.observation_statistics().count() > 1.0);
+
+  aeromanip::sim::Rng rng(9);
+  BatchMatrix<float> golden(4, 16);
+  for (Eigen::Index i = 0; i < golden.size(); ++i) golden(i) = rng.uniform(-3.0f, 3.0f);
+  golden.col(0).setConstant(1e3f);  // clamped by the normaliser
+  const std::vector<double> low = {-2.0, -2.0}, high = {2.0, 2.0};
+  const aeromanip::MlpFileData d =
+      export_actor(tr, golden, default_golden_tolerance<float>(), &low, &high);
+  REQUIRE(d.golden_inputs.size() == 16);
+  CHECK(d.has_normalization);
+  CHECK(d.norm_eps == 1e-5);
+  CHECK(d.norm_clip == 5.0);
+
+  // through the file format and back
+  const std::vector<std::uint8_t> bytes = aeromanip::serialize_mlp(d);
+  REQUIRE(!bytes.empty());
+  aeromanip::MlpFileData back;
+  REQUIRE(aeromanip::parse_mlp_bytes(bytes.data(), bytes.size(), back).ok());
+  aeromanip::MlpPolicy<float, Activation::kElu, 4, 32, 32, 2> policy;
+  const aeromanip::MlpLoadResult r = aeromanip::load_policy(back, policy);
+  INFO(r.message);
+  REQUIRE(r.ok());  // the loader re-evaluated every golden within the tolerance
+
+  BatchMatrix<float> mu;
+  tr.deterministic_action(golden, mu);
+  double worst = 0.0;
+  for (int j = 0; j < 16; ++j) {
+    const Eigen::Vector4f o = golden.col(j);
+    const auto out = policy.update(o);
+    REQUIRE(out.valid);
+    for (int i = 0; i < 2; ++i) {
+      worst = std::max(worst, double(std::abs(out.mu(i) - mu(i, j))) /
+                                  std::max(1.0, double(std::abs(mu(i, j)))));
+      const float c = std::min(1.0f, std::max(-1.0f, mu(i, j)));
+      CHECK(out.action(i) == Approx(2.0f * c).margin(4e-4));
+    }
+  }
+  INFO("worst relative |evaluator - trainer| = " << worst);
+  CHECK(worst <= default_golden_tolerance<float>());
+  // a header export of the same data exists
+  CHECK(!aeromanip::export_cpp_header(d, "trained_actor").empty());
+  // a wrong golden is caught by the loader
+  aeromanip::MlpFileData bad = d;
+  bad.golden_outputs[3][1] += 0.01;
+  CHECK(aeromanip::load_policy(bad, policy).error == aeromanip::MlpLoadError::kGoldenMismatch);
+}
+
+TEST_CASE("PPO driver: same seed, bit-identical training", "[learning][ppo]") {
+  auto run = [](std::uint64_t seed) {
+    learning_test::ReachEnv<float> env(32);
+    PpoTrainer<float> tr;
+    PpoConfig c = small_config();
+    c.seed = seed;
+    REQUIRE(tr.init(c, 4, 2, 32));
+    tr.reset(env, seed);
+    PpoIterationStats s;
+    for (int i = 0; i < 4; ++i) s = tr.iterate(env);
+    return std::make_pair(BatchVector<float>(tr.parameters()), s.lr);
+  };
+  const auto a = run(21), b = run(21), c = run(22);
+  CHECK(a.first == b.first);
+  CHECK(a.second == b.second);
+  CHECK(a.first != c.first);
+}
+
+TEST_CASE("PPO driver: no allocation per iteration after warm-up", "[learning][ppo]") {
+  learning_test::ReachEnv<float> env(32);
+  PpoTrainer<float> tr;
+  REQUIRE(tr.init(small_config(), 4, 2, 32));
+  tr.reset(env, 3);
+  tr.iterate(env);
+  aeromanip_test::AllocationGuard guard;
+  const PpoIterationStats s = tr.iterate(env);
+  if (aeromanip_test::allocation_counting_enabled()) CHECK(guard.count() == 0);
+  CHECK(s.iteration == 2);
+  CHECK(s.samples == 2 * 16 * 32);
+  CHECK(std::isfinite(s.kl));
+  CHECK(s.lr > 0.0);
+}
+
+TEST_CASE("PPO driver: invalid settings are rejected at init", "[learning][ppo]") {
+  PpoTrainer<float> tr;
+  PpoConfig c = small_config();
+  CHECK_FALSE(tr.init(c, 4, 2, 30));  // 16 * 30 = 480 is not a multiple of 128
+  c.mini_epochs = 0;
+  CHECK_FALSE(tr.init(c, 4, 2, 32));
+  c = small_config();
+  c.loss.e_clip = -1.0;
+  CHECK_FALSE(tr.init(c, 4, 2, 32));
+  BatchedMlp<float> net;
+  CHECK_FALSE(net.init({4}, Activation::kElu, 8));
+  CHECK_FALSE(net.init({4, 0, 2}, Activation::kElu, 8));
+  CHECK_FALSE(net.init({4, 2}, Activation::kElu, 0));
+}
