@@ -144,8 +144,11 @@ class BatchedMlp {
       } else {
         Z.noalias() = weight(params, l) * h_[std::size_t(l) - 1].leftCols(n);
       }
-      Z.colwise() += bias(params, l);
-      if (l + 1 < layers()) activate(Z);
+      if (l + 1 < layers()) {
+        bias_activate(Z, bias(params, l));  // one pass over Z: bias and activation per column
+      } else {
+        Z.colwise() += bias(params, l);
+      }
     }
     return static_cast<const Matrix&>(h_.back()).leftCols(n);
   }
@@ -186,21 +189,26 @@ class BatchedMlp {
   }
 
  private:
+  // Z = act(Z + b), column by column (a column stays in L1 between the two operations).
   template <typename Block>
-  void activate(Block&& Z) const noexcept {
-    auto a = Z.array();
-    switch (activation_) {
-      case Activation::kElu:
-        a = a.max(Scalar(0)) + (a.min(Scalar(0)).exp() - Scalar(1));
-        break;
-      case Activation::kRelu:
-        a = a.max(Scalar(0));
-        break;
-      case Activation::kTanh:
-        a = a.tanh();
-        break;
-      case Activation::kIdentity:
-        break;
+  void bias_activate(Block& Z, const BiasMap& b) const noexcept {
+    const auto ba = b.array();
+    for (Eigen::Index j = 0; j < Z.cols(); ++j) {
+      auto a = Z.col(j).array();
+      switch (activation_) {
+        case Activation::kElu:
+          a = (a + ba).max(Scalar(0)) + ((a + ba).min(Scalar(0)).exp() - Scalar(1));
+          break;
+        case Activation::kRelu:
+          a = (a + ba).max(Scalar(0));
+          break;
+        case Activation::kTanh:
+          a = (a + ba).tanh();
+          break;
+        case Activation::kIdentity:
+          a += ba;
+          break;
+      }
     }
   }
 
