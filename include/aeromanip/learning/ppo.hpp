@@ -208,6 +208,15 @@ class PpoTrainer {
   Adam<Scalar>& optimizer() noexcept { return adam_; }
   double learning_rate() const noexcept { return lr_; }
   long iteration() const noexcept { return iteration_; }
+  long long samples() const noexcept { return samples_; }
+  /// For resuming from a checkpoint (with parameters(), optimizer().set_state() and the
+  /// statistics' set_state()): iteration and sample counters and the current learning rate.
+  void set_progress(long iteration, long long samples, double lr) noexcept {
+    iteration_ = iteration;
+    samples_ = samples;
+    lr_ = lr;
+    adam_.set_lr(lr);
+  }
 
   /// Deterministic action mu (before any clamp) for raw observations (O x n, n <= the max
   /// batch), with the current statistics (not updated): what the exported evaluator computes.
