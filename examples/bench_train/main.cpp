@@ -194,19 +194,21 @@ std::vector<float> flat(const Vector& v) {
 struct Figure {
   double median_ms = std::nan("");
   double min_ms = std::nan("");
+  double cpu_median_ms = std::nan("");  // process CPU time, all threads
   int runs = 0;
 };
-std::map<std::string, std::vector<double>> g_times_ms;
+std::map<std::string, std::vector<double>> g_times_ms, g_cpu_ms;
 
 class Collector : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
       if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
-      const double ms = r.GetAdjustedRealTime() * (r.time_unit == benchmark::kMillisecond   ? 1.0
-                                                   : r.time_unit == benchmark::kMicrosecond ? 1e-3
-                                                                                            : 1e-6);
-      g_times_ms[r.run_name.function_name].push_back(ms);
+      const double unit = r.time_unit == benchmark::kMillisecond   ? 1.0
+                          : r.time_unit == benchmark::kMicrosecond ? 1e-3
+                                                                   : 1e-6;
+      g_times_ms[r.run_name.function_name].push_back(r.GetAdjustedRealTime() * unit);
+      g_cpu_ms[r.run_name.function_name].push_back(r.GetAdjustedCPUTime() * unit);
     }
     ConsoleReporter::ReportRuns(runs);
   }
@@ -221,6 +223,12 @@ Figure figure(const std::string& name) {
   f.median_ms = v[v.size() / 2];
   f.min_ms = v.front();
   f.runs = int(v.size());
+  auto ic = g_cpu_ms.find(name);
+  if (ic != g_cpu_ms.end() && !ic->second.empty()) {
+    std::vector<double> c = ic->second;
+    std::sort(c.begin(), c.end());
+    f.cpu_median_ms = c[c.size() / 2];
+  }
   return f;
 }
 
@@ -347,14 +355,20 @@ int main(int argc, char** argv) {
   std::printf("  env: OPENBLAS_CORETYPE=%s ATEN_CPU_CAPABILITY=%s GLIBC_TUNABLES=%s\n",
               env_or("OPENBLAS_CORETYPE", "-").c_str(), env_or("ATEN_CPU_CAPABILITY", "-").c_str(),
               env_or("GLIBC_TUNABLES", "-").c_str());
-  std::printf("| case | median ms | min ms | GFLOP/s (median) | runs |\n|---|---|---|---|---|\n");
+  std::printf(
+      "| case | median ms | min ms | CPU ms (all threads, median) | GFLOP/s (median) | runs "
+      "|\n|---|---|---|---|---|---|\n");
   auto row = [&](const char* name, const Figure& f, double gf) {
-    std::printf("| %s | %.2f | %.2f | %.0f | %d |\n", name, f.median_ms, f.min_ms,
-                gf / (f.median_ms * 1e-3), f.runs);
+    std::printf("| %s | %.2f | %.2f | %.2f | %.0f | %d |\n", name, f.median_ms, f.min_ms,
+                f.cpu_median_ms, gf / (f.median_ms * 1e-3), f.runs);
   };
   row("ours update", fo, gflop);
   if (!no_torch) row("libtorch update", ft, gflop);
-  if (!no_torch) std::printf("libtorch / ours (median): %.2fx\n", ft.median_ms / fo.median_ms);
+  if (!no_torch) {
+    std::printf("libtorch / ours: %.2fx wall (median), %.2fx wall (min), %.2fx CPU time\n",
+                ft.median_ms / fo.median_ms, ft.min_ms / fo.min_ms,
+                ft.cpu_median_ms / fo.cpu_median_ms);
+  }
   std::printf(
       "\nRollout side: normalise + actor + critic forward + sample, per batched policy step\n");
   std::printf(
@@ -367,10 +381,12 @@ int main(int argc, char** argv) {
   j["blas"] = blas;
   j["ours_update_ms"] = fo.median_ms;
   j["ours_update_min_ms"] = fo.min_ms;
+  j["ours_update_cpu_ms"] = fo.cpu_median_ms;
   j["update_gflop"] = gflop;
   if (!no_torch) {
     j["libtorch_update_ms"] = ft.median_ms;
     j["libtorch_update_min_ms"] = ft.min_ms;
+    j["libtorch_update_cpu_ms"] = ft.cpu_median_ms;
     j["libtorch_over_ours"] = ft.median_ms / fo.median_ms;
   } else {
     j["libtorch_update_ms"] = nullptr;
