@@ -305,6 +305,7 @@ int main(int argc, char** argv) {
                                  for (auto _ : st) benchmark::DoNotOptimize(ours->update());
                                })
       ->Unit(benchmark::kMillisecond)
+      ->MeasureProcessCPUTime()
       ->UseRealTime()
       ->MinTime(0.5);
   for (int n : rollout_envs) {
@@ -313,6 +314,7 @@ int main(int argc, char** argv) {
                                    for (auto _ : st) ours->rollout_forward(n);
                                  })
         ->Unit(benchmark::kMillisecond)
+        ->MeasureProcessCPUTime()
         ->UseRealTime()
         ->MinTime(0.3);
   }
@@ -323,6 +325,7 @@ int main(int argc, char** argv) {
                                    for (auto _ : st) benchmark::DoNotOptimize(torch->update());
                                  })
         ->Unit(benchmark::kMillisecond)
+        ->MeasureProcessCPUTime()
         ->UseRealTime()
         ->MinTime(0.5);
     for (int n : rollout_envs) {
@@ -332,6 +335,7 @@ int main(int argc, char** argv) {
                                      for (auto _ : st) torch->rollout_forward(n);
                                    })
           ->Unit(benchmark::kMillisecond)
+          ->MeasureProcessCPUTime()
           ->UseRealTime()
           ->MinTime(0.3);
     }
