@@ -59,7 +59,7 @@ double train(PpoFault fault, int iterations, double* untrained = nullptr) {
 
 }  // namespace
 
-TEST_CASE("PPO learns the reach task; broken learners do not", "[learning][ppo]") {
+TEST_CASE("PPO learns the reach task and broken learners do not", "[learning][ppo]") {
   const double still = learning_test::evaluate_reach<float>(
       kEvalEnvs, kEvalSeed,
       [](const BatchMatrix<float>&, BatchMatrix<float>& mu) { mu.setZero(); });
