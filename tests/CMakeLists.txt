@@ -50,7 +50,7 @@ add_subdirectory(firmware)
 add_subdirectory(fuzz)
 
 # Test groups: one subdirectory per part of include/aeromanip/, added when present.
-foreach(group core geometry kinematics filters control policy sim pipeline integration)
+foreach(group core geometry kinematics filters control policy sim pipeline learning integration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${group}/CMakeLists.txt)
     add_subdirectory(${group})
   endif()
