@@ -35,7 +35,7 @@ struct Phase {
 };
 
 struct PhaseStats {
-  double ee_rms_m = 0, ee_max_m = 0, ori_rms_deg = 0, base_rms_m = 0, tilt_max_deg = 0;
+  double ee_rms_m = 0, ee_max_m = 0, ori_rms_deg = 0, base_att_rms_deg = 0, tilt_max_deg = 0;
   double saturated_fraction = 0;
   int n = 0, n_settled = 0, n_sat = 0;
 };
@@ -140,24 +140,53 @@ RunResult fly(const char* name, const std::vector<Phase>& phases, double payload
       ++s.n_settled;
       s.ee_rms_m += e_ee * e_ee;
       s.ori_rms_deg += e_ori * e_ori;
-      const double e_b = 0;  // filled below
-      (void)e_b;
+      // Base attitude tracking: the true attitude against the inner loop's reference R_WB_d.
+      const double e_att =
+          static_cast<double>(geodesic_angle(R, pipe.telemetry().reference.R_WB_d));
+      s.base_att_rms_deg += e_att * e_att;
     }
-    (void)x;
   }
   if (trace) std::fclose(trace);
   for (auto& s : r.phases) {
     if (s.n_settled > 0) {
       s.ee_rms_m = std::sqrt(s.ee_rms_m / s.n_settled);
       s.ori_rms_deg = std::sqrt(s.ori_rms_deg / s.n_settled) * 180.0 / kPi<double>;
+      s.base_att_rms_deg = std::sqrt(s.base_att_rms_deg / s.n_settled) * 180.0 / kPi<double>;
     }
     s.saturated_fraction = s.n > 0 ? double(s.n_sat) / s.n : 0.0;
   }
   return r;
 }
 
+template <typename T>
+struct template_type_tag {
+  using type = T;
+};
+
 std::string trace_name(const std::string& prefix, const char* tag) {
   return prefix.empty() ? std::string() : prefix + "_" + tag + ".csv";
+}
+
+struct Options {
+  double payload_kg, grasp_s, release_s;
+  std::uint64_t seed;
+  bool randomize, ideal_sensors;
+  std::string trace_prefix;
+};
+
+/// The three inner loops under the same outer loop, on identical plants and seeds.
+template <typename S>
+std::vector<RunResult> fly_all(const std::vector<Phase>& phases, const Options& o) {
+  const auto run = [&](auto tag, const char* name, const char* file_tag) {
+    using Inner = typename decltype(tag)::type;
+    return fly<S, Inner>(name, phases, o.payload_kg, o.grasp_s, o.release_s, o.seed, o.randomize,
+                         o.ideal_sensors, trace_name(o.trace_prefix, file_tag));
+  };
+  template_type_tag<DelayEstimatorController<S, 3>> tde;
+  template_type_tag<IndiController<S, 3>> indi;
+  template_type_tag<CascadedPidController<S, 3>> pid;
+  return {run(tde, "delay estimator (ours)", "tde"), run(indi, "INDI + joint PID", "indi"),
+          run(pid, "cascaded PID", "pid")};
 }
 
 }  // namespace
@@ -185,48 +214,32 @@ int main(int argc, char** argv) {
       {"released, back to A", 10.0, {0.45, 0.0, 1.25}, {0, 0, 0}},
   };
   const double grasp_s = 3.0, release_s = 7.0;
-  std::vector<RunResult> results;
-  if (use_float) {
-    results.push_back(fly<float, DelayEstimatorController<float, 3>>(
-        "delay estimator (ours)", phases, payload_kg, grasp_s, release_s, seed, randomize, ideal,
-        trace_name(trace_prefix, "tde")));
-    results.push_back(fly<float, IndiController<float, 3>>(
-        "INDI + joint PID", phases, payload_kg, grasp_s, release_s, seed, randomize, ideal,
-        trace_name(trace_prefix, "indi")));
-    results.push_back(fly<float, CascadedPidController<float, 3>>(
-        "cascaded PID", phases, payload_kg, grasp_s, release_s, seed, randomize, ideal,
-        trace_name(trace_prefix, "pid")));
-  } else {
-    results.push_back(fly<double, DelayEstimatorController<double, 3>>(
-        "delay estimator (ours)", phases, payload_kg, grasp_s, release_s, seed, randomize, ideal,
-        trace_name(trace_prefix, "tde")));
-    results.push_back(fly<double, IndiController<double, 3>>(
-        "INDI + joint PID", phases, payload_kg, grasp_s, release_s, seed, randomize, ideal,
-        trace_name(trace_prefix, "indi")));
-    results.push_back(fly<double, CascadedPidController<double, 3>>(
-        "cascaded PID", phases, payload_kg, grasp_s, release_s, seed, randomize, ideal,
-        trace_name(trace_prefix, "pid")));
-  }
+  Options opt{payload_kg, grasp_s, release_s, seed, randomize, ideal, trace_prefix};
+  const std::vector<RunResult> results =
+      use_float ? fly_all<float>(phases, opt) : fly_all<double>(phases, opt);
   std::printf("flight_demo: payload %.2f kg grasped at %.0f s, released at %.0f s; %s plant, %s\n",
               payload_kg, grasp_s, release_s, randomize ? "randomised" : "nominal",
               use_float ? "float" : "double");
-  std::printf("errors of the true gripper pose; rms over the second half of each phase\n\n");
-  std::printf("%-24s %-22s %10s %10s %10s %9s %6s\n", "inner loop", "phase", "ee rms cm",
-              "ee max cm", "ori rms deg", "tilt max", "sat %");
+  std::printf(
+      "errors of the true gripper pose (ee) and of the base attitude against the inner loop's\n"
+      "reference (base att); rms over the second half of each phase\n\n");
+  std::printf("%-24s %-22s %10s %10s %11s %12s %9s %6s\n", "inner loop", "phase", "ee rms cm",
+              "ee max cm", "ee ori deg", "base att deg", "tilt max", "sat %");
   nlohmann::json j = nlohmann::json::array();
   bool all_finite = true;
   for (const auto& r : results) {
     all_finite = all_finite && r.finite;
     for (std::size_t k = 0; k < phases.size(); ++k) {
       const auto& s = r.phases[k];
-      std::printf("%-24s %-22s %10.2f %10.2f %10.2f %9.1f %6.1f\n", r.inner_loop.c_str(),
-                  phases[k].name, 100 * s.ee_rms_m, 100 * s.ee_max_m, s.ori_rms_deg, s.tilt_max_deg,
-                  100 * s.saturated_fraction);
+      std::printf("%-24s %-22s %10.2f %10.2f %11.2f %12.2f %9.1f %6.1f\n", r.inner_loop.c_str(),
+                  phases[k].name, 100 * s.ee_rms_m, 100 * s.ee_max_m, s.ori_rms_deg,
+                  s.base_att_rms_deg, s.tilt_max_deg, 100 * s.saturated_fraction);
       j.push_back({{"inner_loop", r.inner_loop},
                    {"phase", phases[k].name},
                    {"ee_rms_m", s.ee_rms_m},
                    {"ee_max_m", s.ee_max_m},
                    {"orientation_rms_deg", s.ori_rms_deg},
+                   {"base_attitude_rms_deg", s.base_att_rms_deg},
                    {"tilt_max_deg", s.tilt_max_deg},
                    {"saturated_fraction", s.saturated_fraction}});
     }
