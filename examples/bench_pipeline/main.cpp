@@ -152,6 +152,41 @@ void BM_Pipeline(benchmark::State& state) {
   state.counters["hold_tick_ns"] = hold_ns / (2 * n);
 }
 
+/// The same cycle with the actions supplied from outside (step_with_action, the actor's action
+/// for the first observation): the hold ticks without the actor's weight stream in between.
+template <typename S>
+void BM_PipelineExternal(benchmark::State& state) {
+  auto& f = Fixture<S>::get();
+  using External = FlightController<DelayEstimatorController<S, 3>, ExternalPolicy<S, 3>>;
+  auto ctrl = std::make_unique<External>(f.params);
+  f.actor->reset();
+  const typename External::RawAction raw = f.actor->update(f.obs[0]).clipped;
+  ctrl->arm();
+  for (int i = 0; i < 3 * kRing; ++i) ctrl->step_with_action(f.meas[std::size_t(i % kRing)], raw);
+  if (!ctrl->policy_due()) {
+    state.SkipWithError("policy tick not at the start of the cycle");
+    return;
+  }
+  double hold_ns = 0;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& o0 = ctrl->step_with_action(f.meas[k], raw);
+    benchmark::DoNotOptimize(&o0);
+    benchmark::ClobberMemory();
+    const auto t1 = Clock::now();
+    const auto& o1 = ctrl->step_with_action(f.meas[k + 1], raw);
+    benchmark::DoNotOptimize(&o1);
+    const auto& o2 = ctrl->step_with_action(f.meas[k + 2], raw);
+    benchmark::DoNotOptimize(&o2);
+    benchmark::ClobberMemory();
+    const auto t2 = Clock::now();
+    hold_ns += std::chrono::duration<double, std::nano>(t2 - t1).count();
+    k = (k + 3) % std::size_t(kRing);
+  }
+  if (!ctrl->policy_due()) state.SkipWithError("cycle alignment lost");
+  state.counters["hold_tick_ns"] = hold_ns / (2 * double(state.iterations()));
+}
+
 template <typename S>
 void BM_InnerLoop(benchmark::State& state) {
   auto& f = Fixture<S>::get();
@@ -215,6 +250,8 @@ void BM_ClockPair(benchmark::State& state) {
 
 BENCHMARK_TEMPLATE(BM_Pipeline, float);
 BENCHMARK_TEMPLATE(BM_Pipeline, double);
+BENCHMARK_TEMPLATE(BM_PipelineExternal, float);
+BENCHMARK_TEMPLATE(BM_PipelineExternal, double);
 BENCHMARK_TEMPLATE(BM_InnerLoop, float);
 BENCHMARK_TEMPLATE(BM_InnerLoop, double);
 BENCHMARK_TEMPLATE(BM_Mellinger, float);
@@ -289,6 +326,7 @@ int main(int argc, char** argv) {
     j["policy_tick_ns"] = counter("BM_Pipeline" + t, "policy_tick_ns");
     j["hold_tick_ns"] = counter("BM_Pipeline" + t, "hold_tick_ns");
     j["cycle_ns"] = time("BM_Pipeline" + t);
+    j["hold_tick_external_ns"] = counter("BM_PipelineExternal" + t, "hold_tick_ns");
     j["inner_ns"] = time("BM_InnerLoop" + t);
     j["mellinger_ns"] = time("BM_Mellinger" + t);
     j["allocation_ns"] = time("BM_Allocation" + t);
@@ -305,6 +343,7 @@ int main(int argc, char** argv) {
       {"policy_tick_ns", "policy tick (composed, manual)"},
       {"hold_tick_ns", "hold tick (composed, manual)"},
       {"cycle_ns", "3-tick cycle (auto, +3 clock reads)"},
+      {"hold_tick_external_ns", "hold tick, external actions (manual)"},
       {"inner_ns", "inner loop update (delay est.)"},
       {"mellinger_ns", "mellinger_decompose"},
       {"allocation_ns", "QuadXAllocator::allocate"},
