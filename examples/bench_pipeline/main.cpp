@@ -17,7 +17,9 @@
 //
 // Inputs: rings of pre-generated measurements at p_WB = (0, 0, 1.5) m, identity attitude, joints
 // (0.6, -0.6, 0) rad, with small varying rates and velocities, so nothing is constant-folded. The
-// actor's weights come from a fixed-seed generator, N(0, 1/sqrt(fan_in)), so ELU stays in range.
+// actor's weights come from a fixed-seed generator, N(0, 1/sqrt(fan_in)) so ELU stays in range,
+// with a small output layer biased to the hover action (see Fixture), so nothing saturates. The
+// parts are fed what the composed controller produced at the same ticks.
 // Prints a table of medians over repetitions and, with --json FILE, every figure and ratio.
 // Usage: bench_pipeline [--json FILE] [google-benchmark flags, e.g. --benchmark_repetitions=5]
 #include <benchmark/benchmark.h>
@@ -61,29 +63,41 @@ struct Fixture {
   std::array<FlightMeasurement<S, 3>, kRing> meas;
   std::array<InnerLoopMeasurement<S, 3>, kRing> inner_meas;
   std::array<Eigen::Matrix<S, 33, 1>, kRing> obs;
+  // The parts' inputs are what the composed controller itself produced at each tick (so the
+  // parts see the same attitudes, angles and branches): the inner-loop reference, the decoded
+  // acceleration and yaw that Mellinger decomposes, the wrench sent to the mixer.
+  std::array<InnerLoopReference<S, 3>, kRing> ref;
   std::array<Vector3<S>, kRing> a_W_d;
+  std::array<S, kRing> yaw_d;
   std::array<Eigen::Matrix<S, 4, 1>, kRing> wrench;
-  InnerLoopReference<S, 3> ref;  // fixed: level hover, zero rates, joints at (0.6, -0.6, 0)
 
   Fixture() {
     std::mt19937_64 g(20261215);
     const auto& sizes = PaperActor<S>::Network::kSizes;
-    for (int l = 0; l + 1 < int(sizes.size()); ++l) {
+    // Hidden layers: N(0, 1/sqrt(fan_in)) weights, N(0, 0.01) biases. Output layer: weights
+    // 100x smaller and the bias of the hover action (zero acceleration and rates, zero yaw, the
+    // measured joint angles), so the actor commands a hover-like action with a small variation:
+    // with full-size output weights the random actor commands ~1.5 rad/s rates and the inner
+    // loop and the mixer saturate on every tick, a branch mix hover never sees.
+    using L = ActionLayout<3>;
+    typename Pipeline<S>::RawAction hover_phys = Pipeline<S>::RawAction::Zero();
+    hover_phys.template segment<3>(L::kJoints) = Eigen::Matrix<S, 3, 1>(S(0.6), S(-0.6), S(0));
+    const typename Pipeline<S>::RawAction hover_raw = encode_action(params.action, hover_phys);
+    const int layers = int(sizes.size()) - 1;
+    for (int l = 0; l < layers; ++l) {
       const int in = sizes[std::size_t(l)], out = sizes[std::size_t(l) + 1];
-      std::normal_distribution<double> w(0.0, 1.0 / std::sqrt(double(in)));
+      const bool last = l + 1 == layers;
+      std::normal_distribution<double> w(0.0, (last ? 0.01 : 1.0) / std::sqrt(double(in)));
       std::normal_distribution<double> b(0.0, 0.01);
       const std::size_t n_in = std::size_t(in), n_out = std::size_t(out);
       std::vector<S> W(n_in * n_out);
       std::vector<S> B(n_out);
       for (auto& x : W) x = static_cast<S>(w(g));
-      for (auto& x : B) x = static_cast<S>(b(g));
+      for (std::size_t o = 0; o < n_out; ++o)
+        B[o] = last ? hover_raw(int(o)) : static_cast<S>(b(g));
       actor->network().set_layer(l, W.data(), B.data());
     }
-    ref.R_WB_d.setIdentity();
-    ref.omega_B_d.setZero();
-    ref.theta_d = Eigen::Matrix<S, 3, 1>(S(0.6), S(-0.6), S(0));
-    const S hover = params.mellinger.mass_kg * kGravity<S>;
-    const Pipeline<S> probe(params, *actor);  // for observe(): the observation the actor sees
+    auto probe = std::make_unique<Pipeline<S>>(params, *actor);
     for (int i = 0; i < kRing; ++i) {
       const auto k = std::size_t(i);
       const double ph = 2.0 * 3.141592653589793 * double(i) / double(kRing);
@@ -98,11 +112,17 @@ struct Fixture {
       m.theta_dot_rad_s =
           Eigen::Matrix<S, 3, 1>(S(0.01 * std::cos(ph)), S(-0.01 * std::sin(ph)), S(0));
       inner_meas[k] = m.inner_loop_measurement();
-      obs[k] = probe.observe(m, goal).o;
-      a_W_d[k] =
-          Vector3<S>(S(0.2 * std::sin(ph)), S(0.2 * std::cos(ph)), S(0.1 * std::sin(2 * ph)));
-      wrench[k] << hover * S(1 + 0.01 * std::sin(ph)), S(0.01 * std::cos(ph)),
-          S(-0.01 * std::sin(ph)), S(0.002 * std::cos(2 * ph));
+      obs[k] = probe->observe(m, goal).o;  // the observation the actor sees
+    }
+    probe->arm();
+    for (int i = 0; i < 4 * kRing; ++i) {
+      const auto k = std::size_t(i % kRing);
+      probe->step(meas[k], goal);
+      const auto& t = probe->telemetry();
+      ref[k] = t.reference;
+      a_W_d[k] = t.action.a_d_W_m_s2;
+      yaw_d[k] = t.action.psi_d_rad;
+      wrench[k] << t.collective_N, t.inner.torque_B_Nm;
     }
   }
   static Fixture& get() {
@@ -194,7 +214,7 @@ void BM_InnerLoop(benchmark::State& state) {
   const S dt = f.params.dt_s();
   std::size_t k = 0;
   for (auto _ : state) {
-    auto cmd = c.update(f.ref, f.inner_meas[k], dt);
+    auto cmd = c.update(f.ref[k], f.inner_meas[k], dt);
     benchmark::DoNotOptimize(cmd);
     k = (k + 1) % std::size_t(kRing);
   }
@@ -203,10 +223,9 @@ void BM_InnerLoop(benchmark::State& state) {
 template <typename S>
 void BM_Mellinger(benchmark::State& state) {
   auto& f = Fixture<S>::get();
-  const S yaw = S(0.4);
   std::size_t k = 0;
   for (auto _ : state) {
-    auto d = mellinger_decompose(f.a_W_d[k], yaw, f.params.mellinger);
+    auto d = mellinger_decompose(f.a_W_d[k], f.yaw_d[k], f.params.mellinger);
     benchmark::DoNotOptimize(d);
     k = (k + 1) % std::size_t(kRing);
   }
