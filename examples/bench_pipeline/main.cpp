@@ -10,10 +10,12 @@
 // and the pair of hold ticks are timed with std::chrono::steady_clock (one clock pair around the
 // policy tick, one around both hold ticks, so the clock read costs at most one pair per two hold
 // ticks) and reported as counters: policy_tick_ns = policy time / cycles, hold_tick_ns = hold
-// time / (2 cycles). PauseTiming() is avoided (its own cost is far above a hold tick), and so is
-// deriving the hold tick from cycle - policy tick (a small difference of large numbers). The
-// cycle itself is also timed by Google Benchmark, as a check; the cost of one clock-read pair
-// (included in each manual figure, not subtracted) is measured as its own row.
+// time / (2 cycles), leaving out cycles that were descheduled (time_cycles()). PauseTiming() is
+// avoided (its own cost is far above a hold tick), and so is deriving the hold tick from
+// cycle - policy tick (a small difference of large numbers). The parts and the clock-read pair
+// (included in each manual figure, not subtracted) are timed the same way, in batches of calls
+// with the same rule for descheduled batches (time_batches()); the whole cycle is also reported
+// as Google Benchmark's CPU time per iteration, as a check.
 //
 // Inputs: rings of pre-generated measurements at p_WB = (0, 0, 1.5) m, identity attitude, joints
 // (0.6, -0.6, 0) rad, with small varying rates and velocities, so nothing is constant-folded. The
@@ -25,9 +27,11 @@
 #include <benchmark/benchmark.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -131,6 +135,60 @@ struct Fixture {
   }
 };
 
+/// Times the policy tick and the pair of hold ticks of every 3-tick cycle (see the header
+/// comment); step(k) runs one tick on measurement k. The machine may be shared: a cycle whose
+/// wall time exceeds 3x the median of a 63-cycle warm-up was descheduled (a time slice is
+/// milliseconds, a cycle tens of microseconds) and is left out of both figures, like the parts'
+/// descheduled batches (time_batches()).
+template <typename Ctrl, typename Step>
+void time_cycles(benchmark::State& state, const Ctrl& ctrl, Step step) {
+  using Ns = std::chrono::duration<double, std::nano>;
+  std::size_t k = 0;
+  double tp = 0, th = 0;
+  const auto cycle = [&]() {
+    const auto t0 = Clock::now();
+    benchmark::DoNotOptimize(&step(k));
+    benchmark::ClobberMemory();
+    const auto t1 = Clock::now();
+    benchmark::DoNotOptimize(&step(k + 1));
+    benchmark::DoNotOptimize(&step(k + 2));
+    benchmark::ClobberMemory();
+    const auto t2 = Clock::now();
+    tp = Ns(t1 - t0).count();
+    th = Ns(t2 - t1).count();
+    k = (k + 3) % std::size_t(kRing);
+  };
+  if (!ctrl.policy_due()) {
+    state.SkipWithError("policy tick not at the start of the cycle");
+    return;
+  }
+  std::array<double, 63> warm{};
+  for (auto& w : warm) {
+    cycle();
+    w = tp + th;
+  }
+  std::nth_element(warm.begin(), warm.begin() + 31, warm.end());
+  const double limit = 3 * warm[31];
+  double policy_ns = 0, hold_ns = 0;
+  std::int64_t kept = 0;
+  for (auto _ : state) {
+    cycle();
+    if (tp + th <= limit) {
+      policy_ns += tp;
+      hold_ns += th;
+      ++kept;
+    }
+  }
+  if (!ctrl.policy_due()) state.SkipWithError("cycle alignment lost");
+  if (kept == 0) {
+    state.SkipWithError("every cycle was descheduled");
+    return;
+  }
+  state.counters["policy_tick_ns"] = policy_ns / double(kept);
+  state.counters["hold_tick_ns"] = hold_ns / (2 * double(kept));
+  state.counters["dropped"] = 1 - double(kept) / double(state.iterations());
+}
+
 template <typename S>
 void BM_Pipeline(benchmark::State& state) {
   auto& f = Fixture<S>::get();
@@ -144,32 +202,8 @@ void BM_Pipeline(benchmark::State& state) {
   }
   ctrl->step(f.meas[1], f.goal);
   ctrl->step(f.meas[2], f.goal);
-  if (!ctrl->policy_due()) {
-    state.SkipWithError("policy tick not at the start of the cycle");
-    return;
-  }
-  double policy_ns = 0, hold_ns = 0;
-  std::size_t k = 0;
-  for (auto _ : state) {
-    const auto t0 = Clock::now();
-    const auto& o0 = ctrl->step(f.meas[k], f.goal);
-    benchmark::DoNotOptimize(&o0);
-    benchmark::ClobberMemory();
-    const auto t1 = Clock::now();
-    const auto& o1 = ctrl->step(f.meas[k + 1], f.goal);
-    benchmark::DoNotOptimize(&o1);
-    const auto& o2 = ctrl->step(f.meas[k + 2], f.goal);
-    benchmark::DoNotOptimize(&o2);
-    benchmark::ClobberMemory();
-    const auto t2 = Clock::now();
-    policy_ns += std::chrono::duration<double, std::nano>(t1 - t0).count();
-    hold_ns += std::chrono::duration<double, std::nano>(t2 - t1).count();
-    k = (k + 3) % std::size_t(kRing);
-  }
-  if (!ctrl->policy_due()) state.SkipWithError("cycle alignment lost");
-  const double n = double(state.iterations());
-  state.counters["policy_tick_ns"] = policy_ns / n;
-  state.counters["hold_tick_ns"] = hold_ns / (2 * n);
+  time_cycles(
+      state, *ctrl, [&](std::size_t k) -> const auto& { return ctrl->step(f.meas[k], f.goal); });
 }
 
 /// The same cycle with the actions supplied from outside (step_with_action, the actor's action
@@ -183,28 +217,47 @@ void BM_PipelineExternal(benchmark::State& state) {
   const typename External::RawAction raw = f.actor->update(f.obs[0]).clipped;
   ctrl->arm();
   for (int i = 0; i < 3 * kRing; ++i) ctrl->step_with_action(f.meas[std::size_t(i % kRing)], raw);
-  if (!ctrl->policy_due()) {
-    state.SkipWithError("policy tick not at the start of the cycle");
+  time_cycles(
+      state,
+      *ctrl, [&](std::size_t k) -> const auto& { return ctrl->step_with_action(f.meas[k], raw); });
+}
+
+/// The parts, timed like the composed ticks: `batch` calls of f(k) (k the ring index) per
+/// benchmark iteration between two clock reads, batches of a few to tens of microseconds (so the
+/// clock read is amortised and a descheduled batch stands out); batches slower than 3x the
+/// median of a 63-batch warm-up are left out. Reports ns per call as the counter "ns".
+template <typename F>
+void time_batches(benchmark::State& state, int batch, F f) {
+  using Ns = std::chrono::duration<double, std::nano>;
+  std::size_t k = 0;
+  const auto run = [&]() {
+    const auto t0 = Clock::now();
+    for (int b = 0; b < batch; ++b) {
+      f(k);
+      k = (k + 1) % std::size_t(kRing);
+    }
+    benchmark::ClobberMemory();
+    return Ns(Clock::now() - t0).count();
+  };
+  std::array<double, 63> warm{};
+  for (auto& w : warm) w = run();
+  std::nth_element(warm.begin(), warm.begin() + 31, warm.end());
+  const double limit = 3 * warm[31];
+  double sum = 0;
+  std::int64_t kept = 0;
+  for (auto _ : state) {
+    const double t = run();
+    if (t <= limit) {
+      sum += t;
+      ++kept;
+    }
+  }
+  if (kept == 0) {
+    state.SkipWithError("every batch was descheduled");
     return;
   }
-  double hold_ns = 0;
-  std::size_t k = 0;
-  for (auto _ : state) {
-    const auto& o0 = ctrl->step_with_action(f.meas[k], raw);
-    benchmark::DoNotOptimize(&o0);
-    benchmark::ClobberMemory();
-    const auto t1 = Clock::now();
-    const auto& o1 = ctrl->step_with_action(f.meas[k + 1], raw);
-    benchmark::DoNotOptimize(&o1);
-    const auto& o2 = ctrl->step_with_action(f.meas[k + 2], raw);
-    benchmark::DoNotOptimize(&o2);
-    benchmark::ClobberMemory();
-    const auto t2 = Clock::now();
-    hold_ns += std::chrono::duration<double, std::nano>(t2 - t1).count();
-    k = (k + 3) % std::size_t(kRing);
-  }
-  if (!ctrl->policy_due()) state.SkipWithError("cycle alignment lost");
-  state.counters["hold_tick_ns"] = hold_ns / (2 * double(state.iterations()));
+  state.counters["ns"] = sum / (double(kept) * batch);
+  state.counters["dropped"] = 1 - double(kept) / double(state.iterations());
 }
 
 template <typename S>
@@ -212,59 +265,49 @@ void BM_InnerLoop(benchmark::State& state) {
   auto& f = Fixture<S>::get();
   DelayEstimatorController<S, 3> c(f.params.inner);
   const S dt = f.params.dt_s();
-  std::size_t k = 0;
-  for (auto _ : state) {
+  time_batches(state, 64, [&](std::size_t k) {
     auto cmd = c.update(f.ref[k], f.inner_meas[k], dt);
     benchmark::DoNotOptimize(cmd);
-    k = (k + 1) % std::size_t(kRing);
-  }
+  });
 }
 
 template <typename S>
 void BM_Mellinger(benchmark::State& state) {
   auto& f = Fixture<S>::get();
-  std::size_t k = 0;
-  for (auto _ : state) {
+  time_batches(state, 256, [&](std::size_t k) {
     auto d = mellinger_decompose(f.a_W_d[k], f.yaw_d[k], f.params.mellinger);
     benchmark::DoNotOptimize(d);
-    k = (k + 1) % std::size_t(kRing);
-  }
+  });
 }
 
 template <typename S>
 void BM_Allocation(benchmark::State& state) {
   auto& f = Fixture<S>::get();
   QuadXAllocator<S> alloc(f.params.allocation);
-  std::size_t k = 0;
-  for (auto _ : state) {
+  time_batches(state, 1024, [&](std::size_t k) {
     const auto& r = alloc.allocate(f.wrench[k]);
     benchmark::DoNotOptimize(&r);
     benchmark::ClobberMemory();
-    k = (k + 1) % std::size_t(kRing);
-  }
+  });
 }
 
 template <typename S>
 void BM_Actor(benchmark::State& state) {
   auto& f = Fixture<S>::get();
   f.actor->reset();
-  std::size_t k = 0;
-  for (auto _ : state) {
+  time_batches(state, 1, [&](std::size_t k) {
     auto out = f.actor->update(f.obs[k]);
     benchmark::DoNotOptimize(out);
-    k = (k + 1) % std::size_t(kRing);
-  }
+  });
 }
 
 /// One steady_clock read pair, the overhead inside each manually timed figure.
 void BM_ClockPair(benchmark::State& state) {
-  double ns = 0;
-  for (auto _ : state) {
+  time_batches(state, 256, [](std::size_t) {
     const auto t0 = Clock::now();
     const auto t1 = Clock::now();
-    ns += std::chrono::duration<double, std::nano>(t1 - t0).count();
-  }
-  state.counters["clock_pair_ns"] = ns / double(state.iterations());
+    benchmark::DoNotOptimize(t1 - t0);
+  });
 }
 
 BENCHMARK_TEMPLATE(BM_Pipeline, float);
@@ -285,7 +328,7 @@ BENCHMARK(BM_ClockPair);
 /// else the run.
 class Collector : public benchmark::ConsoleReporter {
  public:
-  std::map<std::string, double> ns;
+  std::map<std::string, double> ns;  // CPU time per iteration
   std::map<std::string, std::map<std::string, double>> counters;
   std::map<std::string, bool> from_median;
   void ReportRuns(const std::vector<Run>& runs) override {
@@ -294,7 +337,7 @@ class Collector : public benchmark::ConsoleReporter {
       if (r.run_type == Run::RT_Aggregate && r.aggregate_name != "median") continue;
       if (r.run_type != Run::RT_Aggregate && from_median[name]) continue;
       if (r.run_type == Run::RT_Aggregate) from_median[name] = true;
-      ns[name] = r.GetAdjustedRealTime();  // in the benchmark's unit (ns by default)
+      ns[name] = r.GetAdjustedCPUTime();  // in the benchmark's unit (ns by default)
       for (const auto& c : r.counters) counters[name][c.first] = c.second.value;
     }
     ConsoleReporter::ReportRuns(runs);
@@ -335,7 +378,7 @@ int main(int argc, char** argv) {
     const auto jt = it->second.find(c);
     return jt == it->second.end() ? -1.0 : jt->second;
   };
-  const double clock_pair = counter("BM_ClockPair", "clock_pair_ns");
+  const double clock_pair = counter("BM_ClockPair", "ns");
   constexpr double kGoal = 1.10;
   const char* types[] = {"float", "double"};
   std::map<std::string, nlohmann::ordered_json> fig;
@@ -346,13 +389,14 @@ int main(int argc, char** argv) {
     j["hold_tick_ns"] = counter("BM_Pipeline" + t, "hold_tick_ns");
     j["cycle_ns"] = time("BM_Pipeline" + t);
     j["hold_tick_external_ns"] = counter("BM_PipelineExternal" + t, "hold_tick_ns");
-    j["inner_ns"] = time("BM_InnerLoop" + t);
-    j["mellinger_ns"] = time("BM_Mellinger" + t);
-    j["allocation_ns"] = time("BM_Allocation" + t);
+    j["dropped_cycles"] = counter("BM_Pipeline" + t, "dropped");
+    j["inner_ns"] = counter("BM_InnerLoop" + t, "ns");
+    j["mellinger_ns"] = counter("BM_Mellinger" + t, "ns");
+    j["allocation_ns"] = counter("BM_Allocation" + t, "ns");
     const double parts_hold = j["inner_ns"].get<double>() + j["mellinger_ns"].get<double>() +
                               j["allocation_ns"].get<double>();
     j["parts_hold_ns"] = parts_hold;
-    j["actor_ns"] = time("BM_Actor" + t);
+    j["actor_ns"] = counter("BM_Actor" + t, "ns");
     const double parts_policy = parts_hold + j["actor_ns"].get<double>();
     j["parts_policy_ns"] = parts_policy;
     j["hold_ratio"] = j["hold_tick_ns"].get<double>() / parts_hold;
@@ -361,7 +405,7 @@ int main(int argc, char** argv) {
   const char* rows[][2] = {
       {"policy_tick_ns", "policy tick (composed, manual)"},
       {"hold_tick_ns", "hold tick (composed, manual)"},
-      {"cycle_ns", "3-tick cycle (auto, +3 clock reads)"},
+      {"cycle_ns", "3-tick cycle (CPU, incl. clock reads)"},
       {"hold_tick_external_ns", "hold tick, external actions (manual)"},
       {"inner_ns", "inner loop update (delay est.)"},
       {"mellinger_ns", "mellinger_decompose"},
