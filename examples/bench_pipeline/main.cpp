@@ -169,10 +169,12 @@ void time_cycles(benchmark::State& state, const Ctrl& ctrl, Step step) {
   }
   std::nth_element(warm.begin(), warm.begin() + 31, warm.end());
   const double limit = 3 * warm[31];
-  double policy_ns = 0, hold_ns = 0;
+  double policy_ns = 0, hold_ns = 0, all_policy_ns = 0, all_hold_ns = 0;
   std::int64_t kept = 0;
   for (auto _ : state) {
     cycle();
+    all_policy_ns += tp;
+    all_hold_ns += th;
     if (tp + th <= limit) {
       policy_ns += tp;
       hold_ns += th;
@@ -180,9 +182,10 @@ void time_cycles(benchmark::State& state, const Ctrl& ctrl, Step step) {
     }
   }
   if (!ctrl.policy_due()) state.SkipWithError("cycle alignment lost");
-  if (kept == 0) {
-    state.SkipWithError("every cycle was descheduled");
-    return;
+  if (kept == 0) {  // only in Google Benchmark's short first trial runs: keep every cycle
+    policy_ns = all_policy_ns;
+    hold_ns = all_hold_ns;
+    kept = state.iterations();
   }
   state.counters["policy_tick_ns"] = policy_ns / double(kept);
   state.counters["hold_tick_ns"] = hold_ns / (2 * double(kept));
@@ -243,18 +246,19 @@ void time_batches(benchmark::State& state, int batch, F f) {
   for (auto& w : warm) w = run();
   std::nth_element(warm.begin(), warm.begin() + 31, warm.end());
   const double limit = 3 * warm[31];
-  double sum = 0;
+  double sum = 0, all = 0;
   std::int64_t kept = 0;
   for (auto _ : state) {
     const double t = run();
+    all += t;
     if (t <= limit) {
       sum += t;
       ++kept;
     }
   }
-  if (kept == 0) {
-    state.SkipWithError("every batch was descheduled");
-    return;
+  if (kept == 0) {  // only in Google Benchmark's short first trial runs: keep every batch
+    sum = all;
+    kept = state.iterations();
   }
   state.counters["ns"] = sum / (double(kept) * batch);
   state.counters["dropped"] = 1 - double(kept) / double(state.iterations());
