@@ -56,11 +56,11 @@ void try_load(const aeromanip::MlpFileData& d) {
     if (!is_load_error(r.error) || r.message.empty()) fail("unexpected load error", r);
   }
   // Loaded or cleared, the policy must never emit a non-finite action.
-  typename Policy::Observation o = Policy::Observation::Zero();
+  typename Policy::InputVector o = Policy::InputVector::Zero();
   for (int k = 0; k < 3; ++k) {
     const auto out = policy.update(o);
     if (!out.action.allFinite()) fail("non-finite action", r);
-    o.setConstant(static_cast<typename Policy::Observation::Scalar>(k == 0 ? 1e3 : -7.5));
+    o.setConstant(static_cast<typename Policy::InputVector::Scalar>(k == 0 ? 1e3 : -7.5));
   }
 }
 

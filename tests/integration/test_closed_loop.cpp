@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <vector>
 
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/indi.hpp"
@@ -29,6 +30,7 @@ struct FlightStats {
   double ori_final_deg = 0;    ///< rms over the last second
   double joint_err_final = 0;  ///< rms |theta - theta_d| over the last second [rad]
   std::uint64_t allocations = 0;
+  std::vector<Eigen::Vector3d> ee_path;  ///< true gripper position every 0.1 s
 };
 
 struct Goal {
@@ -98,6 +100,8 @@ FlightStats fly(std::uint64_t seed, bool randomize, const std::vector<Goal>& goa
       st.finite = false;
       break;
     }
+    if (k % 30 == 0)
+      st.ee_path.push_back(env.plant().end_effector_pose().translation().template cast<double>());
     const double tilt = std::acos(std::min(1.0, double(x.q_WB.toRotationMatrix()(2, 2))));
     st.tilt_max_deg = std::max(st.tilt_max_deg, tilt * 180 / kPi<double>);
     if (t >= duration_s - 1.0) {
@@ -188,4 +192,48 @@ TEMPLATE_TEST_CASE("Closed loop over randomised plants (the paper's domain rando
   }
   if (std::getenv("AEROMANIP_VERBOSE")) std::printf("randomised: %d of %d\n", converged, trials);
   REQUIRE(converged >= trials - 1);
+}
+
+#include <cfenv>
+
+TEST_CASE("Closed loop with floating-point exceptions trapped", "[integration][fpe]") {
+  // Invalid operations, division by zero and overflow raise SIGFPE from the first instruction
+  // that produces them, so any NaN or Inf the library itself creates on the control path (or in
+  // the plant) kills the test where it is born. Sensors, randomisation, grasp and release on.
+#if defined(__GLIBC__) && (defined(__x86_64__) || defined(__aarch64__))
+  std::feclearexcept(FE_ALL_EXCEPT);
+  const int previous = feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  const auto a = fly<double, DelayEstimatorController<double, 3>>(5, true, kSteps, 8.0, 0.3, 2, 5);
+  const auto b = fly<float, IndiController<float, 3>>(6, true, kSteps, 8.0, 0.3, 2, 5);
+  const auto c = fly<double, CascadedPidController<double, 3>>(7, true, kSteps, 8.0, 0.3, 2, 5);
+  fedisableexcept(FE_ALL_EXCEPT);
+  feenableexcept(previous);
+  REQUIRE(a.finite);
+  REQUIRE(b.finite);
+  REQUIRE(c.finite);
+#else
+  WARN("feenableexcept is glibc-only: not checked on this platform");
+#endif
+}
+
+TEST_CASE("The whole stack in float against double over a closed-loop flight",
+          "[integration][float]") {
+  // Same seed, same scenario (sensors on, randomised plant, steps, grasp and release): the float
+  // stack's gripper error stays within a few millimetres of the double stack's. Float round-off
+  // (1e-7 relative) is amplified by the closed loop only through its stable dynamics; the bound
+  // leaves room for the different sensor-noise rounding of the two builds.
+  const auto d = fly<double, DelayEstimatorController<double, 3>>(9, true, kSteps, 11.0, 0.3, 2, 5);
+  const auto f = fly<float, DelayEstimatorController<float, 3>>(9, true, kSteps, 11.0, 0.3, 2, 5);
+  report("double", d);
+  report("float", f);
+  REQUIRE(d.finite);
+  REQUIRE(f.finite);
+  REQUIRE(d.ee_path.size() == f.ee_path.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < d.ee_path.size(); ++i)
+    worst = std::max(worst, (d.ee_path[i] - f.ee_path[i]).norm());
+  if (std::getenv("AEROMANIP_VERBOSE"))
+    std::printf("float vs double: largest gripper position difference %.3g m\n", worst);
+  REQUIRE(worst < 0.02);
+  REQUIRE(std::abs(f.ee_final_m - d.ee_final_m) < 0.01);
 }
