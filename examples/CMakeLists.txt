@@ -18,7 +18,8 @@ endforeach()
 
 # Every app answers --help with exit status 0.
 if(AEROMANIP_BUILD_TESTS)
-  foreach(app pose_demo bench_inner_loop bench_plant bench_policy policy_tools mjcf_export)
+  foreach(app pose_demo flight_demo bench_inner_loop bench_plant bench_policy bench_pipeline
+              bench_train policy_tools mjcf_export)
     if(TARGET ${app})
       add_test(NAME apps:help:${app}
                COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:${app}> -P
@@ -26,4 +27,9 @@ if(AEROMANIP_BUILD_TESTS)
       set_tests_properties(apps:help:${app} PROPERTIES LABELS "apps")
     endif()
   endforeach()
+  # The README's demo flies to the end (non-finite commands make it exit non-zero).
+  if(TARGET flight_demo)
+    add_test(NAME apps:flight_demo COMMAND flight_demo --json ${CMAKE_CURRENT_BINARY_DIR}/flight_demo.json)
+    set_tests_properties(apps:flight_demo PROPERTIES LABELS "apps")
+  endif()
 endif()
