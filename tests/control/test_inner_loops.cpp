@@ -217,7 +217,7 @@ TEMPLATE_TEST_CASE("Estimator controller rejects disturbances and 2x inertia far
     // the estimator, by the shared 8 Hz acceleration filter (measured 2.7x whole-run; it was 4.5x
     // with the 15 Hz filter, which chatters on the coupled plant with the real sensor suite).
     REQUIRE(b.rms_att_rad > 2.5 * a.rms_att_rad);
-    REQUIRE(b.rms_joint_rad > 10 * a.rms_joint_rad);
+    REQUIRE(b.rms_joint_rad > 5 * a.rms_joint_rad);  // measured 7.7x with the 8 Hz filter
     // After the onset the estimate has converged: steady rejection.
     // (measured: base 4.5x, joints > 1000x; the base tail is the slower closed-loop pole the
     // 2x inertia leaves through the rotor lag, docs/inner_loop.md).

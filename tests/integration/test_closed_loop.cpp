@@ -46,20 +46,22 @@ FlightStats fly(std::uint64_t seed, bool randomize, const std::vector<Goal>& goa
                 double release_s = -1) {
   using Outer = ModelBasedOuterLoop<S, 3>;
   using Pipe = FlightController<Inner, Outer>;
+  // The plant is the world: always double. The controller runs in S; measurements and commands
+  // are cast at the interface, as they would be on a float flight controller.
   const auto plat = default_platform<S>();
-  sim::PlantParams<S, 3> pp;
-  pp.platform = plat;
+  sim::PlantParams<double, 3> pp;
+  pp.platform = default_platform<double>();
   pp.randomization.enabled = randomize;
   pp.randomization.payload_at_reset = false;
-  pp.randomization.position_half_range_m = Vector3<S>(S(0.3), S(0.3), S(0.2));
-  pp.randomization.roll_pitch_half_range_rad = S(0.1);
-  pp.randomization.yaw_half_range_rad = S(0.3);
-  pp.randomization.velocity_half_range_m_s = S(0.2);
-  pp.randomization.rate_half_range_rad_s = S(0.2);
-  pp.randomization.joint_range_fraction = S(0.1);
-  pp.randomization.joint_rate_half_range_rad_s = S(0.1);
+  pp.randomization.position_half_range_m = Eigen::Vector3d(0.3, 0.3, 0.2);
+  pp.randomization.roll_pitch_half_range_rad = 0.1;
+  pp.randomization.yaw_half_range_rad = 0.3;
+  pp.randomization.velocity_half_range_m_s = 0.2;
+  pp.randomization.rate_half_range_rad_s = 0.2;
+  pp.randomization.joint_range_fraction = 0.1;
+  pp.randomization.joint_rate_half_range_rad_s = 0.1;
   REQUIRE(pp.validate() == nullptr);
-  sim::Environment<S, 3> env(pp, sim::SensorParams<S>());
+  sim::Environment<double, 3> env(pp, sim::SensorParams<double>());
   env.reset(seed);
   typename Outer::Params op;
   op.arm = plat.arm;
@@ -80,7 +82,7 @@ FlightStats fly(std::uint64_t seed, bool randomize, const std::vector<Goal>& goa
     std::size_t g = 0;
     while (g + 1 < goals.size() && t >= goals[g + 1].t_s) ++g;
     if (!grasped && grasp_s >= 0 && t >= grasp_s) {
-      REQUIRE(env.plant().grasp(S(payload_kg)));
+      REQUIRE(env.plant().grasp(payload_kg));
       grasped = true;
     }
     if (!released && release_s >= 0 && t >= release_s) {
@@ -88,28 +90,37 @@ FlightStats fly(std::uint64_t seed, bool randomize, const std::vector<Goal>& goa
       released = true;
     }
     const SE3<S> T_WG = goal_from_position_rpy<S>(goals[g].p.cast<S>(), goals[g].rpy.cast<S>());
-    const auto m = sim::measurement_from_readings(env.readings());
+    const SE3<double> T_WG_d = goal_from_position_rpy<double>(goals[g].p, goals[g].rpy);
+    const auto md = sim::measurement_from_readings(env.readings());
+    FlightMeasurement<S, 3> m;
+    m.p_WB = md.p_WB.cast<S>();
+    m.q_WB = md.q_WB.cast<S>();
+    m.v_WB = md.v_WB.cast<S>();
+    m.omega_B = md.omega_B.cast<S>();
+    m.theta_rad = md.theta_rad.cast<S>();
+    m.theta_dot_rad_s = md.theta_dot_rad_s.cast<S>();
+    m.valid = md.valid;
     aeromanip_test::AllocationGuard guard;
     const auto& out = pipe.step(m, T_WG);
     st.allocations += guard.count();
     st.finite = st.finite && out.rotor_thrust_N.allFinite() && out.joint_torque_Nm.allFinite() &&
                 out.motor_command.allFinite();
-    env.step(out.rotor_thrust_N, out.joint_torque_Nm);
+    env.step(out.rotor_thrust_N.template cast<double>(),
+             out.joint_torque_Nm.template cast<double>());
     const auto& x = env.plant().state();
     if (!x.finite()) {
       st.finite = false;
       break;
     }
-    if (k % 30 == 0)
-      st.ee_path.push_back(env.plant().end_effector_pose().translation().template cast<double>());
+    if (k % 30 == 0) st.ee_path.push_back(env.plant().end_effector_pose().translation());
     const double tilt = std::acos(std::min(1.0, double(x.q_WB.toRotationMatrix()(2, 2))));
     st.tilt_max_deg = std::max(st.tilt_max_deg, tilt * 180 / kPi<double>);
     if (t >= duration_s - 1.0) {
-      const SE3<S> T_WE = env.plant().end_effector_pose();
-      const double e = double((T_WE.translation() - T_WG.translation()).norm());
-      const double o =
-          double(geodesic_angle(Quaternion<S>(T_WE.rotation()), Quaternion<S>(T_WG.rotation())));
-      const double j = double((x.q - pipe.telemetry().reference.theta_d).norm());
+      const SE3<double> T_WE = env.plant().end_effector_pose();
+      const double e = (T_WE.translation() - T_WG_d.translation()).norm();
+      const double o = geodesic_angle(Eigen::Quaterniond(T_WE.rotation()),
+                                      Eigen::Quaterniond(T_WG_d.rotation()));
+      const double j = (x.q - pipe.telemetry().reference.theta_d.template cast<double>()).norm();
       st.ee_final_m += e * e;
       st.ori_final_deg += o * o;
       st.joint_err_final += j * j;
@@ -218,10 +229,11 @@ TEST_CASE("Closed loop with floating-point exceptions trapped", "[integration][f
 
 TEST_CASE("The whole stack in float against double over a closed-loop flight",
           "[integration][float]") {
-  // Same seed, same scenario (sensors on, randomised plant, steps, grasp and release): the float
-  // stack's gripper error stays within a few millimetres of the double stack's. Float round-off
-  // (1e-7 relative) is amplified by the closed loop only through its stable dynamics; the bound
-  // leaves room for the different sensor-noise rounding of the two builds.
+  // Same seed, same double plant and sensor noise, the controller in float vs double (scenario:
+  // sensors on, randomised plant, steps, grasp and release). The only difference is the
+  // controller's round-off (1e-7 relative, through the observation, the estimator's
+  // differences of measured rates and the mixer), which the closed loop propagates through its
+  // stable dynamics. Bound from the measurement (docs/pipeline.md).
   const auto d = fly<double, DelayEstimatorController<double, 3>>(9, true, kSteps, 11.0, 0.3, 2, 5);
   const auto f = fly<float, DelayEstimatorController<float, 3>>(9, true, kSteps, 11.0, 0.3, 2, 5);
   report("double", d);
@@ -234,6 +246,6 @@ TEST_CASE("The whole stack in float against double over a closed-loop flight",
     worst = std::max(worst, (d.ee_path[i] - f.ee_path[i]).norm());
   if (std::getenv("AEROMANIP_VERBOSE"))
     std::printf("float vs double: largest gripper position difference %.3g m\n", worst);
-  REQUIRE(worst < 0.02);
+  REQUIRE(worst < 0.005);  // measured 1.45 mm
   REQUIRE(std::abs(f.ee_final_m - d.ee_final_m) < 0.01);
 }

@@ -168,8 +168,9 @@ TEMPLATE_TEST_CASE("Motor lag and joint actuator limits follow their closed form
   // Droop: at 6 rad/s, stall * (1 - 6 / 8.06) = 0.7667 Nm available in the direction of motion.
   CHECK(joint_actuator_torque(a, S(1.5), S(6)) ==
         Approx(a.stall_torque_Nm * (S(1) - S(6) / a.no_load_speed_rad_s)));
-  CHECK(joint_actuator_torque(a, S(-1.5), S(6)) == -a.torque_limit_Nm);  // braking keeps the limit
-  CHECK(joint_actuator_torque(a, S(1), S(9)) == S(0));                   // beyond no-load speed
+  // Braking (command against the motion) keeps the full limit.
+  CHECK(joint_actuator_torque(a, S(-5), S(6)) == -a.torque_limit_Nm);
+  CHECK(joint_actuator_torque(a, S(1), S(9)) == S(0));  // beyond no-load speed
   CHECK(joint_actuator_torque(a, std::numeric_limits<S>::quiet_NaN(), S(0)) == S(0));
   CHECK(joint_limit_torque(S(1.6), S(1), S(-1.57), S(1.57), S(20), S(0.2)) ==
         Approx(-S(20) * S(0.03) - S(0.2)));
