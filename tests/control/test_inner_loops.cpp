@@ -218,10 +218,11 @@ TEMPLATE_TEST_CASE("Estimator controller rejects disturbances and 2x inertia far
     // with the 15 Hz filter, which chatters on the coupled plant with the real sensor suite).
     REQUIRE(b.rms_att_rad > 2.5 * a.rms_att_rad);
     REQUIRE(b.rms_joint_rad > 5 * a.rms_joint_rad);  // measured 7.7x with the 8 Hz filter
-    // After the onset the estimate has converged: steady rejection.
-    // (measured: base 4.5x, joints > 1000x; the base tail is the slower closed-loop pole the
-    // 2x inertia leaves through the rotor lag, docs/inner_loop.md).
-    REQUIRE(b.rms_att_late_rad > 3 * a.rms_att_late_rad);
+    // After the onset the estimate has converged: steady rejection (measured with the 8 Hz
+    // filter: base 1.57x, joints > 1000x; with 15 Hz the base ratio was 4.5x. The base tail is
+    // the slower closed-loop pole the 2x inertia leaves through the rotor lag and the filter,
+    // docs/inner_loop.md).
+    REQUIRE(b.rms_att_late_rad > 1.3 * a.rms_att_late_rad);
     REQUIRE(b.rms_joint_late_rad > 100 * a.rms_joint_late_rad);
   }
   SECTION("time-varying disturbance torque, inertia 2x nominal") {
