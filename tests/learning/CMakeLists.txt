@@ -7,3 +7,7 @@ aeromanip_add_test(test_learning test_ppo_loss.cpp test_optim.cpp test_statistic
                    test_export.cpp LABELS learning)
 target_compile_definitions(test_learning PRIVATE AEROMANIP_LEARNING_DATA_DIR="${learning_data_dir}")
 aeromanip_add_test(test_learning_ppo test_ppo_reach.cpp LABELS learning)
+# The paper's reach task in the deployed loop (learning/reach_task.hpp) against a replica flown
+# through FlightController::step.
+find_package(Threads REQUIRED)
+aeromanip_add_test(test_learning_reach test_reach_task.cpp LABELS learning LIBS Threads::Threads)

@@ -1,0 +1,34 @@
+# train_ppo: PPO on the paper's reach task in the deployed loop (docs/learning.md). Like
+# bench_train, Eigen hands its products to OpenBLAS (EIGEN_USE_BLAS) when Debian's libopenblas is
+# found (every translation unit of the program agrees); Eigen's own GEMM otherwise.
+find_package(Threads REQUIRED)
+add_executable(train_ppo main.cpp)
+target_link_libraries(train_ppo PRIVATE aeromanip aeromanip_warnings aeromanip_app_deps
+                                        Threads::Threads)
+find_library(AEROMANIP_OPENBLAS NAMES openblas libopenblas.so.0)
+if(AEROMANIP_OPENBLAS)
+  find_package(OpenMP QUIET)
+  target_compile_definitions(train_ppo PRIVATE EIGEN_USE_BLAS)
+  target_link_libraries(train_ppo PRIVATE ${AEROMANIP_OPENBLAS})
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(train_ppo PRIVATE OpenMP::OpenMP_CXX)
+  endif()
+endif()
+
+if(AEROMANIP_BUILD_TESTS)
+  # Smoke test: a tiny network, 8 environments, horizon 8, 2 iterations; the log, the exported
+  # policy (read back by policy_tools info, which re-checks the goldens) and the JSON must exist.
+  set(train_ppo_tool "")
+  if(TARGET policy_tools)
+    set(train_ppo_tool $<TARGET_FILE:policy_tools>)
+  endif()
+  add_test(NAME train_ppo:smoke
+           COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:train_ppo> -DTOOL=${train_ppo_tool}
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke -P
+                   ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.cmake)
+  set_tests_properties(train_ppo:smoke PROPERTIES LABELS "learning;apps" TIMEOUT 120)
+  add_test(NAME apps:help:train_ppo
+           COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:train_ppo> -P
+                   ${PROJECT_SOURCE_DIR}/examples/help_test.cmake)
+  set_tests_properties(apps:help:train_ppo PROPERTIES LABELS "apps")
+endif()

@@ -1,0 +1,311 @@
+// train_ppo: PPO on the paper's reach task in the deployed loop (learning/reach_task.hpp on
+// learning/ppo.hpp); --help lists the options. Thin: the task, the trainer and the export live in
+// the headers. docs/learning.md ("Training in the deployed loop") has the command and figures.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "aeromanip/control/delay_estimator_controller.hpp"
+#include "aeromanip/control/indi.hpp"
+#include "aeromanip/control/pid.hpp"
+#include "aeromanip/learning/export.hpp"
+#include "aeromanip/learning/ppo.hpp"
+#include "aeromanip/learning/reach_task.hpp"
+#include "aeromanip/policy/mlp_format.hpp"
+
+namespace {
+
+using namespace aeromanip;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct Options {
+  std::string preset = "paper";
+  std::string inner_loop = "tde";
+  std::vector<int> actor_hidden, critic_hidden;
+  int envs = 0, horizon = 0, minibatch = 0, epochs = 0;
+  double lr = 0, kl_threshold = 0, gamma = 0, tau = 0, e_clip = 0, entropy_coef = -1;
+  int iterations = 10;
+  int threads = 1;
+  int goldens = 16;
+  std::uint64_t seed = 1;
+  std::string out = "train_ppo_out";
+  std::string json;
+  bool no_randomization = false;
+};
+
+// The presets: "paper" (the paper's sizes, ppo.hpp's defaults) and "cpu" (smaller networks and
+// batch for a 2-core machine; docs/learning.md).
+void apply_preset(Options& o, learning::PpoConfig& c, int& envs) {
+  if (o.preset == "cpu") {
+    c.actor_hidden = {128, 128};
+    c.critic_hidden = {128, 128};
+    envs = 512;
+    c.horizon = 32;
+    c.minibatch_size = 4096;
+  } else {
+    envs = 8192;  // 8192 x 32 = 262,144 samples per iteration, 32 minibatches of 8192
+  }
+  if (!o.actor_hidden.empty()) c.actor_hidden = o.actor_hidden;
+  if (!o.critic_hidden.empty()) c.critic_hidden = o.critic_hidden;
+  if (o.envs > 0) envs = o.envs;
+  if (o.horizon > 0) c.horizon = o.horizon;
+  if (o.minibatch > 0) c.minibatch_size = o.minibatch;
+  if (o.epochs > 0) c.mini_epochs = o.epochs;
+  if (o.lr > 0) c.adam.lr = o.lr;
+  if (o.kl_threshold > 0) c.schedule.kl_threshold = o.kl_threshold;
+  if (o.gamma > 0) c.gamma = o.gamma;
+  if (o.tau > 0) c.tau = o.tau;
+  if (o.e_clip > 0) c.loss.e_clip = o.e_clip;
+  if (o.entropy_coef >= 0) c.loss.entropy_coef = o.entropy_coef;
+  c.seed = o.seed;
+}
+
+std::string sizes_string(const std::vector<int>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
+  return s + "]";
+}
+
+template <typename Inner>
+int train(const Options& o) {
+  using Scalar = typename Inner::Scalar;
+  using Task = learning::ReachTask<Inner>;
+  learning::PpoConfig cfg;
+  int envs = 0;
+  Options opt = o;
+  apply_preset(opt, cfg, envs);
+  if (cfg.minibatch_size > cfg.horizon * envs) cfg.minibatch_size = cfg.horizon * envs;
+
+  learning::ReachTaskParams<Scalar> tp;
+  tp.threads = o.threads;
+  tp.plant.randomization.enabled = !o.no_randomization;
+  if (const char* why = tp.validate()) {
+    std::fprintf(stderr, "train_ppo: %s\n", why);
+    return 2;
+  }
+  Task task(tp, envs);
+  learning::PpoTrainer<Scalar> trainer;
+  if (!trainer.init(cfg, task.observation_size(), task.action_size(), task.num_envs())) {
+    std::fprintf(stderr,
+                 "train_ppo: invalid PPO settings (the minibatch %d must divide horizon %d x "
+                 "envs %d)\n",
+                 cfg.minibatch_size, cfg.horizon, envs);
+    return 2;
+  }
+  const long long batch = trainer.batch_size();
+  std::printf(
+      "train_ppo: inner loop %s, actor %s, critic %s, %d envs x horizon %d = %lld "
+      "samples/iteration, minibatch %d, %d epochs, lr %.3g, KL %.3g, seed %llu, "
+      "%d thread(s)\n",
+      o.inner_loop.c_str(), sizes_string(cfg.actor_hidden).c_str(),
+      sizes_string(cfg.critic_hidden).c_str(), envs, cfg.horizon, batch, cfg.minibatch_size,
+      cfg.mini_epochs, cfg.adam.lr, cfg.schedule.kl_threshold,
+      static_cast<unsigned long long>(o.seed), o.threads);
+
+  // Probe: a few policy steps of the batched task with the networks' rollout forward, and the
+  // forward + backward of one minibatch, scaled to one iteration.
+  {
+    learning::BatchMatrix<Scalar> obs, act;
+    learning::EnvStep<Scalar> st;
+    task.reset(o.seed ^ 0x5deece66dULL, obs);
+    act.setZero(task.action_size(), envs);
+    const int probe_steps = 3;
+    const auto t0 = Clock::now();
+    for (int k = 0; k < probe_steps; ++k) {
+      act = trainer.actor().forward(trainer.actor_parameters(), obs);
+      (void)trainer.critic().forward(trainer.critic_parameters(), obs);
+      act = act.cwiseMax(Scalar(-1)).cwiseMin(Scalar(1));
+      task.step(act, st);
+      obs = st.obs;
+    }
+    const double t_step = seconds_since(t0) / probe_steps;
+    const int M = cfg.minibatch_size;
+    learning::BatchMatrix<Scalar> x =
+        learning::BatchMatrix<Scalar>::Random(task.observation_size(), M);
+    learning::BatchMatrix<Scalar> dmu =
+        learning::BatchMatrix<Scalar>::Random(task.action_size(), M);
+    learning::BatchMatrix<Scalar> dv = learning::BatchMatrix<Scalar>::Random(1, M);
+    std::vector<Scalar> ga(trainer.actor().parameter_count()),
+        gc(trainer.critic().parameter_count());
+    const auto t1 = Clock::now();
+    (void)trainer.actor().forward(trainer.actor_parameters(), x);
+    trainer.actor().backward(trainer.actor_parameters(), x, dmu, ga.data());
+    (void)trainer.critic().forward(trainer.critic_parameters(), x);
+    trainer.critic().backward(trainer.critic_parameters(), x, dv, gc.data());
+    const double t_mb = seconds_since(t1);
+    const double per_it =
+        cfg.horizon * t_step + double(cfg.mini_epochs) * double(batch / cfg.minibatch_size) * t_mb;
+    std::printf(
+        "probe: %.1f ms per batched policy step (%d envs, networks included), %.1f ms per "
+        "minibatch update -> expected %.1f s per iteration, %.0f s (%.1f min) for %d "
+        "iterations\n",
+        1e3 * t_step, envs, 1e3 * t_mb, per_it, per_it * o.iterations, per_it * o.iterations / 60.0,
+        o.iterations);
+    std::fflush(stdout);
+  }
+
+  const std::string csv_path = o.out + "/train_log.csv";
+  std::FILE* csv = std::fopen(csv_path.c_str(), "w");
+  if (!csv) {
+    std::fprintf(stderr, "train_ppo: cannot open %s (does --out exist?)\n", csv_path.c_str());
+    return 2;
+  }
+  std::fprintf(csv,
+               "iteration,wall_s,samples,samples_per_s,mean_reward,mean_return,mean_length,"
+               "episodes,success_rate,actor_loss,critic_loss,entropy,kl,clip_fraction,grad_norm,"
+               "lr\n");
+  trainer.reset(task, o.seed);
+  {
+    long long e0, s0;
+    task.take_episode_counts(e0, s0);
+  }
+  const auto t_start = Clock::now();
+  learning::PpoIterationStats last;
+  double last_sps = 0, last_success = std::nan("");
+  for (int it = 0; it < o.iterations; ++it) {
+    const auto ti = Clock::now();
+    last = trainer.iterate(task);
+    const double dt = seconds_since(ti), wall = seconds_since(t_start);
+    long long episodes, successes;
+    task.take_episode_counts(episodes, successes);
+    last_success = episodes > 0 ? double(successes) / double(episodes) : std::nan("");
+    last_sps = double(batch) / dt;
+    const double eta = wall / (it + 1) * (o.iterations - it - 1);
+    std::printf(
+        "it %4ld  %9.0f samples/s  reward/step %8.4f  return %9.3f  success %5.1f%% "
+        "(%lld ep)  lr %.2e  KL %.4f  ETA %.0f s\n",
+        last.iteration, last_sps, last.mean_reward, last.mean_return, 100 * last_success, episodes,
+        last.lr, last.kl, eta);
+    std::fflush(stdout);
+    std::fprintf(csv,
+                 "%ld,%.3f,%lld,%.1f,%.6g,%.6g,%.6g,%lld,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
+                 last.iteration, wall, last.samples, last_sps, last.mean_reward, last.mean_return,
+                 last.mean_length, episodes, last_success, last.actor_loss, last.critic_loss,
+                 last.entropy, last.kl, last.clip_fraction, last.grad_norm, last.lr);
+    std::fflush(csv);
+  }
+  std::fclose(csv);
+  const double wall = seconds_since(t_start);
+
+  // Export: the actor with its observation statistics, goldens on raw observations of the last
+  // rollout (spread over the batch).
+  const int ng = std::max(1, std::min({o.goldens, int(batch), cfg.minibatch_size, 256}));
+  learning::BatchMatrix<Scalar> golden(task.observation_size(), ng);
+  for (int j = 0; j < ng; ++j)
+    golden.col(j) = trainer.batch_observations().col(Eigen::Index(j) * (batch / ng));
+  const MlpFileData d = learning::export_actor(trainer, golden);
+  const std::string amlp = o.out + "/policy.amlp";
+  if (!write_mlp_file(amlp, d)) {
+    std::fprintf(stderr, "train_ppo: cannot write %s\n", amlp.c_str());
+    return 1;
+  }
+  std::printf("train_ppo: %ld iterations, %lld samples in %.1f s; wrote %s and %s\n",
+              last.iteration, last.samples, wall, csv_path.c_str(), amlp.c_str());
+  if (!o.json.empty()) {
+    nlohmann::json j{
+        {"inner_loop", o.inner_loop},
+        {"preset", o.preset},
+        {"actor_hidden", cfg.actor_hidden},
+        {"critic_hidden", cfg.critic_hidden},
+        {"num_envs", envs},
+        {"horizon", cfg.horizon},
+        {"minibatch_size", cfg.minibatch_size},
+        {"mini_epochs", cfg.mini_epochs},
+        {"seed", o.seed},
+        {"threads", o.threads},
+        {"iterations", last.iteration},
+        {"samples", last.samples},
+        {"wall_s", wall},
+        {"samples_per_s", double(last.samples) / wall},
+        {"last_samples_per_s", last_sps},
+        {"mean_reward", last.mean_reward},
+        {"mean_return", std::isfinite(last.mean_return) ? nlohmann::json(last.mean_return)
+                                                        : nlohmann::json(nullptr)},
+        {"success_rate",
+         std::isfinite(last_success) ? nlohmann::json(last_success) : nlohmann::json(nullptr)},
+        {"kl", last.kl},
+        {"lr", last.lr},
+        {"policy", amlp},
+        {"log", csv_path}};
+    std::ofstream f(o.json);
+    f << j.dump(2) << "\n";
+    if (!f) {
+      std::fprintf(stderr, "train_ppo: cannot write %s\n", o.json.c_str());
+      return 1;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"PPO on the paper's reach task, in the deployed loop (controller + simulator)"};
+  Options o;
+  app.add_option("--preset", o.preset,
+                 "paper: the paper's settings ([512,256,128] actor and critic, 8192 envs, "
+                 "horizon 32, minibatch 8192); cpu: [128,128], 512 envs, horizon 32, minibatch "
+                 "4096")
+      ->check(CLI::IsMember({"paper", "cpu"}))
+      ->capture_default_str();
+  app.add_option("--inner-loop", o.inner_loop, "tde (ours), pid or indi")
+      ->check(CLI::IsMember({"tde", "pid", "indi"}))
+      ->capture_default_str();
+  app.add_option("--iterations", o.iterations, "PPO iterations")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "trainer and environment seed")->capture_default_str();
+  app.add_option("--out", o.out, "output folder (train_log.csv, policy.amlp); created")
+      ->capture_default_str();
+  app.add_option("--json", o.json, "write the final figures as JSON to FILE");
+  app.add_option("--threads", o.threads, "environment-stepping threads")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--actor-hidden", o.actor_hidden, "actor hidden sizes (overrides the preset)")
+      ->delimiter(',');
+  app.add_option("--critic-hidden", o.critic_hidden, "critic hidden sizes (overrides the preset)")
+      ->delimiter(',');
+  app.add_option("--envs", o.envs, "environments (overrides the preset)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--horizon", o.horizon, "rollout horizon (default 32)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--minibatch", o.minibatch, "minibatch size (must divide envs x horizon)")
+      ->check(CLI::Range(2, 1 << 24));
+  app.add_option("--epochs", o.epochs, "mini-epochs (default 4)")->check(CLI::PositiveNumber);
+  app.add_option("--lr", o.lr, "initial learning rate (default 1e-4, adaptive)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--kl-threshold", o.kl_threshold, "adaptive-lr KL threshold (default 0.008)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--gamma", o.gamma, "discount (default 0.99)")->check(CLI::Range(0.0, 1.0));
+  app.add_option("--tau", o.tau, "GAE lambda (default 0.95)")->check(CLI::Range(0.0, 1.0));
+  app.add_option("--clip", o.e_clip, "PPO clip (default 0.1)")->check(CLI::PositiveNumber);
+  app.add_option("--entropy-coef", o.entropy_coef, "entropy coefficient (default 0)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--goldens", o.goldens, "golden vectors in the exported file")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_flag("--no-randomization", o.no_randomization,
+               "nominal plant and initial state (no domain randomisation)");
+  CLI11_PARSE(app, argc, argv);
+
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  if (ec) {
+    std::fprintf(stderr, "train_ppo: cannot create %s: %s\n", o.out.c_str(), ec.message().c_str());
+    return 2;
+  }
+  if (o.inner_loop == "pid") return train<CascadedPidController<float, 3>>(o);
+  if (o.inner_loop == "indi") return train<IndiController<float, 3>>(o);
+  return train<DelayEstimatorController<float, 3>>(o);
+}

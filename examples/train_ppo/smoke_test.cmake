@@ -1,0 +1,34 @@
+# ctest case train_ppo:smoke: two iterations of train_ppo with a tiny network must exit 0 and
+# write the CSV log (a header and two rows), the JSON and an AEROMLP file that policy_tools info
+# accepts (its loader re-evaluates the trainer's golden vectors).
+#   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
+file(REMOVE_RECURSE ${OUT})
+execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
+                        --horizon 8 --minibatch 32 --iterations 2 --seed 3 --out ${OUT}
+                        --json ${OUT}/result.json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
+endif()
+message(STATUS "${out}")
+foreach(f train_log.csv policy.amlp result.json)
+  if(NOT EXISTS ${OUT}/${f})
+    message(FATAL_ERROR "train_ppo did not write ${OUT}/${f}")
+  endif()
+endforeach()
+file(STRINGS ${OUT}/train_log.csv lines)
+list(LENGTH lines n)
+if(NOT n EQUAL 3)
+  message(FATAL_ERROR "train_log.csv has ${n} lines, expected a header and 2 rows")
+endif()
+if(NOT out MATCHES "probe: .* expected")
+  message(FATAL_ERROR "train_ppo printed no expected wall time")
+endif()
+if(TOOL)
+  execute_process(COMMAND ${TOOL} info ${OUT}/policy.amlp RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                  ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "policy_tools info rejected the exported policy (${rc})\n${out}${err}")
+  endif()
+  message(STATUS "${out}")
+endif()

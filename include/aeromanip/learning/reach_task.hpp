@@ -1,0 +1,285 @@
+#pragma once
+// The paper's reach task as a batched training environment (the concept of learning/ppo.hpp),
+// run in exactly the deployed loop. Each of the E environments holds
+//   sim::Environment (plant + sensors, domain-randomised at every episode start),
+//   FlightController<InnerLoop, ExternalPolicy> with FlightController::default_params(platform),
+//   the goal pose, the reward history (policy/reward.hpp's RewardTracker) and an episode counter.
+//
+// reset(seed, obs): every environment starts an episode (below) from its own generator
+// (std::mt19937_64), seeded with the e-th draw of sim::Rng(seed); obs receives the first
+// observations. Episode start: Environment::reset(s) with s drawn from the environment's generator
+// (plant randomisation and sensor seed), a goal from sample_goal(params.goal) (roll, pitch U[-pi/6,
+// pi/6], yaw U[-pi, pi] as the paper; the position box of GoalSamplingParams, which surrounds the
+// plant's initial-position box), arm() of the controller, reset of the reward history.
+// step(actions, out), per environment, with the column of `actions` (A = 10, in [-1, 1]) as the
+// raw action:
+//   policy_divisor() inner ticks (3 at 100 Hz over 300 Hz), each:
+//     measurement_from_readings(sensors) -> step_with_action(m, raw) -> Environment::step(rotor
+//     thrusts, joint torques); the raw action is taken on the first (policy) tick, exactly as in
+//     the deployed loop;
+//   reward: compute_reward through RewardTracker::update on make_reward_input(the episode's
+//     randomised arm model, the TRUE plant state, goal, the controller's decoded action); the
+//     reward is the privileged truth, the observation is what the sensors give;
+//   termination: check_termination(steps taken, end-effector-goal distance): too far (> 5.5 m) or
+//     a non-finite distance or a plant step that produced a non-finite state (kStateRejected)
+//     -> terminated; 500 policy steps -> truncated (and not terminated);
+//   an environment whose episode ended starts the next one; out.obs is then its first
+//   observation; otherwise FlightController::observe(measurement_from_readings(sensors), goal).
+// An observation the controller calls invalid (unusable measurement) is written as zeros.
+// Success bookkeeping: an episode that reaches the time limit is a success when the mean
+// end-effector position error over its last second of policy steps is below
+// success_position_m and the mean orientation error below success_angle_rad (the evaluation's
+// criterion); terminated episodes are failures.
+// Threads: the environments are independent and each touches only its own state and its own
+// columns of the outputs, so step() runs them in blocks on a sim::BatchStepper (threads >= 1);
+// the result is bit-identical whatever the thread count.
+// TRAINING SIDE: init allocates; step() and reset() do not allocate, throw or read a clock.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "aeromanip/kinematics/platform.hpp"
+#include "aeromanip/learning/ppo.hpp"
+#include "aeromanip/pipeline/flight_controller.hpp"
+#include "aeromanip/policy/observation.hpp"
+#include "aeromanip/policy/reward.hpp"
+#include "aeromanip/sim/batch.hpp"
+#include "aeromanip/sim/environment.hpp"
+#include "aeromanip/sim/flight_measurement.hpp"
+#include "aeromanip/sim/random.hpp"
+
+namespace aeromanip {
+namespace learning {
+
+/// Everything the reach task is configured with.
+template <typename Scalar>
+struct ReachTaskParams {
+  sim::PlantParams<Scalar, 3> plant;  ///< platform, randomisation (on by default)
+  sim::SensorParams<Scalar> sensors;  ///< the sensors the observation is built from
+  RewardParams<Scalar> reward;        ///< coefficients, 500 steps, 5.5 m
+  GoalSamplingParams<Scalar> goal;    ///< the paper's orientation ranges, our position box
+  Scalar policy_rate_Hz = Scalar(100);
+  Scalar inner_rate_Hz = Scalar(300);  ///< must equal 1 / plant.control_dt_s
+  int threads = 1;                     ///< step() threads (the caller's included)
+  Scalar success_position_m = Scalar(0.05);
+  Scalar success_angle_rad = Scalar(10) * kPi<Scalar> / Scalar(180);
+  Scalar success_window_s = Scalar(1);  ///< averaged over the episode's last second
+
+  /// nullptr when consistent, otherwise what is wrong.
+  const char* validate() const {
+    using std::abs;
+    if (const char* m = plant.validate()) return m;
+    if (!is_finite(inner_rate_Hz) || !(inner_rate_Hz > Scalar(0)))
+      return "reach task: inner_rate_Hz must be positive";
+    if (abs(plant.control_dt_s * inner_rate_Hz - Scalar(1)) > Scalar(1e-4))
+      return "reach task: plant.control_dt_s differs from 1 / inner_rate_Hz";
+    if (const char* m = sensors.validate(plant.control_dt_s, 32)) return m;
+    if (!reward.valid()) return "reach task: reward parameters invalid";
+    if (!goal.valid()) return "reach task: goal sampling parameters invalid";
+    if (threads < 1) return "reach task: threads must be >= 1";
+    if (!(success_position_m > Scalar(0)) || !(success_angle_rad > Scalar(0)) ||
+        !(success_window_s > Scalar(0)))
+      return "reach task: success thresholds must be positive";
+    return nullptr;
+  }
+};
+
+/// What happened in the last step() of one environment (for tests and logging).
+template <typename Scalar>
+struct ReachStepInfo {
+  RewardTerms<Scalar> terms;    ///< the reward terms of the step
+  Termination termination;      ///< check_termination's verdict
+  bool state_rejected = false;  ///< a plant step produced a non-finite state (undone)
+  bool episode_ended = false;
+  int steps_taken = 0;  ///< policy steps of the episode that this step belonged to
+};
+
+/// The batched reach environment (see the header comment). Scalar = InnerLoop::Scalar.
+template <typename InnerLoop>
+class ReachTask {
+ public:
+  using Scalar = typename InnerLoop::Scalar;
+  static constexpr int N = 3;
+  static_assert(InnerLoop::kJoints == N, "the reach task is the paper's 3-joint arm");
+  using Controller = FlightController<InnerLoop, ExternalPolicy<Scalar, N>>;
+  using Env = sim::Environment<Scalar, N>;
+  using Matrix = BatchMatrix<Scalar>;
+  static constexpr int kObservationSize = ObservationLayout<N>::kSize;
+  static constexpr int kActionSize = ActionLayout<N>::kSize;
+
+  /// One environment's whole state.
+  struct Slot {
+    Slot(const ReachTaskParams<Scalar>& p, const typename Controller::Params& cp)
+        : env(p.plant, p.sensors), fc(cp), tracker(p.reward) {}
+    Env env;
+    Controller fc;
+    RewardTracker<Scalar, N> tracker;
+    SampledGoal<Scalar> goal;
+    std::mt19937_64 rng;
+    int steps = 0;
+    double window_distance = 0, window_angle = 0;
+    int window_count = 0;
+    ReachStepInfo<Scalar> info;
+  };
+
+  /// `params.validate()` must be nullptr (asserted): check it first.
+  ReachTask(const ReachTaskParams<Scalar>& params, int num_envs)
+      : p_(params),
+        cp_(Controller::default_params(params.plant.platform, params.policy_rate_Hz,
+                                       params.inner_rate_Hz)),
+        pool_(new sim::BatchStepper(params.threads)) {
+    AEROMANIP_ASSERT(params.validate() == nullptr);
+    AEROMANIP_ASSERT(cp_.validate() == nullptr);
+    AEROMANIP_ASSERT(num_envs >= 1);
+    slots_.reserve(std::size_t(num_envs));
+    for (int e = 0; e < num_envs; ++e) slots_.emplace_back(new Slot(p_, cp_));
+    success_flags_.assign(std::size_t(num_envs), 0);
+    const Scalar window = params.success_window_s * params.policy_rate_Hz;
+    window_steps_ = int(std::lround(double(window)));
+    if (window_steps_ < 1) window_steps_ = 1;
+  }
+
+  int num_envs() const noexcept { return int(slots_.size()); }
+  int observation_size() const noexcept { return kObservationSize; }
+  int action_size() const noexcept { return kActionSize; }
+
+  /// Every environment starts an episode; obs (O x E) receives the first observations.
+  void reset(std::uint64_t seed, Matrix& obs) {
+    obs.resize(kObservationSize, num_envs());
+    sim::Rng seeder(seed);
+    for (int e = 0; e < num_envs(); ++e) {
+      Slot& s = *slots_[std::size_t(e)];
+      s.rng.seed(seeder.next_u64());
+      start_episode(s);
+      s.info = ReachStepInfo<Scalar>{};
+      observe(s, obs.col(e));
+    }
+    episodes_ = successes_ = 0;
+  }
+
+  /// One policy step of every environment with the raw actions (A x E).
+  void step(const Matrix& actions, EnvStep<Scalar>& out) {
+    AEROMANIP_ASSERT(actions.rows() == kActionSize && actions.cols() == num_envs());
+    if (out.obs.rows() != kObservationSize || out.obs.cols() != num_envs()) {
+      out.obs.resize(kObservationSize, num_envs());
+      out.reward.resize(num_envs());
+      out.terminated.resize(num_envs());
+      out.truncated.resize(num_envs());
+    }
+    struct Ctx {
+      ReachTask* self;
+      const Matrix* a;
+      EnvStep<Scalar>* out;
+    } ctx{this, &actions, &out};
+    pool_->parallel_for(
+        num_envs(),
+        [](void* c, int b, int e) {
+          Ctx& x = *static_cast<Ctx*>(c);
+          for (int i = b; i < e; ++i) x.self->step_one(i, *x.a, *x.out);
+        },
+        &ctx);
+    for (int e = 0; e < num_envs(); ++e) {
+      const ReachStepInfo<Scalar>& i = slots_[std::size_t(e)]->info;
+      if (!i.episode_ended) continue;
+      ++episodes_;
+      if (success_flags_[std::size_t(e)] != 0) ++successes_;
+    }
+  }
+
+  /// Episodes ended and successes counted since the last take_episode_counts() or reset().
+  void take_episode_counts(long long& episodes, long long& successes) noexcept {
+    episodes = episodes_;
+    successes = successes_;
+    episodes_ = successes_ = 0;
+  }
+
+  const ReachTaskParams<Scalar>& params() const noexcept { return p_; }
+  const typename Controller::Params& controller_params() const noexcept { return cp_; }
+  /// One environment (tests, logging).
+  const Slot& slot(int e) const noexcept { return *slots_[std::size_t(e)]; }
+  Slot& slot(int e) noexcept { return *slots_[std::size_t(e)]; }
+
+ private:
+  void start_episode(Slot& s) noexcept {
+    s.env.reset(s.rng());
+    s.goal = sample_goal(p_.goal, s.rng);
+    s.fc.arm();
+    s.tracker.reset();
+    s.steps = 0;
+    s.window_distance = s.window_angle = 0;
+    s.window_count = 0;
+  }
+
+  template <typename Col>
+  void observe(const Slot& s, Col&& col) const noexcept {
+    const Observation<Scalar, N> o =
+        s.fc.observe(sim::measurement_from_readings(s.env.readings()), s.goal.T_WG);
+    if (o.valid) {
+      col = o.o;
+    } else {
+      col.setZero();
+    }
+  }
+
+  void step_one(int e, const Matrix& actions, EnvStep<Scalar>& out) noexcept {
+    Slot& s = *slots_[std::size_t(e)];
+    const typename Controller::RawAction raw = actions.col(e);
+    ReachStepInfo<Scalar> info;
+    const int ticks = cp_.policy_divisor();
+    for (int k = 0; k < ticks; ++k) {
+      const auto m = sim::measurement_from_readings(s.env.readings());
+      const auto& o = s.fc.step_with_action(m, raw);
+      if (s.env.step(o.rotor_thrust_N, o.joint_torque_Nm) == sim::StepStatus::kStateRejected)
+        info.state_rejected = true;
+    }
+    ++s.steps;
+    info.steps_taken = s.steps;
+    const PolicyState<Scalar, N> truth =
+        sim::measurement_from_state(s.env.plant().state()).policy_state();
+    const RewardInput<Scalar, N> in = make_reward_input(s.env.plant().platform().arm, truth,
+                                                        s.goal.T_WG, s.fc.telemetry().action);
+    info.terms = s.tracker.update(in);
+    const Scalar distance =
+        info.terms.valid ? info.terms.distance_m : std::numeric_limits<Scalar>::quiet_NaN();
+    info.termination = check_termination(s.steps, distance, p_.reward);
+    const bool terminated =
+        info.termination.too_far || info.termination.invalid || info.state_rejected;
+    const bool truncated = info.termination.time_limit && !terminated;
+    out.reward(e) = info.terms.valid ? info.terms.total : Scalar(0);
+    out.terminated(e) = terminated ? 1 : 0;
+    out.truncated(e) = truncated ? 1 : 0;
+    if (info.terms.valid && s.steps > p_.reward.max_episode_steps - window_steps_) {
+      s.window_distance += double(info.terms.distance_m);
+      s.window_angle += double(info.terms.angle_rad);
+      ++s.window_count;
+    }
+    std::uint8_t success = 0;
+    if (truncated && s.window_count > 0) {
+      success = (s.window_distance / s.window_count < double(p_.success_position_m) &&
+                 s.window_angle / s.window_count < double(p_.success_angle_rad))
+                    ? 1
+                    : 0;
+    }
+    success_flags_[std::size_t(e)] = success;
+    info.episode_ended = terminated || truncated;
+    if (info.episode_ended) start_episode(s);
+    s.info = info;
+    observe(s, out.obs.col(e));
+  }
+
+  ReachTaskParams<Scalar> p_;
+  typename Controller::Params cp_;
+  std::unique_ptr<sim::BatchStepper> pool_;
+  std::vector<std::unique_ptr<Slot>> slots_;
+  std::vector<std::uint8_t> success_flags_;
+  int window_steps_ = 100;
+  long long episodes_ = 0, successes_ = 0;
+};
+
+}  // namespace learning
+}  // namespace aeromanip

@@ -1,0 +1,293 @@
+// The batched reach task (learning/reach_task.hpp) against an independent replica of one
+// environment flown through the deployed entry point FlightController::step(m, goal) with a
+// policy that returns the same raw action: observations, rewards (compute_reward with a history
+// kept by the test) and flags must be equal bit for bit, because both run the same code in the
+// same order. Also: determinism per seed and across thread counts, truncation at the time limit,
+// termination beyond 5.5 m, no non-finite output for random or NaN actions.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <random>
+
+#include "aeromanip/control/delay_estimator_controller.hpp"
+#include "aeromanip/control/pid.hpp"
+#include "aeromanip/learning/reach_task.hpp"
+#include "aeromanip/sim/random.hpp"
+
+namespace {
+
+using namespace aeromanip;
+using Inner = DelayEstimatorController<double, 3>;
+using Task = learning::ReachTask<Inner>;
+using Mat = learning::BatchMatrix<double>;
+using Action = Eigen::Matrix<double, 10, 1>;
+
+// A policy for the deployed step(m, goal) that returns a settable raw action.
+struct ConstantPolicy {
+  struct Output {
+    Action action;
+    bool valid;
+  };
+  Action a = Action::Zero();
+  Output update(const Eigen::Matrix<double, 33, 1>&) noexcept { return {a, true}; }
+  void reset() noexcept {}
+};
+
+learning::EnvStep<double> make_step(int envs) {
+  learning::EnvStep<double> s;
+  s.obs.setZero(33, envs);
+  s.reward.setZero(envs);
+  s.terminated.setZero(envs);
+  s.truncated.setZero(envs);
+  return s;
+}
+
+Mat random_actions(sim::Rng& rng, int envs) {
+  Mat a(10, envs);
+  for (int e = 0; e < envs; ++e)
+    for (int i = 0; i < 10; ++i) a(i, e) = rng.uniform(-1.0, 1.0);
+  return a;
+}
+
+// One environment of the task, rebuilt from the documented protocol: generator = e-th draw of
+// sim::Rng(seed); Environment::reset(first draw); goal = sample_goal; the deployed loop.
+struct Replica {
+  learning::ReachTaskParams<double> p;
+  sim::Environment<double, 3> env;
+  ConstantPolicy policy;
+  FlightController<Inner, ConstantPolicy> fc;
+  RewardHistory<double, 3> history;
+  std::mt19937_64 rng;
+  SampledGoal<double> goal;
+  int steps = 0;
+
+  Replica(const learning::ReachTaskParams<double>& params, std::uint64_t seed, int index)
+      : p(params),
+        env(params.plant, params.sensors),
+        fc(FlightController<Inner, ConstantPolicy>::default_params(params.plant.platform), policy) {
+    sim::Rng seeder(seed);
+    std::uint64_t s = 0;
+    for (int i = 0; i <= index; ++i) s = seeder.next_u64();
+    rng.seed(s);
+    start();
+  }
+  void start() {
+    env.reset(rng());
+    goal = sample_goal(p.goal, rng);
+    fc.arm();
+    history = RewardHistory<double, 3>();
+    steps = 0;
+  }
+  Eigen::Matrix<double, 33, 1> observation() const {
+    const auto o =
+        build_observation(p.plant.platform.arm,
+                          sim::measurement_from_readings(env.readings()).policy_state(), goal.T_WG);
+    REQUIRE(o.valid);
+    return o.o;
+  }
+  // One policy step through step(m, goal); returns the reward, sets the flags.
+  double step(const Action& raw, bool& terminated, bool& truncated) {
+    policy.a = raw;
+    bool rejected = false;
+    for (int k = 0; k < 3; ++k) {
+      const auto& out = fc.step(sim::measurement_from_readings(env.readings()), goal.T_WG);
+      rejected |=
+          env.step(out.rotor_thrust_N, out.joint_torque_Nm) == sim::StepStatus::kStateRejected;
+    }
+    ++steps;
+    const auto in = make_reward_input(
+        env.plant().platform().arm, sim::measurement_from_state(env.plant().state()).policy_state(),
+        goal.T_WG, fc.telemetry().action);
+    const RewardTerms<double> t = compute_reward(p.reward, in, history);
+    REQUIRE(t.valid);
+    history.previous_action = in.action;
+    history.previous_distance_m = t.distance_m;
+    history.has_previous = true;
+    terminated = t.distance_m > 5.5 || rejected;
+    truncated = !terminated && steps >= 500;
+    if (terminated || truncated) start();
+    return t.total;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("reach task: reset is deterministic per seed and differs between seeds", "[reach]") {
+  learning::ReachTaskParams<double> p;
+  Task a(p, 4), b(p, 4), c(p, 4);
+  Mat oa, ob, oc;
+  a.reset(11, oa);
+  b.reset(11, ob);
+  c.reset(12, oc);
+  CHECK(oa == ob);
+  CHECK((oa - oc).cwiseAbs().maxCoeff() > 1e-3);
+  // Different environments of one task start differently too.
+  CHECK((oa.col(0) - oa.col(1)).cwiseAbs().maxCoeff() > 1e-3);
+  sim::Rng rng(5);
+  auto sa = make_step(4), sb = make_step(4);
+  for (int t = 0; t < 20; ++t) {
+    const Mat act = random_actions(rng, 4);
+    a.step(act, sa);
+    b.step(act, sb);
+    REQUIRE(sa.obs == sb.obs);
+    REQUIRE(sa.reward == sb.reward);
+  }
+}
+
+TEST_CASE("reach task: the same bits with 1 and 3 threads", "[reach]") {
+  learning::ReachTaskParams<double> p1, p3;
+  p3.threads = 3;
+  Task a(p1, 7), b(p3, 7);
+  Mat oa, ob;
+  a.reset(4, oa);
+  b.reset(4, ob);
+  sim::Rng rng(8);
+  auto sa = make_step(7), sb = make_step(7);
+  for (int t = 0; t < 30; ++t) {
+    const Mat act = random_actions(rng, 7);
+    a.step(act, sa);
+    b.step(act, sb);
+    REQUIRE(sa.obs == sb.obs);
+    REQUIRE(sa.reward == sb.reward);
+    REQUIRE(sa.terminated == sb.terminated);
+  }
+}
+
+TEST_CASE("reach task: observations, rewards and flags equal the deployed loop's", "[reach]") {
+  learning::ReachTaskParams<double> p;
+  const int envs = 3;
+  const std::uint64_t seed = 21;
+  Task task(p, envs);
+  Mat obs;
+  task.reset(seed, obs);
+  std::vector<std::unique_ptr<Replica>> reps;  // the controller refers to its policy: no moves
+  for (int e = 0; e < envs; ++e) reps.emplace_back(new Replica(p, seed, e));
+  for (int e = 0; e < envs; ++e) {
+    // The observation is FlightController::observe on the sensors, and build_observation.
+    const Task::Controller ref(task.controller_params());
+    const auto o = ref.observe(sim::measurement_from_readings(task.slot(e).env.readings()),
+                               task.slot(e).goal.T_WG);
+    REQUIRE(o.valid);
+    CHECK(obs.col(e) == o.o);
+    CHECK(obs.col(e) == reps[std::size_t(e)]->observation());
+  }
+  sim::Rng rng(99);
+  auto s = make_step(envs);
+  for (int t = 0; t < 60; ++t) {
+    // Smooth-ish actions keep the vehicles within the termination radius most of the time; the
+    // comparison holds either way.
+    const Mat act = 0.3 * random_actions(rng, envs);
+    task.step(act, s);
+    for (int e = 0; e < envs; ++e) {
+      bool term = false, trunc = false;
+      const double r = reps[std::size_t(e)]->step(act.col(e), term, trunc);
+      REQUIRE(s.reward(e) == r);
+      REQUIRE(bool(s.terminated(e)) == term);
+      REQUIRE(bool(s.truncated(e)) == trunc);
+      REQUIRE(s.obs.col(e) == reps[std::size_t(e)]->observation());
+      // The task's reward is compute_reward's total: the terms it kept say the same.
+      REQUIRE(task.slot(e).info.terms.total == r);
+    }
+  }
+}
+
+TEST_CASE("reach task: 500 policy steps truncate (not terminate) and restart", "[reach]") {
+  // Nominal plant at rest at the start-box centre; raw action 0 = hover (a_d = 0, rates 0, yaw
+  // 0, mid-range joints): the vehicle stays far inside the 5.5 m radius for the whole episode.
+  learning::ReachTaskParams<double> p;
+  p.plant.randomization.enabled = false;
+  Task task(p, 2);
+  Mat obs;
+  task.reset(3, obs);
+  auto s = make_step(2);
+  const Mat act = Mat::Zero(10, 2);
+  for (int t = 1; t <= 500; ++t) {
+    task.step(act, s);
+    for (int e = 0; e < 2; ++e) {
+      REQUIRE(s.terminated(e) == 0);
+      REQUIRE(s.truncated(e) == (t == 500 ? 1 : 0));
+      REQUIRE(std::isfinite(s.reward(e)));
+      REQUIRE(task.slot(e).info.steps_taken == t);
+    }
+  }
+  long long episodes = 0, successes = 0;
+  task.take_episode_counts(episodes, successes);
+  CHECK(episodes == 2);
+  // The next step belongs to a fresh episode.
+  task.step(act, s);
+  CHECK(task.slot(0).info.steps_taken == 1);
+  CHECK(task.slot(1).info.steps_taken == 1);
+}
+
+TEST_CASE("reach task: an end-effector-goal distance above 5.5 m terminates", "[reach]") {
+  learning::ReachTaskParams<double> p;
+  p.plant.randomization.enabled = false;
+  Task task(p, 2);
+  Mat obs;
+  task.reset(5, obs);
+  // Environment 0: goal 6 m from the end effector; environment 1: 5 m. After one step (10 ms,
+  // the vehicle at rest moves by millimetres) the first is beyond the limit, the second inside.
+  const SE3<double> T_WE = task.slot(0).env.plant().end_effector_pose();
+  const SE3<double> T_WE1 = task.slot(1).env.plant().end_effector_pose();
+  task.slot(0).goal.T_WG =
+      SE3<double>(T_WE.rotation(), T_WE.translation() + Vector3<double>(6, 0, 0));
+  task.slot(1).goal.T_WG =
+      SE3<double>(T_WE1.rotation(), T_WE1.translation() + Vector3<double>(0, 5, 0));
+  auto s = make_step(2);
+  task.step(Mat::Zero(10, 2), s);
+  CHECK(s.terminated(0) == 1);
+  CHECK(s.truncated(0) == 0);
+  CHECK(task.slot(0).info.termination.too_far);
+  CHECK(task.slot(0).info.episode_ended);
+  CHECK(s.terminated(1) == 0);
+  CHECK(s.truncated(1) == 0);
+  CHECK(task.slot(1).info.terms.distance_m == Approx(5.0).margin(0.05));
+  // Environment 0 restarted: its observation is the new episode's, with a goal inside the box.
+  const auto& g = task.slot(0).goal;
+  CHECK((g.p_WG.array() >= p.goal.position_min_m.array()).all());
+  CHECK((g.p_WG.array() <= p.goal.position_max_m.array()).all());
+}
+
+TEST_CASE("reach task: random, saturated and NaN actions never give non-finite outputs",
+          "[reach]") {
+  learning::ReachTaskParams<double> p;
+  const int envs = 6;
+  Task task(p, envs);
+  Mat obs;
+  task.reset(77, obs);
+  REQUIRE(obs.allFinite());
+  sim::Rng rng(1);
+  auto s = make_step(envs);
+  long long episodes_total = 0;
+  for (int t = 0; t < 700; ++t) {
+    Mat act = random_actions(rng, envs);
+    if (t % 50 == 7) act.col(t % envs).setConstant(std::numeric_limits<double>::quiet_NaN());
+    if (t % 40 == 3) act.col((t + 1) % envs) = act.col((t + 1) % envs).cwiseSign();
+    task.step(act, s);
+    REQUIRE(s.obs.allFinite());
+    REQUIRE(s.reward.allFinite());
+    long long e = 0, k = 0;
+    task.take_episode_counts(e, k);
+    episodes_total += e;
+  }
+  // Uniform random actions fly off: episodes end by termination (or the time limit) and restart.
+  CHECK(episodes_total >= envs);
+}
+
+TEST_CASE("reach task: float, PID inner loop", "[reach]") {
+  learning::ReachTaskParams<float> p;
+  learning::ReachTask<CascadedPidController<float, 3>> task(p, 3);
+  learning::BatchMatrix<float> obs;
+  task.reset(2, obs);
+  learning::EnvStep<float> s;
+  sim::Rng rng(3);
+  for (int t = 0; t < 100; ++t) {
+    learning::BatchMatrix<float> a(10, 3);
+    for (int e = 0; e < 3; ++e)
+      for (int i = 0; i < 10; ++i) a(i, e) = rng.uniform(-0.3f, 0.3f);
+    task.step(a, s);
+    REQUIRE(s.obs.allFinite());
+    REQUIRE(s.reward.allFinite());
+  }
+}
