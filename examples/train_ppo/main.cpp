@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -15,6 +16,7 @@
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/indi.hpp"
 #include "aeromanip/control/pid.hpp"
+#include "aeromanip/learning/checkpoint.hpp"
 #include "aeromanip/learning/export.hpp"
 #include "aeromanip/learning/ppo.hpp"
 #include "aeromanip/learning/reach_task.hpp"
@@ -28,6 +30,8 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
+// Process CPU time of all threads [s]: on a shared machine, wall time alone misleads.
+double cpu_seconds() { return double(std::clock()) / CLOCKS_PER_SEC; }
 
 struct Options {
   std::string preset = "paper";
@@ -41,6 +45,8 @@ struct Options {
   std::uint64_t seed = 1;
   std::string out = "train_ppo_out";
   std::string json;
+  std::string resume;
+  int checkpoint_every = 0;
   bool no_randomization = false;
 };
 
@@ -104,6 +110,14 @@ int train(const Options& o) {
     return 2;
   }
   const long long batch = trainer.batch_size();
+  if (!o.resume.empty()) {
+    if (const char* why = learning::load_checkpoint(o.resume, trainer)) {
+      std::fprintf(stderr, "train_ppo: --resume %s: %s\n", o.resume.c_str(), why);
+      return 2;
+    }
+    std::printf("train_ppo: resumed from %s at iteration %ld (%lld samples, lr %.3g)\n",
+                o.resume.c_str(), trainer.iteration(), trainer.samples(), trainer.learning_rate());
+  }
   std::printf(
       "train_ppo: inner loop %s, actor %s, critic %s, %d envs x horizon %d = %lld "
       "samples/iteration, minibatch %d, %d epochs, lr %.3g, KL %.3g, seed %llu, "
@@ -156,21 +170,27 @@ int train(const Options& o) {
   }
 
   const std::string csv_path = o.out + "/train_log.csv";
-  std::FILE* csv = std::fopen(csv_path.c_str(), "w");
+  // A resumed run appends to the log of the run it continues (same --out).
+  const bool append = !o.resume.empty() && std::filesystem::exists(csv_path);
+  std::FILE* csv = std::fopen(csv_path.c_str(), append ? "a" : "w");
   if (!csv) {
     std::fprintf(stderr, "train_ppo: cannot open %s (does --out exist?)\n", csv_path.c_str());
     return 2;
   }
-  std::fprintf(csv,
-               "iteration,wall_s,samples,samples_per_s,mean_reward,mean_return,mean_length,"
-               "episodes,success_rate,actor_loss,critic_loss,entropy,kl,clip_fraction,grad_norm,"
-               "lr\n");
-  trainer.reset(task, o.seed);
+  if (!append)
+    std::fprintf(csv,
+                 "iteration,wall_s,cpu_s,samples,samples_per_s,mean_reward,mean_return,mean_length,"
+                 "episodes,success_rate,actor_loss,critic_loss,entropy,kl,clip_fraction,grad_norm,"
+                 "lr\n");
+  // A resumed run restarts its environments with a seed of its own (learning/checkpoint.hpp).
+  trainer.reset(task, o.seed + std::uint64_t(trainer.iteration()));
+  const std::string ckpt = o.out + "/checkpoint.bin";
   {
     long long e0, s0;
     task.take_episode_counts(e0, s0);
   }
   const auto t_start = Clock::now();
+  const double cpu_start = cpu_seconds();
   learning::PpoIterationStats last;
   double last_sps = 0, last_success = std::nan("");
   for (int it = 0; it < o.iterations; ++it) {
@@ -188,15 +208,24 @@ int train(const Options& o) {
         last.iteration, last_sps, last.mean_reward, last.mean_return, 100 * last_success, episodes,
         last.lr, last.kl, eta);
     std::fflush(stdout);
-    std::fprintf(csv,
-                 "%ld,%.3f,%lld,%.1f,%.6g,%.6g,%.6g,%lld,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
-                 last.iteration, wall, last.samples, last_sps, last.mean_reward, last.mean_return,
-                 last.mean_length, episodes, last_success, last.actor_loss, last.critic_loss,
-                 last.entropy, last.kl, last.clip_fraction, last.grad_norm, last.lr);
+    std::fprintf(
+        csv,
+        "%ld,%.3f,%.3f,%lld,%.1f,%.6g,%.6g,%.6g,%lld,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
+        last.iteration, wall, cpu_seconds() - cpu_start, last.samples, last_sps, last.mean_reward,
+        last.mean_return, last.mean_length, episodes, last_success, last.actor_loss,
+        last.critic_loss, last.entropy, last.kl, last.clip_fraction, last.grad_norm, last.lr);
     std::fflush(csv);
+    const bool last_it = it + 1 == o.iterations;
+    if (last_it || (o.checkpoint_every > 0 && (it + 1) % o.checkpoint_every == 0)) {
+      if (!learning::save_checkpoint(ckpt, trainer)) {
+        std::fprintf(stderr, "train_ppo: cannot write %s\n", ckpt.c_str());
+        return 1;
+      }
+    }
   }
   std::fclose(csv);
   const double wall = seconds_since(t_start);
+  const double cpu = cpu_seconds() - cpu_start;
 
   // Export: the actor with its observation statistics, goldens on raw observations of the last
   // rollout (spread over the batch).
@@ -210,8 +239,11 @@ int train(const Options& o) {
     std::fprintf(stderr, "train_ppo: cannot write %s\n", amlp.c_str());
     return 1;
   }
-  std::printf("train_ppo: %ld iterations, %lld samples in %.1f s; wrote %s and %s\n",
-              last.iteration, last.samples, wall, csv_path.c_str(), amlp.c_str());
+  std::printf(
+      "train_ppo: %ld iterations, %lld samples in %.1f s wall, %.1f s CPU (%.0f samples/s "
+      "wall, %.0f per CPU-second); wrote %s and %s\n",
+      last.iteration, last.samples, wall, cpu, double(last.samples) / wall,
+      double(last.samples) / cpu, csv_path.c_str(), amlp.c_str());
   if (!o.json.empty()) {
     nlohmann::json j{
         {"inner_loop", o.inner_loop},
@@ -262,11 +294,12 @@ int main(int argc, char** argv) {
   app.add_option("--inner-loop", o.inner_loop, "tde (ours), pid or indi")
       ->check(CLI::IsMember({"tde", "pid", "indi"}))
       ->capture_default_str();
-  app.add_option("--iterations", o.iterations, "PPO iterations")
+  app.add_option("--iterations", o.iterations, "PPO iterations to run (more after --resume)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--seed", o.seed, "trainer and environment seed")->capture_default_str();
-  app.add_option("--out", o.out, "output folder (train_log.csv, policy.amlp); created")
+  app.add_option("--out", o.out,
+                 "output folder (train_log.csv, policy.amlp, checkpoint.bin); created")
       ->capture_default_str();
   app.add_option("--json", o.json, "write the final figures as JSON to FILE");
   app.add_option("--threads", o.threads, "environment-stepping threads")
@@ -295,6 +328,11 @@ int main(int argc, char** argv) {
   app.add_option("--goldens", o.goldens, "golden vectors in the exported file")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
+  app.add_option("--checkpoint-every", o.checkpoint_every,
+                 "also write OUT/checkpoint.bin every N iterations (always at the end)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--resume", o.resume, "continue from a checkpoint of the same configuration")
+      ->check(CLI::ExistingFile);
   app.add_flag("--no-randomization", o.no_randomization,
                "nominal plant and initial state (no domain randomisation)");
   CLI11_PARSE(app, argc, argv);

@@ -3,15 +3,19 @@
 // policy that returns the same raw action: observations, rewards (compute_reward with a history
 // kept by the test) and flags must be equal bit for bit, because both run the same code in the
 // same order. Also: determinism per seed and across thread counts, truncation at the time limit,
-// termination beyond 5.5 m, no non-finite output for random or NaN actions.
+// termination beyond 5.5 m, no non-finite output for random or NaN actions; PPO iterates on the
+// task and a checkpoint (learning/checkpoint.hpp) restores the trainer exactly.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <random>
 
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/pid.hpp"
+#include "aeromanip/learning/checkpoint.hpp"
+#include "aeromanip/learning/ppo.hpp"
 #include "aeromanip/learning/reach_task.hpp"
 #include "aeromanip/sim/random.hpp"
 
@@ -290,4 +294,53 @@ TEST_CASE("reach task: float, PID inner loop", "[reach]") {
     REQUIRE(s.obs.allFinite());
     REQUIRE(s.reward.allFinite());
   }
+}
+
+TEST_CASE("reach task: PPO iterates on it, and a checkpoint restores the trainer", "[reach]") {
+  learning::ReachTaskParams<float> p;
+  learning::ReachTask<DelayEstimatorController<float, 3>> task(p, 8);
+  learning::PpoConfig c;
+  c.actor_hidden = {16, 16};
+  c.critic_hidden = {16, 16};
+  c.horizon = 8;
+  c.minibatch_size = 32;
+  learning::PpoTrainer<float> a;
+  REQUIRE(a.init(c, task.observation_size(), task.action_size(), task.num_envs()));
+  a.reset(task, 1);
+  for (int i = 0; i < 2; ++i) {
+    const auto s = a.iterate(task);
+    REQUIRE(std::isfinite(s.mean_reward));
+    REQUIRE(std::isfinite(s.kl));
+  }
+  REQUIRE(a.parameters().allFinite());
+  const std::string path = "test_reach_task_checkpoint.bin";
+  REQUIRE(learning::save_checkpoint(path, a));
+  learning::PpoTrainer<float> b;
+  REQUIRE(b.init(c, task.observation_size(), task.action_size(), task.num_envs()));
+  REQUIRE(b.parameters() != a.parameters());  // both start from the same seed: moved by PPO
+  REQUIRE(learning::load_checkpoint(path, b) == nullptr);
+  CHECK(b.parameters() == a.parameters());
+  CHECK(b.optimizer().first_moment() == a.optimizer().first_moment());
+  CHECK(b.optimizer().second_moment() == a.optimizer().second_moment());
+  CHECK(b.optimizer().step_count() == a.optimizer().step_count());
+  CHECK(b.observation_statistics().mean() == a.observation_statistics().mean());
+  CHECK(b.observation_statistics().var() == a.observation_statistics().var());
+  CHECK(b.value_statistics().count() == a.value_statistics().count());
+  CHECK(b.iteration() == 2);
+  CHECK(b.samples() == a.samples());
+  CHECK(b.learning_rate() == a.learning_rate());
+  // Same deterministic actions on the last rollout's observations.
+  const learning::BatchMatrix<float> obs = a.batch_observations().leftCols(16);
+  learning::BatchMatrix<float> mu_a, mu_b;
+  a.deterministic_action(obs, mu_a);
+  b.deterministic_action(obs, mu_b);
+  CHECK(mu_a == mu_b);
+  // Another configuration is refused.
+  learning::PpoConfig c2 = c;
+  c2.actor_hidden = {16, 8};
+  learning::PpoTrainer<float> d;
+  REQUIRE(d.init(c2, task.observation_size(), task.action_size(), task.num_envs()));
+  CHECK(learning::load_checkpoint(path, d) != nullptr);
+  CHECK(learning::load_checkpoint("does_not_exist.bin", d) != nullptr);
+  std::remove(path.c_str());
 }
