@@ -191,6 +191,7 @@ int train(const Options& o) {
   }
   const auto t_start = Clock::now();
   const double cpu_start = cpu_seconds();
+  const long long samples_start = trainer.samples();  // > 0 after --resume
   learning::PpoIterationStats last;
   double last_sps = 0, last_success = std::nan("");
   for (int it = 0; it < o.iterations; ++it) {
@@ -226,6 +227,7 @@ int train(const Options& o) {
   std::fclose(csv);
   const double wall = seconds_since(t_start);
   const double cpu = cpu_seconds() - cpu_start;
+  const double run_samples = double(trainer.samples() - samples_start);
 
   // Export: the actor with its observation statistics, goldens on raw observations of the last
   // rollout (spread over the batch).
@@ -242,8 +244,8 @@ int train(const Options& o) {
   std::printf(
       "train_ppo: %ld iterations, %lld samples in %.1f s wall, %.1f s CPU (%.0f samples/s "
       "wall, %.0f per CPU-second); wrote %s and %s\n",
-      last.iteration, last.samples, wall, cpu, double(last.samples) / wall,
-      double(last.samples) / cpu, csv_path.c_str(), amlp.c_str());
+      last.iteration, last.samples, wall, cpu, run_samples / wall, run_samples / cpu,
+      csv_path.c_str(), amlp.c_str());
   if (!o.json.empty()) {
     nlohmann::json j{
         {"inner_loop", o.inner_loop},
@@ -259,7 +261,9 @@ int train(const Options& o) {
         {"iterations", last.iteration},
         {"samples", last.samples},
         {"wall_s", wall},
-        {"samples_per_s", double(last.samples) / wall},
+        {"samples_per_s", run_samples / wall},
+        {"cpu_s", cpu},
+        {"samples_per_cpu_s", run_samples / cpu},
         {"last_samples_per_s", last_sps},
         {"mean_reward", last.mean_reward},
         {"mean_return", std::isfinite(last.mean_return) ? nlohmann::json(last.mean_return)
@@ -269,6 +273,7 @@ int train(const Options& o) {
         {"kl", last.kl},
         {"lr", last.lr},
         {"policy", amlp},
+        {"checkpoint", ckpt},
         {"log", csv_path}};
     std::ofstream f(o.json);
     f << j.dump(2) << "\n";
