@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,7 @@
 #include "aeromanip/learning/ppo.hpp"
 #include "aeromanip/learning/reach_task.hpp"
 #include "aeromanip/policy/mlp_format.hpp"
+#include "aeromanip/policy/mlp_header_export.hpp"
 
 namespace {
 
@@ -194,6 +196,7 @@ int train(const Options& o) {
   const long long samples_start = trainer.samples();  // > 0 after --resume
   learning::PpoIterationStats last;
   double last_sps = 0, last_success = std::nan("");
+  bool any_success = false;  // some iteration ended an episode (the success column is defined)
   for (int it = 0; it < o.iterations; ++it) {
     const auto ti = Clock::now();
     last = trainer.iterate(task);
@@ -201,6 +204,7 @@ int train(const Options& o) {
     long long episodes, successes;
     task.take_episode_counts(episodes, successes);
     last_success = episodes > 0 ? double(successes) / double(episodes) : std::nan("");
+    any_success = any_success || episodes > 0;
     last_sps = double(batch) / dt;
     const double eta = wall / (it + 1) * (o.iterations - it - 1);
     std::printf(
@@ -241,6 +245,30 @@ int train(const Options& o) {
     std::fprintf(stderr, "train_ppo: cannot write %s\n", amlp.c_str());
     return 1;
   }
+  const std::string hpp = o.out + "/policy.hpp";
+  {
+    const std::string h = export_cpp_header(d, "trained_policy", "train_ppo");
+    std::ofstream f(hpp);
+    f << h;
+    if (h.empty() || !f) {
+      std::fprintf(stderr, "train_ppo: cannot write %s\n", hpp.c_str());
+      return 1;
+    }
+  }
+  // Learning curve against wall time (gnuplot, when installed): PNG and SVG next to the log.
+  const std::string gp = o.out + "/learning_curve.gp";
+  {
+    std::ofstream f(gp);
+    f << "set datafile separator ','\nset key autotitle columnhead\nset xlabel 'wall time [s]'\n"
+         "set ylabel 'mean reward per step'\nset y2label 'success rate'\nset y2tics\n"
+         "set grid\nplot_it = \"plot '"
+      << csv_path << "' using 2:6 with lines title 'reward / step'"
+      << (any_success ? ", '' using 2:10 axes x1y2 with lines title 'success rate'" : "")
+      << "\"\nset terminal pngcairo size 900,500\nset output '" << o.out
+      << "/learning_curve.png'\neval(plot_it)\nset terminal svg size 900,500\n"
+      << "set output '" << o.out << "/learning_curve.svg'\neval(plot_it)\n";
+  }
+  const bool plotted = std::system(("gnuplot '" + gp + "' 2>/dev/null").c_str()) == 0;
   std::printf(
       "train_ppo: %ld iterations, %lld samples in %.1f s wall, %.1f s CPU (%.0f samples/s "
       "wall, %.0f per CPU-second); wrote %s and %s\n",
@@ -274,6 +302,8 @@ int train(const Options& o) {
         {"lr", last.lr},
         {"policy", amlp},
         {"checkpoint", ckpt},
+        {"header", hpp},
+        {"plotted", plotted},
         {"log", csv_path}};
     std::ofstream f(o.json);
     f << j.dump(2) << "\n";

@@ -1,6 +1,7 @@
 # ctest case train_ppo:smoke: two iterations of train_ppo with a tiny network must exit 0 and
-# write the CSV log (a header and two rows), the JSON and an AEROMLP file that policy_tools info
-# accepts (its loader re-evaluates the trainer's golden vectors).
+# write the CSV log (a header and two rows), the JSON, the checkpoint, the generated header and
+# an AEROMLP file that policy_tools info accepts (its loader re-evaluates the trainer's golden
+# vectors); a third iteration resumed from the checkpoint appends its row to the log.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
@@ -11,7 +12,7 @@ if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
 endif()
 message(STATUS "${out}")
-foreach(f train_log.csv policy.amlp result.json)
+foreach(f train_log.csv policy.amlp policy.hpp checkpoint.bin result.json)
   if(NOT EXISTS ${OUT}/${f})
     message(FATAL_ERROR "train_ppo did not write ${OUT}/${f}")
   endif()
@@ -23,6 +24,19 @@ if(NOT n EQUAL 3)
 endif()
 if(NOT out MATCHES "probe: .* expected")
   message(FATAL_ERROR "train_ppo printed no expected wall time")
+endif()
+execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
+                        --horizon 8 --minibatch 32 --iterations 1 --seed 3 --out ${OUT}
+                        --resume ${OUT}/checkpoint.bin
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "resumed from .* at iteration 2")
+  message(FATAL_ERROR "train_ppo --resume exited with ${rc}\n${out}${err}")
+endif()
+file(STRINGS ${OUT}/train_log.csv lines)
+list(LENGTH lines n)
+list(GET lines 3 row)
+if(NOT n EQUAL 4 OR NOT row MATCHES "^3,")
+  message(FATAL_ERROR "the resumed run did not append iteration 3 to train_log.csv")
 endif()
 if(TOOL)
   execute_process(COMMAND ${TOOL} info ${OUT}/policy.amlp RESULT_VARIABLE rc OUTPUT_VARIABLE out
