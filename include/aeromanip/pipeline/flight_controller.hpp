@@ -351,11 +351,10 @@ class FlightController {
     Output& o = out_;
     o.status = FlightStatus{};
     if (!armed_) return disarmed_output();
-    const bool usable = m.usable();
-    const bool policy_tick = (tick_ % divisor_) == 0u;
     InnerLoopMeasurement<Scalar, N> im;
+    const bool usable = m.to_inner_loop(&im);
+    const bool policy_tick = (tick_ % divisor_) == 0u;
     if (usable) {
-      im = m.inner_loop_measurement();
       bad_ticks_ = 0;
     } else {
       im.R_WB.setConstant(std::numeric_limits<Scalar>::quiet_NaN());  // the inner loop holds

@@ -38,8 +38,24 @@ struct FlightMeasurement {
 
   /// valid, every field finite, and the quaternion normalisable.
   bool usable() const noexcept {
-    return valid && p_WB.allFinite() && v_WB.allFinite() && omega_B.allFinite() &&
-           theta_rad.allFinite() && theta_dot_rad_s.allFinite() && normalize_quaternion(q_WB).valid;
+    InnerLoopMeasurement<Scalar, N> unused;
+    return to_inner_loop(&unused);
+  }
+
+  /// usable(), and when true the inner loop's view in *out (one quaternion normalisation for
+  /// both; *out is untouched otherwise).
+  bool to_inner_loop(InnerLoopMeasurement<Scalar, N>* out) const noexcept {
+    if (!valid || !p_WB.allFinite() || !v_WB.allFinite() || !omega_B.allFinite() ||
+        !theta_rad.allFinite() || !theta_dot_rad_s.allFinite())
+      return false;
+    const NormalizedQuaternion<Scalar> n = normalize_quaternion(q_WB);
+    if (!n.valid) return false;
+    out->R_WB = n.q.toRotationMatrix();
+    out->omega_B = omega_B;
+    out->theta = theta_rad;
+    out->theta_dot = theta_dot_rad_s;
+    out->applied_valid = false;
+    return true;
   }
 
   /// The policy layer's view (pose with the normalised quaternion).
@@ -53,7 +69,8 @@ struct FlightMeasurement {
     return s;
   }
 
-  /// The inner loop's view (no applied-torque feedback: applied_valid = false).
+  /// The inner loop's view (no applied-torque feedback: applied_valid = false); identity attitude
+  /// when the quaternion cannot be normalised (check usable() first).
   InnerLoopMeasurement<Scalar, N> inner_loop_measurement() const noexcept {
     InnerLoopMeasurement<Scalar, N> m;
     m.R_WB = normalize_quaternion(q_WB).q.toRotationMatrix();
