@@ -214,12 +214,12 @@ TEMPLATE_TEST_CASE("Estimator controller rejects disturbances and 2x inertia far
     REQUIRE(b.allocations == 0);
     // Floors below the measured ratios (docs/inner_loop.md), same in float and double. Whole
     // run: the onset transient is limited by the 35 ms rotor lag for every controller and, for
-    // the estimator, by the shared 8 Hz acceleration filter (measured 2.7x whole-run; it was 4.5x
+    // the estimator, by the shared 8 Hz acceleration filter (measured 2.7x whole-run; 4.5x
     // with the 15 Hz filter, which chatters on the coupled plant with the real sensor suite).
     REQUIRE(b.rms_att_rad > 2.5 * a.rms_att_rad);
     REQUIRE(b.rms_joint_rad > 5 * a.rms_joint_rad);  // measured 7.7x with the 8 Hz filter
     // After the onset the estimate has converged: steady rejection (measured with the 8 Hz
-    // filter: base 1.57x, joints > 1000x; with 15 Hz the base ratio was 4.5x. The base tail is
+    // filter: base 1.57x, joints > 1000x; 4.5x with a 15 Hz filter. The base tail is
     // the slower closed-loop pole the 2x inertia leaves through the rotor lag and the filter,
     // docs/inner_loop.md).
     REQUIRE(b.rms_att_late_rad > 1.3 * a.rms_att_late_rad);

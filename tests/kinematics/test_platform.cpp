@@ -7,7 +7,7 @@
 
 using namespace aeromanip;
 
-TEMPLATE_TEST_CASE("default platform matches docs/platform.md", "[platform]", float, double) {
+TEMPLATE_TEST_CASE("default platform matches docs/vehicle.md", "[platform]", float, double) {
   using S = TestType;
   const auto p = default_platform<S>();
   REQUIRE(p.valid());

@@ -8,7 +8,7 @@
 // same time constant, so they agree for small steps only. We use the thrust lag because (i) INDI
 // needs to predict the applied torque (the torque is linear in thrust, so the same filter applied
 // to the command predicts the applied torque exactly), (ii) the time constants in PlatformParams
-// were identified as thrust step responses (docs/platform.md), (iii) it is linear, so the exact
+// were identified as thrust step responses (docs/vehicle.md), (iii) it is linear, so the exact
 // zero-order-hold discretisation is one exponential per step. The cost: large thrust steps are
 // modelled slightly too fast at low speed and too slow at high speed compared to a speed lag.
 //

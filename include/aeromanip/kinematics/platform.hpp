@@ -1,5 +1,5 @@
 #pragma once
-// The platform description written once (docs/platform.md gives every number with its source):
+// The platform description written once (docs/vehicle.md gives every number with its source):
 // a Tarot-450-class quadrotor in X configuration, ~3.0 kg all-up, carrying a 3-DoF arm of
 // Dynamixel XM430-W210-T joints (shoulder pitch, elbow pitch, wrist roll). The plant, the MJCF
 // writer and the controllers' nominal values all read this struct.
@@ -116,7 +116,7 @@ inline std::array<Vector3<Scalar>, 4> quad_x_rotor_positions(Scalar arm_length_m
           Vector3<Scalar>(d, d, z_offset_m), Vector3<Scalar>(-d, -d, z_offset_m)};
 }
 
-/// The paper's 3-DoF arm: shoulder pitch, elbow pitch, wrist roll (docs/platform.md).
+/// The paper's 3-DoF arm: shoulder pitch, elbow pitch, wrist roll (docs/vehicle.md).
 template <typename Scalar>
 inline ArmModel<Scalar, 3> default_arm() {
   ArmModel<Scalar, 3> arm;
@@ -151,7 +151,7 @@ inline ArmModel<Scalar, 3> default_arm() {
   return arm;
 }
 
-/// The default platform (docs/platform.md lists every value with its source or assumption).
+/// The default platform (docs/vehicle.md lists every value with its source or assumption).
 template <typename Scalar>
 inline PlatformParams<Scalar, 3> default_platform() {
   PlatformParams<Scalar, 3> p;
@@ -172,7 +172,7 @@ inline PlatformParams<Scalar, 3> default_platform() {
   p.rotor_yaw_sign = {Scalar(-1), Scalar(-1), Scalar(1), Scalar(1)};
   p.arm = default_arm<Scalar>();
   for (auto& a : p.joint_actuators) {
-    a.torque_limit_Nm = Scalar(3.0);  // XM430-W210 stall torque at 12 V (docs/platform.md)
+    a.torque_limit_Nm = Scalar(3.0);  // XM430-W210 stall torque at 12 V (docs/vehicle.md)
     a.stall_torque_Nm = Scalar(3.0);
     a.no_load_speed_rad_s = Scalar(8.06);
     a.stiffness_Nm_per_rad = Scalar(0.05);
