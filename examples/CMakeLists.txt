@@ -19,7 +19,7 @@ endforeach()
 # Every app answers --help with exit status 0.
 if(AEROMANIP_BUILD_TESTS)
   foreach(app pose_demo flight_demo bench_inner_loop bench_plant bench_policy bench_pipeline
-              bench_train policy_tools mjcf_export)
+              bench_train policy_tools mjcf_export eval_reach)
     if(TARGET ${app})
       add_test(NAME apps:help:${app}
                COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:${app}> -P

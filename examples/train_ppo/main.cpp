@@ -20,6 +20,7 @@
 #include "aeromanip/learning/checkpoint.hpp"
 #include "aeromanip/learning/export.hpp"
 #include "aeromanip/learning/ppo.hpp"
+#include "aeromanip/learning/reach_evaluation.hpp"
 #include "aeromanip/learning/reach_task.hpp"
 #include "aeromanip/policy/mlp_format.hpp"
 #include "aeromanip/policy/mlp_header_export.hpp"
@@ -49,6 +50,10 @@ struct Options {
   std::string json;
   std::string resume;
   int checkpoint_every = 0;
+  int eval_every = 100;
+  int eval_envs = 256;
+  bool keep_evaluated = false;
+  std::uint64_t eval_seed = 0xe7a1;
   bool no_randomization = false;
 };
 
@@ -98,6 +103,7 @@ int train(const Options& o) {
   learning::ReachTaskParams<Scalar> tp;
   tp.threads = o.threads;
   tp.plant.randomization.enabled = !o.no_randomization;
+  tp.stagger_first_episodes = true;  // spread the time limits over the episode (reach_task.hpp)
   if (const char* why = tp.validate()) {
     std::fprintf(stderr, "train_ppo: %s\n", why);
     return 2;
@@ -187,10 +193,92 @@ int train(const Options& o) {
   // A resumed run restarts its environments with a seed of its own (learning/checkpoint.hpp).
   trainer.reset(task, o.seed + std::uint64_t(trainer.iteration()));
   const std::string ckpt = o.out + "/checkpoint.bin";
+  const std::string amlp_now = o.out + "/policy.amlp";  // rewritten at every checkpoint
   {
     long long e0, s0;
     task.take_episode_counts(e0, s0);
   }
+  // Export: the actor with its observation statistics, goldens on raw observations of the last
+  // rollout (spread over the batch); AEROMLP and a generated C++ header.
+  const auto export_policy = [&](const std::string& amlp_path, const std::string& hpp_path) {
+    const int ng = std::max(1, std::min({o.goldens, int(batch), cfg.minibatch_size, 256}));
+    learning::BatchMatrix<Scalar> golden(task.observation_size(), ng);
+    for (int j = 0; j < ng; ++j)
+      golden.col(j) = trainer.batch_observations().col(Eigen::Index(j) * (batch / ng));
+    const MlpFileData d = learning::export_actor(trainer, golden);
+    if (!write_mlp_file(amlp_path, d)) {
+      std::fprintf(stderr, "train_ppo: cannot write %s\n", amlp_path.c_str());
+      return false;
+    }
+    if (hpp_path.empty()) return true;
+    const std::string h = export_cpp_header(d, "trained_policy", "train_ppo");
+    std::ofstream f(hpp_path);
+    f << h;
+    if (h.empty() || !f) {
+      std::fprintf(stderr, "train_ppo: cannot write %s\n", hpp_path.c_str());
+      return false;
+    }
+    return true;
+  };
+
+  // Deterministic evaluation every --eval-every iterations: --eval-envs episodes of the trainer's
+  // mean action (clipped to [-1, 1]) from a fixed seed that training never uses; the policy with
+  // the best success rate so far (ties: lower median position error) is kept as policy_best.amlp.
+  std::unique_ptr<Task> eval_task;
+  std::FILE* eval_csv = nullptr;
+  const std::string eval_path = o.out + "/eval_log.csv";
+  if (o.eval_every > 0) {
+    learning::ReachTaskParams<Scalar> ep = tp;
+    ep.stagger_first_episodes = false;
+    eval_task = std::make_unique<Task>(ep, o.eval_envs);
+    const bool eval_append = !o.resume.empty() && std::filesystem::exists(eval_path);
+    eval_csv = std::fopen(eval_path.c_str(), eval_append ? "a" : "w");
+    if (!eval_csv) {
+      std::fprintf(stderr, "train_ppo: cannot open %s\n", eval_path.c_str());
+      return 2;
+    }
+    if (!eval_append)
+      std::fprintf(eval_csv,
+                   "iteration,wall_s,samples,episodes,success_rate,terminations,position_p50_m,"
+                   "position_p90_m,angle_p50_deg,angle_p90_deg\n");
+  }
+  double best_success = -1, best_p50 = 0, last_eval_success = std::nan("");
+  long best_iteration = -1;
+  const auto evaluate = [&](double wall) {
+    learning::BatchMatrix<Scalar> mu;
+    const learning::ReachEvaluation r = learning::evaluate_reach(
+        *eval_task, o.eval_seed,
+        [&](const learning::BatchMatrix<Scalar>& obs, learning::BatchMatrix<Scalar>& a) {
+          trainer.deterministic_action(obs, mu);
+          a = mu.cwiseMax(Scalar(-1)).cwiseMin(Scalar(1));
+        });
+    const double deg = 180.0 / 3.14159265358979323846;
+    const double p50 = r.position_quantile(0.5);
+    std::printf(
+        "eval it %ld: success %.1f%% of %d, %d terminated, position p50 %.3f m p90 %.3f m, "
+        "angle p50 %.1f deg\n",
+        trainer.iteration(), 100 * r.success_rate(), r.episodes, r.terminations, p50,
+        r.position_quantile(0.9), deg * r.angle_quantile(0.5));
+    std::fprintf(eval_csv, "%ld,%.3f,%lld,%d,%.6g,%d,%.6g,%.6g,%.6g,%.6g\n", trainer.iteration(),
+                 wall, trainer.samples(), r.episodes, r.success_rate(), r.terminations, p50,
+                 r.position_quantile(0.9), deg * r.angle_quantile(0.5),
+                 deg * r.angle_quantile(0.9));
+    std::fflush(eval_csv);
+    last_eval_success = r.success_rate();
+    if (o.keep_evaluated) {
+      const std::string snap =
+          o.out + "/evaluated/policy_" + std::to_string(trainer.iteration()) + ".amlp";
+      if (!export_policy(snap, "")) return false;
+    }
+    if (r.success_rate() > best_success || (r.success_rate() == best_success && p50 < best_p50)) {
+      best_success = r.success_rate();
+      best_p50 = p50;
+      best_iteration = trainer.iteration();
+      if (!export_policy(o.out + "/policy_best.amlp", "")) return false;
+    }
+    return true;
+  };
+
   const auto t_start = Clock::now();
   const double cpu_start = cpu_seconds();
   const long long samples_start = trainer.samples();  // > 0 after --resume
@@ -226,35 +314,21 @@ int train(const Options& o) {
         std::fprintf(stderr, "train_ppo: cannot write %s\n", ckpt.c_str());
         return 1;
       }
+      if (!export_policy(amlp_now, "")) return 1;
+    }
+    if (eval_task && (last_it || (it + 1) % o.eval_every == 0)) {
+      if (!evaluate(seconds_since(t_start))) return 1;
     }
   }
   std::fclose(csv);
+  if (eval_csv) std::fclose(eval_csv);
   const double wall = seconds_since(t_start);
   const double cpu = cpu_seconds() - cpu_start;
   const double run_samples = double(trainer.samples() - samples_start);
 
-  // Export: the actor with its observation statistics, goldens on raw observations of the last
-  // rollout (spread over the batch).
-  const int ng = std::max(1, std::min({o.goldens, int(batch), cfg.minibatch_size, 256}));
-  learning::BatchMatrix<Scalar> golden(task.observation_size(), ng);
-  for (int j = 0; j < ng; ++j)
-    golden.col(j) = trainer.batch_observations().col(Eigen::Index(j) * (batch / ng));
-  const MlpFileData d = learning::export_actor(trainer, golden);
-  const std::string amlp = o.out + "/policy.amlp";
-  if (!write_mlp_file(amlp, d)) {
-    std::fprintf(stderr, "train_ppo: cannot write %s\n", amlp.c_str());
-    return 1;
-  }
+  const std::string& amlp = amlp_now;
   const std::string hpp = o.out + "/policy.hpp";
-  {
-    const std::string h = export_cpp_header(d, "trained_policy", "train_ppo");
-    std::ofstream f(hpp);
-    f << h;
-    if (h.empty() || !f) {
-      std::fprintf(stderr, "train_ppo: cannot write %s\n", hpp.c_str());
-      return 1;
-    }
-  }
+  if (!export_policy(amlp, hpp)) return 1;
   // Learning curve against wall time (gnuplot, when installed): PNG and SVG next to the log.
   const std::string gp = o.out + "/learning_curve.gp";
   {
@@ -300,6 +374,11 @@ int train(const Options& o) {
          std::isfinite(last_success) ? nlohmann::json(last_success) : nlohmann::json(nullptr)},
         {"kl", last.kl},
         {"lr", last.lr},
+        {"eval_success_rate", std::isfinite(last_eval_success) ? nlohmann::json(last_eval_success)
+                                                               : nlohmann::json(nullptr)},
+        {"best_eval_success_rate",
+         best_success >= 0 ? nlohmann::json(best_success) : nlohmann::json(nullptr)},
+        {"best_eval_iteration", best_iteration},
         {"policy", amlp},
         {"checkpoint", ckpt},
         {"header", hpp},
@@ -368,12 +447,24 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--resume", o.resume, "continue from a checkpoint of the same configuration")
       ->check(CLI::ExistingFile);
+  app.add_option("--eval-every", o.eval_every,
+                 "deterministic evaluation every N iterations (0: off); OUT/eval_log.csv, "
+                 "OUT/policy_best.amlp")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--eval-envs", o.eval_envs, "episodes per evaluation")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_flag("--keep-evaluated", o.keep_evaluated,
+               "also keep every evaluated policy as OUT/evaluated/policy_<iteration>.amlp");
+  app.add_option("--eval-seed", o.eval_seed, "seed of the evaluation episodes")
+      ->capture_default_str();
   app.add_flag("--no-randomization", o.no_randomization,
                "nominal plant and initial state (no domain randomisation)");
   CLI11_PARSE(app, argc, argv);
 
   std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
+  std::filesystem::create_directories(o.keep_evaluated ? o.out + "/evaluated" : o.out, ec);
   if (ec) {
     std::fprintf(stderr, "train_ppo: cannot create %s: %s\n", o.out.c_str(), ec.message().c_str());
     return 2;

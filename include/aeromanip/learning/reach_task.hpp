@@ -69,6 +69,12 @@ struct ReachTaskParams {
   Scalar success_position_m = Scalar(0.05);
   Scalar success_angle_rad = Scalar(10) * kPi<Scalar> / Scalar(180);
   Scalar success_window_s = Scalar(1);  ///< averaged over the episode's last second
+  /// reset() starts every environment's first episode at a random step in [0, 500): the time
+  /// limits of the E environments are then spread over the episode instead of falling on the
+  /// same step, so each rollout batch mixes all phases of an episode (Isaac Gym tasks draw
+  /// their initial progress counters the same way). These shortened first episodes are not
+  /// counted by take_episode_counts(). Off for evaluation.
+  bool stagger_first_episodes = false;
 
   /// nullptr when consistent, otherwise what is wrong.
   const char* validate() const {
@@ -96,6 +102,15 @@ struct ReachStepInfo {
   Termination termination;      ///< check_termination's verdict
   bool state_rejected = false;  ///< a plant step produced a non-finite state (undone)
   bool episode_ended = false;
+  bool partial_episode = false;  ///< the episode was a staggered first one (not counted)
+  bool success = false;          ///< the episode ended and met the success criterion
+  /// Mean end-effector position [m] and orientation [rad] error over the episode's last
+  /// success_window_s; NaN unless the episode ended here by its time limit.
+  double final_position_m = std::numeric_limits<double>::quiet_NaN();
+  double final_angle_rad = std::numeric_limits<double>::quiet_NaN();
+  /// Mean of p_WG - p_WE over the same window [m] (NaN like final_position_m).
+  Eigen::Vector3d final_error_W =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   int steps_taken = 0;  ///< policy steps of the episode that this step belonged to
 };
 
@@ -123,7 +138,9 @@ class ReachTask {
     std::mt19937_64 rng;
     int steps = 0;
     double window_distance = 0, window_angle = 0;
+    Eigen::Vector3d window_error = Eigen::Vector3d::Zero();
     int window_count = 0;
+    bool partial = false;  ///< a staggered first episode (not counted)
     ReachStepInfo<Scalar> info;
   };
 
@@ -156,6 +173,11 @@ class ReachTask {
       Slot& s = *slots_[std::size_t(e)];
       s.rng.seed(seeder.next_u64());
       start_episode(s);
+      if (p_.stagger_first_episodes) {
+        std::uniform_int_distribution<int> offset(0, p_.reward.max_episode_steps - 1);
+        s.steps = offset(s.rng);
+        s.partial = true;
+      }
       s.info = ReachStepInfo<Scalar>{};
       observe(s, obs.col(e));
     }
@@ -185,7 +207,7 @@ class ReachTask {
         &ctx);
     for (int e = 0; e < num_envs(); ++e) {
       const ReachStepInfo<Scalar>& i = slots_[std::size_t(e)]->info;
-      if (!i.episode_ended) continue;
+      if (!i.episode_ended || i.partial_episode) continue;
       ++episodes_;
       if (success_flags_[std::size_t(e)] != 0) ++successes_;
     }
@@ -212,7 +234,9 @@ class ReachTask {
     s.tracker.reset();
     s.steps = 0;
     s.window_distance = s.window_angle = 0;
+    s.window_error.setZero();
     s.window_count = 0;
+    s.partial = false;
   }
 
   template <typename Col>
@@ -256,17 +280,23 @@ class ReachTask {
     if (info.terms.valid && s.steps > p_.reward.max_episode_steps - window_steps_) {
       s.window_distance += double(info.terms.distance_m);
       s.window_angle += double(info.terms.angle_rad);
+      s.window_error += (in.T_WG.translation() - in.T_WE.translation()).template cast<double>();
       ++s.window_count;
     }
     std::uint8_t success = 0;
     if (truncated && s.window_count > 0) {
+      info.final_position_m = s.window_distance / s.window_count;
+      info.final_angle_rad = s.window_angle / s.window_count;
+      info.final_error_W = s.window_error / double(s.window_count);
       success = (s.window_distance / s.window_count < double(p_.success_position_m) &&
                  s.window_angle / s.window_count < double(p_.success_angle_rad))
                     ? 1
                     : 0;
     }
     success_flags_[std::size_t(e)] = success;
+    info.success = success != 0;
     info.episode_ended = terminated || truncated;
+    info.partial_episode = s.partial;
     if (info.episode_ended) start_episode(s);
     s.info = info;
     observe(s, out.obs.col(e));

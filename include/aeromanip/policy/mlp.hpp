@@ -646,4 +646,12 @@ using PaperActorf = PaperActor<float>;
 using PaperActord = PaperActor<double>;
 using PaperActorBf16 = MlpPolicyBf16<Activation::kElu, 33, 512, 256, 128, 10>;
 
+/// The compact actor of the shipped policies (train_ppo --preset cpu): 33 -> 128 -> 128 -> 10,
+/// ELU (~88 kB in float).
+template <typename Scalar>
+using CompactActor = MlpPolicy<Scalar, Activation::kElu, 33, 128, 128, 10>;
+using CompactActorf = CompactActor<float>;
+using CompactActord = CompactActor<double>;
+using CompactActorBf16 = MlpPolicyBf16<Activation::kElu, 33, 128, 128, 10>;
+
 }  // namespace aeromanip

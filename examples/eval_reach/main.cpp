@@ -1,0 +1,232 @@
+// eval_reach: a trained reach policy (AEROMLP) flown deterministically to randomised 6-DoF goals
+// in the deployed loop (learning/reach_evaluation.hpp on learning/reach_task.hpp), over one or
+// more inner loops (cross-evaluation). docs/learning.md ("Evaluation") has the command, the
+// success definition and the figures. --help lists the options.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "aeromanip/control/delay_estimator_controller.hpp"
+#include "aeromanip/control/indi.hpp"
+#include "aeromanip/control/pid.hpp"
+#include "aeromanip/learning/reach_evaluation.hpp"
+#include "aeromanip/learning/reach_task.hpp"
+#include "aeromanip/policy/mlp.hpp"
+#include "aeromanip/policy/mlp_format.hpp"
+
+namespace {
+
+using namespace aeromanip;
+constexpr double kDeg = 180.0 / 3.14159265358979323846;
+
+struct Options {
+  std::string policy;
+  std::vector<std::string> inner_loops{"tde"};
+  int goals = 1000;
+  std::uint64_t seed = 20261217;
+  int threads = 2;
+  std::string json, csv;
+  bool no_randomization = false;
+  double payload_kg = -1;
+};
+
+struct LoopResult {
+  std::string inner_loop;
+  learning::ReachEvaluation eval;
+  long long invalid_outputs = 0;
+  double wall_s = 0;
+};
+
+template <typename Inner, class Actor>
+LoopResult evaluate(const Options& o, const std::string& name, Actor& actor) {
+  using Scalar = typename Inner::Scalar;
+  learning::ReachTaskParams<Scalar> tp;
+  tp.threads = o.threads;
+  tp.plant.randomization.enabled = !o.no_randomization;
+  if (o.payload_kg >= 0) {
+    tp.plant.randomization.payload_at_reset = o.payload_kg > 0;
+    if (o.payload_kg > 0)
+      tp.plant.randomization.payload_mass_kg = {Scalar(o.payload_kg), Scalar(o.payload_kg)};
+  }
+  LoopResult r;
+  r.inner_loop = name;
+  learning::ReachTask<Inner> task(tp, o.goals);
+  const auto t0 = std::chrono::steady_clock::now();
+  r.eval = learning::evaluate_reach(
+      task, o.seed,
+      [&](const learning::BatchMatrix<Scalar>& obs, learning::BatchMatrix<Scalar>& a) {
+        for (Eigen::Index e = 0; e < obs.cols(); ++e) {
+          const typename Actor::InputVector x = obs.col(e);
+          const auto out = actor.update(x);
+          if (out.valid) {
+            a.col(e) = out.action;
+          } else {
+            a.col(e).setZero();
+            ++r.invalid_outputs;
+          }
+        }
+      });
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+template <class Actor>
+int run(const Options& o, const MlpFileData& d) {
+  std::unique_ptr<Actor> actor(new Actor());  // the paper's actor is too large for the stack
+  const MlpLoadResult lr = load_policy(d, *actor);
+  if (!lr.ok()) {
+    std::fprintf(stderr, "eval_reach: %s: %s\n", o.policy.c_str(), lr.message.c_str());
+    return 2;
+  }
+  std::vector<LoopResult> results;
+  for (const std::string& l : o.inner_loops) {
+    std::printf("eval_reach: %s over the %s inner loop, %d goals ...\n", o.policy.c_str(),
+                l.c_str(), o.goals);
+    std::fflush(stdout);
+    if (l == "pid")
+      results.push_back(evaluate<CascadedPidController<float, 3>>(o, l, *actor));
+    else if (l == "indi")
+      results.push_back(evaluate<IndiController<float, 3>>(o, l, *actor));
+    else
+      results.push_back(evaluate<DelayEstimatorController<float, 3>>(o, l, *actor));
+  }
+
+  std::printf(
+      "\nsuccess: mean end-effector error over the last 1 s of a 5 s episode < 5 cm and < 10 "
+      "deg\n%-10s %8s %6s %21s %21s %18s\n",
+      "inner", "success", "term.", "position p50/p90/p99", "angle p50/p90/p99", "mean error x,y,z");
+  std::printf("%-10s %8s %6s %21s %21s %18s\n", "loop", "[%]", "", "[cm]", "[deg]", "[cm]");
+  nlohmann::json jl = nlohmann::json::array();
+  for (const LoopResult& r : results) {
+    const learning::ReachEvaluation& e = r.eval;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const auto& rec : e.records)
+      if (!rec.terminated && rec.error_W.allFinite()) {
+        mean += rec.error_W;
+        ++n;
+      }
+    if (n > 0) mean /= double(n);
+    const double p[3] = {e.position_quantile(0.5), e.position_quantile(0.9),
+                         e.position_quantile(0.99)};
+    const double a[3] = {e.angle_quantile(0.5), e.angle_quantile(0.9), e.angle_quantile(0.99)};
+    std::printf("%-10s %8.1f %6d %6.1f/%6.1f/%7.1f %6.1f/%6.1f/%7.1f %5.1f,%5.1f,%5.1f\n",
+                r.inner_loop.c_str(), 100 * e.success_rate(), e.terminations, 100 * p[0],
+                100 * p[1], 100 * p[2], kDeg * a[0], kDeg * a[1], kDeg * a[2], 100 * mean.x(),
+                100 * mean.y(), 100 * mean.z());
+    const auto num = [](double x) {
+      return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+    };
+    jl.push_back(
+        {{"inner_loop", r.inner_loop},
+         {"episodes", e.episodes},
+         {"success_rate", e.success_rate()},
+         {"terminations", e.terminations},
+         {"position_error_m", {{"median", num(p[0])}, {"p90", num(p[1])}, {"p99", num(p[2])}}},
+         {"orientation_error_deg",
+          {{"median", num(kDeg * a[0])}, {"p90", num(kDeg * a[1])}, {"p99", num(kDeg * a[2])}}},
+         {"mean_error_W_m", {mean.x(), mean.y(), mean.z()}},
+         {"invalid_policy_outputs", r.invalid_outputs},
+         {"wall_s", r.wall_s}});
+  }
+  std::printf("(terminated episodes count as infinite error in the quantiles)\n");
+
+  if (!o.csv.empty()) {
+    std::ofstream f(o.csv);
+    f << "inner_loop,episode,success,terminated,steps,position_m,angle_deg,ex_m,ey_m,ez_m,"
+         "payload_kg,link_length_scale\n";
+    for (const LoopResult& r : results)
+      for (std::size_t i = 0; i < r.eval.records.size(); ++i) {
+        const auto& c = r.eval.records[i];
+        f << r.inner_loop << ',' << i << ',' << int(c.success) << ',' << int(c.terminated) << ','
+          << c.steps << ',' << c.position_m << ',' << kDeg * c.angle_rad << ',' << c.error_W.x()
+          << ',' << c.error_W.y() << ',' << c.error_W.z() << ',' << c.payload_kg << ','
+          << c.link_length_scale << '\n';
+      }
+    if (!f) {
+      std::fprintf(stderr, "eval_reach: cannot write %s\n", o.csv.c_str());
+      return 1;
+    }
+  }
+  if (!o.json.empty()) {
+    nlohmann::json j{{"policy", o.policy},
+                     {"actor_sizes", d.sizes},
+                     {"dtype", to_string(d.dtype)},
+                     {"goals", o.goals},
+                     {"seed", o.seed},
+                     {"randomization", !o.no_randomization},
+                     {"payload_kg", o.payload_kg >= 0 ? nlohmann::json(o.payload_kg)
+                                                      : nlohmann::json("randomised")},
+                     {"success_position_m", 0.05},
+                     {"success_angle_deg", 10.0},
+                     {"results", jl}};
+    std::ofstream f(o.json);
+    f << j.dump(2) << "\n";
+    if (!f) {
+      std::fprintf(stderr, "eval_reach: cannot write %s\n", o.json.c_str());
+      return 1;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Evaluate a reach policy deterministically in the deployed loop"};
+  Options o;
+  app.add_option("--policy", o.policy, "policy file (AEROMLP, e.g. from train_ppo)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--inner-loop", o.inner_loops,
+                 "inner loops to fly it over: tde (ours), pid, indi; several for "
+                 "cross-evaluation (tde,pid,indi)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"tde", "pid", "indi"}))
+      ->capture_default_str();
+  app.add_option("--goals", o.goals, "goals (episodes) per inner loop")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "evaluation seed (goals, plants, sensors)")
+      ->capture_default_str();
+  app.add_option("--threads", o.threads, "environment-stepping threads")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--json", o.json, "write the results as JSON to FILE");
+  app.add_option("--csv", o.csv, "write one row per episode to FILE");
+  app.add_flag("--no-randomization", o.no_randomization,
+               "nominal plant and initial state (no domain randomisation)");
+  app.add_option("--payload-kg", o.payload_kg,
+                 "fixed payload mass for every episode (0: none; default: randomised)")
+      ->check(CLI::Range(0.0, 2.0));
+  CLI11_PARSE(app, argc, argv);
+
+  MlpFileData d;
+  const MlpLoadResult rr = read_mlp_file(o.policy, d);
+  if (!rr.ok()) {
+    std::fprintf(stderr, "eval_reach: %s: %s\n", o.policy.c_str(), rr.message.c_str());
+    return 2;
+  }
+  const std::vector<int> compact{33, 128, 128, 10}, paper{33, 512, 256, 128, 10};
+  if (d.activation == Activation::kElu && d.sizes == compact) {
+    if (d.dtype == MlpDtype::kBfloat16) return run<CompactActorBf16>(o, d);
+    if (d.dtype == MlpDtype::kFloat32) return run<CompactActorf>(o, d);
+  }
+  if (d.activation == Activation::kElu && d.sizes == paper) {
+    if (d.dtype == MlpDtype::kBfloat16) return run<PaperActorBf16>(o, d);
+    if (d.dtype == MlpDtype::kFloat32) return run<PaperActorf>(o, d);
+  }
+  std::ostringstream s;
+  for (int x : d.sizes) s << ' ' << x;
+  std::fprintf(stderr,
+               "eval_reach: %s: a %s ELU actor of sizes%s is not one this app is built for "
+               "(33-128-128-10 or 33-512-256-128-10, float32 or bfloat16, ELU)\n",
+               o.policy.c_str(), to_string(d.dtype), s.str().c_str());
+  return 2;
+}

@@ -1,0 +1,121 @@
+#pragma once
+// Deterministic evaluation of a reach policy on the batched reach task (learning/reach_task.hpp):
+// every one of the task's E environments flies exactly one episode (500 policy steps, or fewer
+// when it terminates) from reset(seed), with the actions a caller-supplied function computes
+// from the observations, and the outcome of each episode is recorded:
+//   success      the episode reached its time limit with a mean end-effector error over its
+//                last second below the task's thresholds (5 cm, 10 degrees by default);
+//   terminated   it ended early (end effector beyond 5.5 m, a non-finite state);
+//   final errors the mean position and orientation error over the last second (NaN when the
+//                episode terminated).
+// The task must not stagger its first episodes (ReachTaskParams::stagger_first_episodes), so
+// that each environment's first episode is a whole one.
+// TRAINING/EVALUATION SIDE: allocates (the per-episode records), never on the flight path.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "aeromanip/learning/reach_task.hpp"
+
+namespace aeromanip {
+namespace learning {
+
+/// One evaluated episode.
+struct ReachEpisodeRecord {
+  bool success = false;
+  bool terminated = false;
+  int steps = 0;                                      ///< policy steps flown
+  double position_m = 0, angle_rad = 0;               ///< final-window means (NaN if terminated)
+  Eigen::Vector3d error_W = Eigen::Vector3d::Zero();  ///< final-window mean of p_WG - p_WE
+  double payload_kg = 0;                              ///< the episode's drawn payload (0: none)
+  double link_length_scale = 1;                       ///< the episode's drawn arm-length factor
+};
+
+/// The outcome of evaluate_reach: one record per episode (per environment).
+struct ReachEvaluation {
+  std::vector<ReachEpisodeRecord> records;  ///< environment order
+  int episodes = 0;
+  int successes = 0;
+  int terminations = 0;
+  std::vector<double> final_position_m;  ///< per episode; NaN for a terminated one
+  std::vector<double> final_angle_rad;   ///< per episode; NaN for a terminated one
+
+  double success_rate() const noexcept {
+    return episodes > 0 ? double(successes) / double(episodes) : 0.0;
+  }
+
+  /// The q-quantile (q in [0, 1], linear interpolation between order statistics) of a
+  /// per-episode error, counting a terminated episode as +infinity (it never reached the goal).
+  /// NaN when there are no episodes.
+  static double quantile(std::vector<double> v, double q) {
+    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+    for (double& x : v)
+      if (!std::isfinite(x)) x = std::numeric_limits<double>::infinity();
+    std::sort(v.begin(), v.end());
+    const double pos = std::clamp(q, 0.0, 1.0) * double(v.size() - 1);
+    const std::size_t lo = std::size_t(std::floor(pos));
+    const std::size_t hi = std::min(lo + 1, v.size() - 1);
+    const double f = pos - double(lo);
+    if (f == 0.0 || v[hi] == v[lo]) return v[lo];
+    return v[lo] + f * (v[hi] - v[lo]);
+  }
+  double position_quantile(double q) const { return quantile(final_position_m, q); }
+  double angle_quantile(double q) const { return quantile(final_angle_rad, q); }
+};
+
+/// Fly one episode in each of the task's environments from reset(seed). `act(obs, actions)`
+/// receives the observations (O x E) and writes the actions (A x E, normalised, in [-1, 1]; the
+/// task clamps nothing itself, so a policy's output must already be clipped).
+template <class InnerLoop, class ActionFn>
+ReachEvaluation evaluate_reach(ReachTask<InnerLoop>& task, std::uint64_t seed, ActionFn&& act) {
+  using Scalar = typename InnerLoop::Scalar;
+  AEROMANIP_ASSERT(!task.params().stagger_first_episodes);
+  const int E = task.num_envs();
+  BatchMatrix<Scalar> obs, actions(task.action_size(), E);
+  EnvStep<Scalar> out;
+  task.reset(seed, obs);
+  ReachEvaluation r;
+  r.final_position_m.assign(std::size_t(E), std::numeric_limits<double>::quiet_NaN());
+  r.final_angle_rad.assign(std::size_t(E), std::numeric_limits<double>::quiet_NaN());
+  r.records.assign(std::size_t(E), ReachEpisodeRecord{});
+  for (int e = 0; e < E; ++e) {
+    const auto& smp = task.slot(e).env.plant().sample();
+    ReachEpisodeRecord& rec = r.records[std::size_t(e)];
+    rec.payload_kg = smp.payload_attached ? double(smp.payload_mass_kg) : 0.0;
+    rec.link_length_scale = double(smp.link_length_scale);
+  }
+  std::vector<std::uint8_t> done(std::size_t(E), 0);
+  int remaining = E;
+  for (int k = 0; k < task.params().reward.max_episode_steps && remaining > 0; ++k) {
+    act(static_cast<const BatchMatrix<Scalar>&>(obs), actions);
+    task.step(actions, out);
+    obs = out.obs;
+    for (int e = 0; e < E; ++e) {
+      const ReachStepInfo<Scalar>& i = task.slot(e).info;
+      if (done[std::size_t(e)] != 0 || !i.episode_ended) continue;
+      done[std::size_t(e)] = 1;
+      --remaining;
+      ++r.episodes;
+      if (out.terminated(e) != 0) ++r.terminations;
+      if (i.success) ++r.successes;
+      r.final_position_m[std::size_t(e)] = i.final_position_m;
+      r.final_angle_rad[std::size_t(e)] = i.final_angle_rad;
+      ReachEpisodeRecord& rec = r.records[std::size_t(e)];
+      rec.success = i.success;
+      rec.terminated = out.terminated(e) != 0;
+      rec.steps = i.steps_taken;
+      rec.position_m = i.final_position_m;
+      rec.angle_rad = i.final_angle_rad;
+      rec.error_W = i.final_error_W;
+    }
+  }
+  long long ep, su;
+  task.take_episode_counts(ep, su);  // the task's own counters are not the evaluation's
+  return r;
+}
+
+}  // namespace learning
+}  // namespace aeromanip
