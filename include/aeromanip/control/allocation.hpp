@@ -34,14 +34,20 @@ namespace aeromanip {
 /// INVALID (rotor positions NaN): build them with allocator_params_from_platform().
 template <typename Scalar>
 struct QuadXAllocatorParams {
+  /// Rotor hub positions r_i in {B} [m], PX4 numbering (0 FR, 1 RL, 2 FL, 3 RR); NaN until set.
   std::array<Vector3<Scalar>, 4> rotor_position_B = {
       Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN()),
       Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN()),
       Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN()),
       Vector3<Scalar>::Constant(std::numeric_limits<Scalar>::quiet_NaN())};
+  /// Sign s_i of rotor i's reaction torque about +z_B per unit thrust: +1 clockwise seen from
+  /// above, -1 counter-clockwise (default: rotors 0 and 1 CCW, 2 and 3 CW).
   std::array<Scalar, 4> rotor_yaw_sign = {Scalar(-1), Scalar(-1), Scalar(1), Scalar(1)};
+  /// Yaw moment per unit thrust kappa [N m / N], > 0.
   Scalar kappa_m = Scalar(0.018);
+  /// Lowest thrust of one rotor [N], >= 0.
   Scalar thrust_min_N = Scalar(0.5);
+  /// Highest thrust of one rotor [N], > thrust_min_N.
   Scalar thrust_max_N = Scalar(16);
 
   /// nullptr when valid, otherwise what is wrong (the effectiveness matrix must also be
@@ -59,10 +65,12 @@ struct QuadXAllocatorParams {
     }
     return nullptr;
   }
+  /// True when validate() finds nothing wrong.
   bool valid() const { return validate() == nullptr; }
 };
 
 template <typename Scalar, int N>
+/// Mixer parameters of a platform: its rotor positions, yaw signs, kappa and thrust range.
 inline QuadXAllocatorParams<Scalar> allocator_params_from_platform(
     const PlatformParams<Scalar, N>& p) {
   QuadXAllocatorParams<Scalar> a;
@@ -75,22 +83,37 @@ inline QuadXAllocatorParams<Scalar> allocator_params_from_platform(
 }
 
 template <typename Scalar>
+/// Output of QuadXAllocator::allocate(): the rotor thrusts and which saturation priorities acted.
 struct AllocationResult {
+  /// Rotor thrusts [N] (PX4 numbering), each within [thrust_min_N, thrust_max_N].
   Eigen::Matrix<Scalar, 4, 1> thrust_N = Eigen::Matrix<Scalar, 4, 1>::Zero();
   Eigen::Matrix<Scalar, 4, 1> wrench_achieved = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< B t
+  /// False when the wrench was not finite or the effectiveness matrix is singular; thrust_N then
+  /// holds the last good thrusts.
   bool valid = true;
   bool saturated = false;  ///< any of the three below
+  /// Roll and pitch torque scaled down by one common factor (their rotor spread exceeded the range).
   bool rp_reduced = false;
+  /// Collective thrust moved by the smallest amount that lets roll and pitch fit.
   bool collective_shifted = false;
+  /// Only a fraction in [0, 1) of the yaw torque was applied.
   bool yaw_reduced = false;
 };
 
 template <typename Scalar>
+/// Quad-X mixer: wrench [T, tau_x, tau_y, tau_z] to four rotor thrusts through the exact inverse
+/// of the effectiveness matrix B, with the saturation priorities of this header (roll/pitch, then
+/// collective, then yaw). Holds the last good result; no heap, no exceptions.
 class QuadXAllocator {
  public:
+  /// A wrench [T_N, tau_x, tau_y, tau_z] (N, N m in {B}) or four rotor thrusts [N].
   using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+  /// The effectiveness matrix B (w = B t) or its inverse.
   using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
 
+  /// Builds B from the rotor geometry and inverts it once (asserts p.valid()). A singular B (e.g.
+  /// coincident rotors) is not an error here: valid() is then false and allocate() returns
+  /// invalid results. Starts with all rotors at thrust_min_N.
   explicit QuadXAllocator(const QuadXAllocatorParams<Scalar>& p) : p_(p) {
     AEROMANIP_ASSERT(p.valid());
     for (int i = 0; i < 4; ++i) {
@@ -117,7 +140,9 @@ class QuadXAllocator {
 
   /// Params valid and the effectiveness matrix invertible.
   bool valid() const noexcept { return invertible_; }
+  /// The effectiveness matrix B: rows T, tau_x, tau_y, tau_z; columns the rotors.
   const Matrix4& effectiveness() const noexcept { return B_; }
+  /// B^-1 (zero when B is not invertible).
   const Matrix4& effectiveness_inverse() const noexcept { return B_inv_; }
 
   /// Forget the held output (all rotors at thrust_min).
@@ -205,6 +230,7 @@ class QuadXAllocator {
     return last_;
   }
 
+  /// The parameters given at construction.
   const QuadXAllocatorParams<Scalar>& params() const noexcept { return p_; }
 
  private:

@@ -56,6 +56,7 @@ template <typename Scalar>
 struct MbarStability {
   bool stable;        ///< max over axes and over the range < 1
   Scalar worst_norm;  ///< max_i max(|1 - Mbar_i / M_min_i|, |1 - Mbar_i / M_max_i|)
+  /// Index of the axis with worst_norm (-1 when K = 0; the failing axis for invalid input).
   int worst_axis;
 };
 
@@ -90,7 +91,9 @@ inline MbarStability<Scalar> check_mbar_stability(const Eigen::Matrix<Scalar, K,
 /// Mbar than its diagonal suggests. Set-up time helper (eigen-decomposition, no heap).
 template <typename Scalar>
 struct CoupledMbarStability {
+  /// 0 < lambda_min and lambda_max < 2 (false also for non-finite or non-positive input).
   bool stable;
+  /// Smallest eigenvalue of M^-1 Mbar.
   Scalar lambda_min;
   Scalar lambda_max;  ///< < 2 required; 1 makes the fastest estimate mode dead-beat
 };
@@ -122,15 +125,27 @@ inline Scalar wrap_angle_difference(Scalar d) noexcept {
 }
 
 template <typename Scalar_, int N = 3, int MaxDelay = 8>
+/// The paper's inner loop: the delay-based (time-delay) estimator controller of this header's
+/// comment, for the base attitude and N arm joints (eta = [roll, pitch, yaw, theta]). Implements
+/// the inner-loop interface (is_inner_loop_v). Scalar_ is float or double, N the number of
+/// joints, MaxDelay the largest delay_steps the delay line can hold. No heap, no exceptions.
 class DelayEstimatorController {
  public:
+  /// Floating-point type (float or double).
   using Scalar = Scalar_;
+  /// Number of arm joints.
   static constexpr int kJoints = N;
+  /// Generalised coordinates: roll, pitch, yaw and the N joints.
   static constexpr int kDof = 3 + N;
+  /// A vector over the generalised coordinates eta (per-axis gains, inertias, torques).
   using VectorD = Eigen::Matrix<Scalar, kDof, 1>;
+  /// A vector over the joints.
   using VectorN = Eigen::Matrix<Scalar, N, 1>;
+  /// What the outer loop asks for.
   using Reference = InnerLoopReference<Scalar, N>;
+  /// What the sensors give.
   using Measurement = InnerLoopMeasurement<Scalar, N>;
+  /// The saturated torques with status flags.
   using Command = InnerLoopCommand<Scalar, N>;
 
   /// Default-constructed Params are deliberately INVALID (Mbar = 0): Mbar must come from the
@@ -140,14 +155,18 @@ class DelayEstimatorController {
     VectorD Mbar = VectorD::Zero();               ///< constant diagonal inertia [kg m^2]; set it
     VectorD kp = VectorD::Constant(Scalar(100));  ///< [1/s^2]
     VectorD kd = VectorD::Constant(Scalar(14));   ///< [1/s]
+    /// Symmetric saturation of the body torque per axis [N m], > 0.
     Vector3<Scalar> torque_limit_B_Nm = Vector3<Scalar>::Constant(Scalar(4));
+    /// Symmetric saturation of each joint torque [N m], > 0.
     VectorN joint_torque_limit_Nm = VectorN::Constant(Scalar(1.5));
     int delay_steps = 1;                            ///< L in inner-loop periods, 1..MaxDelay
     Scalar dt_nominal_s = Scalar(1) / Scalar(300);  ///< filters are designed for this period
+    /// The low-pass applied alike to eta_dd and the applied torque.
     LowPassKind filter_kind = LowPassKind::kButterworth2;
     Scalar accel_cutoff_Hz = Scalar(15);      ///< eta_dd AND tau(t-L) filter; 0 = no filter
     Scalar reference_cutoff_Hz = Scalar(10);  ///< differenced references; 0 = raw difference
     Scalar base_actuator_tau_s = Scalar(0);  ///< first-order model of the torque response; 0 = none
+    /// First-order model of the joint torque response [s]; 0 = none.
     Scalar joint_actuator_tau_s = Scalar(0);
     Scalar max_dt_s = Scalar(0.05);  ///< larger dt: history restart (kTimeJump)
 
@@ -179,6 +198,7 @@ class DelayEstimatorController {
         return "delay estimator: max_dt_s must exceed dt_nominal_s";
       return nullptr;
     }
+    /// True when validate() finds nothing wrong.
     bool valid() const { return validate() == nullptr; }
   };
 
@@ -187,6 +207,7 @@ class DelayEstimatorController {
   static Params default_params(const PlatformParams<Scalar, N>& platform,
                                const InnerLoopTuning<Scalar>& tuning = InnerLoopTuning<Scalar>());
 
+  /// Designs the filters for p.dt_nominal_s and resets (asserts p.valid()).
   explicit DelayEstimatorController(const Params& p) : p_(p) {
     AEROMANIP_ASSERT(p.valid());
     tau_f_.configure(p_.filter_kind, p_.accel_cutoff_Hz, p_.dt_nominal_s);
@@ -218,6 +239,10 @@ class DelayEstimatorController {
     cmd_.status = InnerLoopStatus::kStarting;
   }
 
+  /// One inner-loop step of dt_s [s] (the time since the previous update): the control law with the
+  /// delayed estimate Hhat, mapped to body torques and saturated. Bad input (non-finite fields,
+  /// dt_s <= 0): the last command is returned with valid = false and the status saying why, and
+  /// the history restarts; dt_s > max_dt_s restarts the history (kTimeJump) and holds Hhat.
   Command update(const Reference& ref, const Measurement& meas, Scalar dt_s) noexcept {
     const InnerLoopStatus input = check_inner_loop_inputs(ref, meas, dt_s);
     if (input != InnerLoopStatus::kOk) return hold(input);
@@ -314,6 +339,7 @@ class DelayEstimatorController {
     return c;
   }
 
+  /// The parameters given at construction.
   const Params& params() const noexcept { return p_; }
   /// The current lumped-uncertainty estimate Hhat in eta coordinates.
   const VectorD& lumped_estimate() const noexcept { return hhat_; }

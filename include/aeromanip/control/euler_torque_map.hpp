@@ -43,10 +43,21 @@ inline Scalar clamp_pitch_for_euler_map(Scalar pitch, bool* clamped) {
 /// pitch clamped near gimbal lock (degenerate = true there; see the header comment).
 template <typename Scalar>
 struct EulerMap {
+  /** @var EulerMap::sr
+      sin(roll). */
+  /** @var EulerMap::cp
+      cos(pitch), of the clamped pitch (|cp| >= kEulerTorqueMinCosPitch). */
+  /** @var EulerMap::sp
+      sin(pitch), of the clamped pitch. */
+  /// cos(roll). The default-constructed map is E at rpy = 0 (identity).
   Scalar cr = Scalar(1), sr = Scalar(0), cp = Scalar(1), sp = Scalar(0);
+  /// True when |cos(pitch)| < kEulerTorqueMinCosPitch: the pitch was clamped to
+  /// +-acos(kEulerTorqueMinCosPitch).
   bool degenerate = false;
 
   EulerMap() = default;
+  /// Evaluates the trigonometric terms of E at rpy = (roll, pitch, yaw) [rad]; the map does not
+  /// depend on yaw.
   explicit EulerMap(const Vector3<Scalar>& rpy) {
     using std::cos;
     using std::sin;
@@ -85,10 +96,13 @@ inline Vector3<Scalar> euler_torque_from_body_torque(const Vector3<Scalar>& rpy,
 /// the clamped pitch near gimbal lock (degenerate = true there).
 template <typename Scalar>
 struct BodyTorque {
+  /// Body torque [N m] in {B}.
   Vector3<Scalar> tau_B;
+  /// E was evaluated at the clamped pitch.
   bool degenerate;
 };
 template <typename Scalar>
+/// tau_B = E(rpy)^-T tau_eta at the attitude rpy [rad] (see BodyTorque).
 inline BodyTorque<Scalar> body_torque_from_euler_torque(const Vector3<Scalar>& rpy,
                                                         const Vector3<Scalar>& tau_eta) {
   const EulerMap<Scalar> m(rpy);

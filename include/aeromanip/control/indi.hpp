@@ -31,13 +31,23 @@
 namespace aeromanip {
 
 template <typename Scalar_, int N = 3>
+/// The paper's second baseline inner loop: INDI on the body rates of the base (the law of this
+/// header's comment) and the joint-space JointPid for the arm. Implements the inner-loop
+/// interface (is_inner_loop_v). Scalar_ is float or double, N the number of joints. No heap, no
+/// exceptions.
 class IndiController {
  public:
+  /// Floating-point type (float or double).
   using Scalar = Scalar_;
+  /// Number of arm joints.
   static constexpr int kJoints = N;
+  /// What the outer loop asks for.
   using Reference = InnerLoopReference<Scalar, N>;
+  /// What the sensors give.
   using Measurement = InnerLoopMeasurement<Scalar, N>;
+  /// The saturated torques with status flags.
   using Command = InnerLoopCommand<Scalar, N>;
+  /// A per-axis vector in {B}.
   using V3 = Vector3<Scalar>;
 
   /// Default-constructed Params are deliberately INVALID (inertia 0): the nominal inertias
@@ -46,13 +56,19 @@ class IndiController {
     V3 inertia_kgm2 = V3::Zero();                      ///< nominal J (diag); set it
     V3 kp = V3(Scalar(100), Scalar(100), Scalar(25));  ///< [1/s^2]
     V3 kd = V3(Scalar(14), Scalar(14), Scalar(7));     ///< [1/s]
+    /// Symmetric saturation of the body torque per axis [N m], > 0.
     V3 torque_limit_B_Nm = V3::Constant(Scalar(4));
+    /// The low-pass applied alike to the gyro derivative and the actuator feedback.
     LowPassKind filter_kind = LowPassKind::kButterworth2;
     Scalar filter_cutoff_Hz = Scalar(15);  ///< gyro derivative AND actuator feedback
+    /// Low-pass cutoff of the differentiated rate reference d/dt omega_B_d [Hz]; 0 = raw difference.
     Scalar reference_cutoff_Hz = Scalar(10);
     Scalar actuator_tau_s = Scalar(0.035);  ///< 0 = the command is applied at once
+    /// Inner-loop period the filters are designed for [s]; must equal joint.dt_nominal_s.
     Scalar dt_nominal_s = Scalar(1) / Scalar(300);
+    /// A larger dt_s restarts the differentiators and the increment reference (kTimeJump) [s].
     Scalar max_dt_s = Scalar(0.05);
+    /// The arm's joint-space PID.
     typename JointPid<Scalar, N>::Params joint;
     /// nullptr when valid, otherwise what is wrong.
     const char* validate() const {
@@ -76,6 +92,7 @@ class IndiController {
         return "INDI: joint.dt_nominal_s differs from dt_nominal_s";
       return joint.validate();
     }
+    /// True when validate() finds nothing wrong.
     bool valid() const { return validate() == nullptr; }
   };
 
@@ -83,6 +100,7 @@ class IndiController {
   static Params default_params(const PlatformParams<Scalar, N>& platform,
                                const InnerLoopTuning<Scalar>& tuning = InnerLoopTuning<Scalar>());
 
+  /// Designs the filters for p.dt_nominal_s and resets (asserts p.valid()).
   explicit IndiController(const Params& p) : p_(p), joint_(p.joint) {
     AEROMANIP_ASSERT(p.valid());
     alpha_f_.configure(p_.filter_kind, p_.filter_cutoff_Hz, p_.dt_nominal_s);
@@ -91,6 +109,8 @@ class IndiController {
     reset();
   }
 
+  /// Back to the start-up state: filters, joint PID integrators and actuator model cleared, zero
+  /// command with status kStarting.
   void reset() noexcept {
     gyro_diff_.reset();
     alpha_f_.reset();
@@ -103,6 +123,11 @@ class IndiController {
     cmd_ = Command{};
   }
 
+  /// One inner-loop step of dt_s [s] (the time since the previous update). The base torque is the
+  /// increment on the filtered applied torque once two gyro samples exist (before that the pure
+  /// feedback J o alpha_ref, status kStarting); the joints use JointPid. Bad input (non-finite
+  /// fields, dt_s <= 0): the last command with valid = false and the status saying why;
+  /// dt_s > max_dt_s: differentiators restart (kTimeJump).
   Command update(const Reference& ref, const Measurement& meas, Scalar dt_s) noexcept {
     const InnerLoopStatus input = check_inner_loop_inputs(ref, meas, dt_s);
     if (input != InnerLoopStatus::kOk) return hold(input);
@@ -151,6 +176,7 @@ class IndiController {
     return c;
   }
 
+  /// The parameters given at construction.
   const Params& params() const noexcept { return p_; }
 
  private:

@@ -37,20 +37,27 @@ struct InnerLoopReference {
 /// What the sensors give at this inner-loop step.
 template <typename Scalar, int N>
 struct InnerLoopMeasurement {
+  /// Measured attitude: rotation body to world (v_W = R_WB v_B).
   Matrix3<Scalar> R_WB = Matrix3<Scalar>::Identity();
+  /// Measured body rates [rad/s] in {B}.
   Vector3<Scalar> omega_B = Vector3<Scalar>::Zero();
+  /// Measured joint angles [rad], in the arm's joint order.
   Eigen::Matrix<Scalar, N, 1> theta = Eigen::Matrix<Scalar, N, 1>::Zero();
+  /// Measured joint rates [rad/s].
   Eigen::Matrix<Scalar, N, 1> theta_dot = Eigen::Matrix<Scalar, N, 1>::Zero();
   /// Optional: the torque actually applied since the previous update (e.g. the allocator's
   /// achieved wrench, or a torque estimate from motor telemetry). When false, the controllers
   /// feed their own saturated command (through their actuator model, if any) to the estimator.
   bool applied_valid = false;
+  /// Body torque [N m] in {B} applied since the previous update; read only when applied_valid.
   Vector3<Scalar> applied_torque_B_Nm = Vector3<Scalar>::Zero();
+  /// Joint torques [N m] applied since the previous update; read only when applied_valid.
   Eigen::Matrix<Scalar, N, 1> applied_joint_torque_Nm = Eigen::Matrix<Scalar, N, 1>::Zero();
 };
 
 /// Why a command is what it is.
 enum class InnerLoopStatus : std::uint8_t {
+  /// Normal step: fresh inputs, estimate (if any) in use.
   kOk = 0,
   kStarting,  ///< no history yet (first step after reset or after a hold): no estimate used
   kBadInput,  ///< non-finite reference or measurement: last good command held
@@ -61,11 +68,14 @@ enum class InnerLoopStatus : std::uint8_t {
 /// Torques for the base and the arm, with status flags.
 template <typename Scalar, int N>
 struct InnerLoopCommand {
+  /// Commanded body torque [N m] in {B}, within the controller's per-axis limit.
   Vector3<Scalar> torque_B_Nm = Vector3<Scalar>::Zero();
+  /// Commanded joint torques [N m], within the controller's per-joint limit.
   Eigen::Matrix<Scalar, N, 1> joint_torque_Nm = Eigen::Matrix<Scalar, N, 1>::Zero();
   bool valid = true;        ///< false when this step's inputs were rejected (command held)
   bool saturated = false;   ///< some channel hit its torque limit
   bool degenerate = false;  ///< Euler map near gimbal lock (delay-estimator controller only)
+  /// Why the command is what it is (kOk in normal operation).
   InnerLoopStatus status = InnerLoopStatus::kStarting;
 };
 
@@ -122,6 +132,7 @@ struct inner_loop_check<
 template <typename C>
 struct is_inner_loop : std::integral_constant<bool, detail::inner_loop_check<C>::value> {};
 template <typename C>
+/// is_inner_loop<C>::value.
 constexpr bool is_inner_loop_v = is_inner_loop<C>::value;
 
 }  // namespace aeromanip

@@ -34,6 +34,7 @@ struct InnerLoopTuning {
   Scalar wn_roll_pitch_rad_s = Scalar(10);  ///< Paparazzi iris_indi: Kp 100, Kd 14
   Scalar wn_yaw_rad_s = Scalar(5);          ///< yaw is torque-poor on a quad (kappa * T)
   Scalar wn_joint_rad_s = Scalar(12);       ///< below the XM430 servo loop (~20 Hz)
+  /// Damping ratio of every axis, > 0.
   Scalar zeta = Scalar(0.7);
   Scalar accel_cutoff_Hz = Scalar(8);     ///< Paparazzi INDI default FILT_CUTOFF (docs)
   Scalar dt_s = Scalar(1) / Scalar(300);  ///< inner-loop period (paper: 300 Hz)
@@ -50,12 +51,15 @@ struct InnerLoopTuning {
       return "tuning: accel_cutoff_Hz must be in [0, Nyquist of dt_s)";
     return nullptr;
   }
+  /// True when validate() finds nothing wrong.
   bool valid() const { return validate() == nullptr; }
   /// Natural frequency of coordinate i of eta = [roll, pitch, yaw, theta].
   Scalar wn(int i) const {
     return i < 2 ? wn_roll_pitch_rad_s : (i == 2 ? wn_yaw_rad_s : wn_joint_rad_s);
   }
+  /// Proportional gain Kp = wn^2 [1/s^2] of coordinate i of eta.
   Scalar kp(int i) const { return wn(i) * wn(i); }
+  /// Derivative gain Kd = 2 zeta wn [1/s] of coordinate i of eta.
   Scalar kd(int i) const { return Scalar(2) * zeta * wn(i); }
 };
 
@@ -160,15 +164,21 @@ inline Eigen::Matrix<Scalar, 3 + N, 1> free_axis_inertia(
 /// 0.8-1.2, payload up to 0.5 kg) and every joint angle inside the arm's limits.
 template <typename Scalar>
 struct IncrementalDesignRange {
+  /// Smallest scale of the arm's link lengths (ArmModel::scaled()), > 0.
   Scalar link_scale_lo = Scalar(0.8);
+  /// Largest link-length scale, >= link_scale_lo (the grid also takes the midpoint).
   Scalar link_scale_hi = Scalar(1.2);
+  /// Lightest payload at the gripper [kg], >= 0.
   Scalar payload_lo_kg = Scalar(0);
+  /// Heaviest payload at the gripper [kg], >= payload_lo_kg.
   Scalar payload_hi_kg = Scalar(0.5);
+  /// Radius of the payload, modelled as a solid sphere at the gripper centre [m].
   Scalar payload_radius_m = Scalar(0.03);
   int joint_samples = 7;  ///< grid points per joint across its limits
   /// lambda_max(M^-1 Mbar) allowed over the range (< 2 for stability; 1 = dead-beat fastest mode)
   Scalar lambda_max_target = Scalar(1.5);
 
+  /// nullptr when valid, otherwise what is wrong (payload_radius_m is not checked).
   const char* validate() const {
     if (!is_finite(link_scale_lo) || !(link_scale_lo > Scalar(0)) ||
         !(link_scale_hi >= link_scale_lo))
@@ -188,7 +198,9 @@ struct IncrementalDesignRange {
 /// M^-1 Mbar it achieves over the design range.
 template <typename Scalar, int N>
 struct IncrementalInertiaDesign {
+  /// Diagonal inertia [kg m^2] over eta = [roll, pitch, yaw, theta] (base axes, then joints).
   Eigen::Matrix<Scalar, 3 + N, 1> Mbar;
+  /// Smallest eigenvalue of M^-1 Mbar over the design range (> 0 for a stable estimate).
   Scalar lambda_min;
   Scalar lambda_max;  ///< <= target (to the grid's resolution)
 };

@@ -39,6 +39,7 @@ namespace aeromanip {
 /// mellinger_params_from_platform(); the defaults are those of the default platform.
 template <typename Scalar>
 struct MellingerParams {
+  /// Mass the thrust is computed for [kg], > 0 (the nominal all-up mass, no payload).
   Scalar mass_kg = Scalar(3.0);
   Scalar thrust_min_N = Scalar(2.0);                 ///< collective floor (4 x 0.5 N idle)
   Scalar thrust_max_N = Scalar(64.0);                ///< collective ceiling (4 x 16 N)
@@ -56,6 +57,7 @@ struct MellingerParams {
       return "mellinger: max_tilt_rad must be in (0, pi/2)";
     return nullptr;
   }
+  /// True when validate() finds nothing wrong.
   bool valid() const { return validate() == nullptr; }
 };
 
@@ -74,14 +76,24 @@ inline MellingerParams<Scalar> mellinger_params_from_platform(
 }
 
 template <typename Scalar>
+/// Result of mellinger_decompose(): the desired attitude and collective, with the flags of the
+/// limits that acted (see the header comment).
 struct ThrustDecomposition {
+  /// Desired attitude, body to world; its z column is the limited thrust direction.
   Matrix3<Scalar> R_WB_d = Matrix3<Scalar>::Identity();
+  /// Desired collective thrust T_d [N], in [thrust_min_N, thrust_max_N] of the params.
   Scalar thrust_N = Scalar(0);
   Vector3<Scalar> thrust_vector_W_N = Vector3<Scalar>::Zero();  ///< T_d z_B,d (after limits)
+  /// False for non-finite input: the result is then a level attitude at yaw_d (0 if yaw_d is not
+  /// finite) and hover thrust m g (clamped to the collective range).
   bool valid = true;
+  /// The vertical thrust component was raised to thrust_min_N (free fall or downward demand).
   bool min_thrust = false;
+  /// The horizontal thrust was scaled down to respect max_tilt_rad (vertical part kept).
   bool tilt_limited = false;
+  /// The norm of f_d exceeded thrust_max_N: T_d clamped, direction kept.
   bool saturated = false;
+  /// The desired yaw was aligned with the thrust axis: x_B,d was built from y_C instead of x_C.
   bool yaw_degenerate = false;
   /// Mellinger's u1 = f_d . R_WB e_z for the current attitude.
   Scalar thrust_projected_N(const Matrix3<Scalar>& R_WB) const {
@@ -155,6 +167,7 @@ inline ThrustDecomposition<Scalar> mellinger_decompose(const Vector3<Scalar>& a_
 }
 
 template <typename Scalar>
+/// Mellinger & Kumar attitude and rate errors, both in {B} (mellinger_attitude_errors()).
 struct AttitudeErrors {
   Vector3<Scalar> e_R;      ///< 1/2 vee(R_d^T R - R^T R_d), {B}
   Vector3<Scalar> e_omega;  ///< omega_B - R^T R_d omega_d, {B}

@@ -48,6 +48,7 @@ struct MotorModelParams {
       return "motors: need 0 <= thrust_min_N < thrust_max_N";
     return nullptr;
   }
+  /// True when validate() finds nothing wrong.
   bool valid() const { return validate() == nullptr; }
 };
 
@@ -73,6 +74,7 @@ inline Scalar first_order_zoh_gain(Scalar dt_s, Scalar tau_s) noexcept {
 template <typename Scalar, int M = 4>
 class FirstOrderMotors {
  public:
+  /// Rotor thrusts [N], one per rotor.
   using Vector = Eigen::Matrix<Scalar, M, 1>;
 
   /// Params must be valid() (checked by AEROMANIP_ASSERT); the state starts at thrust_min.
@@ -116,7 +118,9 @@ class FirstOrderMotors {
     return thrust_N_;
   }
 
+  /// Current rotor thrusts [N], always finite and within [thrust_min_N, thrust_max_N].
   const Vector& thrust_N() const noexcept { return thrust_N_; }
+  /// The parameters given at construction.
   const MotorModelParams<Scalar>& params() const noexcept { return p_; }
   /// False when the last step() met a non-finite command or a bad dt (state held).
   bool last_step_valid() const noexcept { return last_valid_; }
@@ -137,6 +141,7 @@ class FirstOrderMotors {
 template <typename Scalar, int M>
 class FirstOrderLagModel {
  public:
+  /// One value per channel, in the units of the command u.
   using Vector = Eigen::Matrix<Scalar, M, 1>;
 
   /// Time constants per channel [s]; non-positive means pass-through.

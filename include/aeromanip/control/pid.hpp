@@ -34,6 +34,7 @@ namespace aeromanip {
 template <typename Scalar, int N>
 class JointPid {
  public:
+  /// A vector over the joints.
   using VectorN = Eigen::Matrix<Scalar, N, 1>;
   /// Default-constructed Params are deliberately INVALID (inertia 0): the nominal joint
   /// inertias come from the platform (default_joint_pid_params()).
@@ -42,9 +43,13 @@ class JointPid {
     VectorN kp = VectorN::Constant(Scalar(144));   ///< [1/s^2]
     VectorN kd = VectorN::Constant(Scalar(16.8));  ///< [1/s]
     VectorN ki = VectorN::Constant(Scalar(3));     ///< [1/s]: I += Mj kp ki e dt
+    /// Clamp of each joint integrator [N m], >= 0.
     VectorN integrator_limit_Nm = VectorN::Constant(Scalar(1.0));
+    /// Symmetric saturation of each joint torque [N m], > 0.
     VectorN torque_limit_Nm = VectorN::Constant(Scalar(1.5));
+    /// Low-pass cutoff of the differentiated joint reference d/dt theta_d [Hz]; 0 = raw difference.
     Scalar reference_cutoff_Hz = Scalar(10);
+    /// Period the reference filter is designed for [s].
     Scalar dt_nominal_s = Scalar(1) / Scalar(300);
     /// nullptr when valid, otherwise what is wrong.
     const char* validate() const {
@@ -65,16 +70,21 @@ class JointPid {
         return "joint PID: reference_cutoff_Hz outside [0, Nyquist of dt_nominal_s)";
       return nullptr;
     }
+    /// True when validate() finds nothing wrong.
     bool valid() const { return validate() == nullptr; }
   };
+  /// Designs the reference filter for p.dt_nominal_s and resets. p is not checked here: the
+  /// owning controller's Params::validate() checks it.
   explicit JointPid(const Params& p) : p_(p) {
     theta_d_dot_.configure(LowPassKind::kFirstOrder, p_.reference_cutoff_Hz, p_.dt_nominal_s);
     reset();
   }
+  /// Integrators zeroed and the reference differentiator cleared.
   void reset() noexcept {
     theta_d_dot_.reset();
     integ_.setZero();
   }
+  /// Restart the reference differentiator (after a time jump or held inputs); integrators kept.
   void restart() noexcept { theta_d_dot_.restart(); }
   /// Joint torques (saturated); *saturated set when a channel hit its limit.
   VectorN update(const VectorN& theta_d, const VectorN& theta, const VectorN& theta_dot,
@@ -98,6 +108,7 @@ class JointPid {
     }
     return tau;
   }
+  /// The parameters given at construction.
   const Params& params() const noexcept { return p_; }
 
  private:
@@ -107,13 +118,23 @@ class JointPid {
 };
 
 template <typename Scalar_, int N = 3>
+/// The paper's first baseline inner loop: cascaded attitude-P / rate-PID for the base and the
+/// joint-space JointPid for the arm (the laws of this header's comment). Implements the
+/// inner-loop interface (is_inner_loop_v). Scalar_ is float or double, N the number of joints.
+/// No heap, no exceptions.
 class CascadedPidController {
  public:
+  /// Floating-point type (float or double).
   using Scalar = Scalar_;
+  /// Number of arm joints.
   static constexpr int kJoints = N;
+  /// What the outer loop asks for.
   using Reference = InnerLoopReference<Scalar, N>;
+  /// What the sensors give.
   using Measurement = InnerLoopMeasurement<Scalar, N>;
+  /// The saturated torques with status flags.
   using Command = InnerLoopCommand<Scalar, N>;
+  /// A per-axis vector in {B}.
   using V3 = Vector3<Scalar>;
 
   /// Default-constructed Params are deliberately INVALID (inertia 0): the nominal inertias
@@ -124,11 +145,17 @@ class CascadedPidController {
     V3 k_rate = V3::Constant(Scalar(14));               ///< [1/s] = Kd
     V3 k_rate_i = V3::Constant(Scalar(2.5));            ///< [1/s] integral of the rate loop
     V3 k_rate_d = V3::Constant(Scalar(0.01));           ///< [s] derivative on measurement
+    /// Clamp of each rate-loop integrator [N m], >= 0.
     V3 integrator_limit_Nm = V3::Constant(Scalar(1.0));
+    /// Symmetric saturation of the body torque per axis [N m], > 0.
     V3 torque_limit_B_Nm = V3::Constant(Scalar(4));
+    /// Low-pass cutoff of the derivative on the measured rate [Hz]; 0 = raw difference.
     Scalar rate_d_cutoff_Hz = Scalar(30);
+    /// Inner-loop period the filters are designed for [s]; must equal joint.dt_nominal_s.
     Scalar dt_nominal_s = Scalar(1) / Scalar(300);
+    /// A larger dt_s restarts the differentiators, integrators kept (kTimeJump) [s].
     Scalar max_dt_s = Scalar(0.05);
+    /// The arm's joint-space PID.
     typename JointPid<Scalar, N>::Params joint;
     /// nullptr when valid, otherwise what is wrong.
     const char* validate() const {
@@ -153,6 +180,7 @@ class CascadedPidController {
         return "cascaded PID: joint.dt_nominal_s differs from dt_nominal_s";
       return joint.validate();
     }
+    /// True when validate() finds nothing wrong.
     bool valid() const { return validate() == nullptr; }
   };
 
@@ -160,12 +188,15 @@ class CascadedPidController {
   static Params default_params(const PlatformParams<Scalar, N>& platform,
                                const InnerLoopTuning<Scalar>& tuning = InnerLoopTuning<Scalar>());
 
+  /// Designs the derivative filter for p.dt_nominal_s and resets (asserts p.valid()).
   explicit CascadedPidController(const Params& p) : p_(p), joint_(p.joint) {
     AEROMANIP_ASSERT(p.valid());
     rate_dot_.configure(LowPassKind::kFirstOrder, p_.rate_d_cutoff_Hz, p_.dt_nominal_s);
     reset();
   }
 
+  /// Back to the freshly constructed state: integrators and derivative filters cleared, zero
+  /// command with status kStarting.
   void reset() noexcept {
     rate_dot_.reset();
     joint_.reset();
@@ -173,6 +204,10 @@ class CascadedPidController {
     cmd_ = Command{};
   }
 
+  /// One inner-loop step of dt_s [s] (the time since the previous update). Bad input (non-finite
+  /// fields, dt_s <= 0): the last command with valid = false and the status saying why, the
+  /// differentiators restart; dt_s > max_dt_s: differentiators restart, integrators kept
+  /// (kTimeJump).
   Command update(const Reference& ref, const Measurement& meas, Scalar dt_s) noexcept {
     const InnerLoopStatus input = check_inner_loop_inputs(ref, meas, dt_s);
     if (input != InnerLoopStatus::kOk) return hold(input);
@@ -212,6 +247,7 @@ class CascadedPidController {
     return c;
   }
 
+  /// The parameters given at construction.
   const Params& params() const noexcept { return p_; }
 
  private:
