@@ -92,7 +92,8 @@ struct AllocationResult {
   /// holds the last good thrusts.
   bool valid = true;
   bool saturated = false;  ///< any of the three below
-  /// Roll and pitch torque scaled down by one common factor (their rotor spread exceeded the range).
+  /// Roll and pitch torque scaled down by one common factor (their rotor spread exceeded the
+  /// range).
   bool rp_reduced = false;
   /// Collective thrust moved by the smallest amount that lets roll and pitch fit.
   bool collective_shifted = false;

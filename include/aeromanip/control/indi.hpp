@@ -61,7 +61,8 @@ class IndiController {
     /// The low-pass applied alike to the gyro derivative and the actuator feedback.
     LowPassKind filter_kind = LowPassKind::kButterworth2;
     Scalar filter_cutoff_Hz = Scalar(15);  ///< gyro derivative AND actuator feedback
-    /// Low-pass cutoff of the differentiated rate reference d/dt omega_B_d [Hz]; 0 = raw difference.
+    /// Low-pass cutoff of the differentiated rate reference d/dt omega_B_d [Hz]; 0 = raw
+    /// difference.
     Scalar reference_cutoff_Hz = Scalar(10);
     Scalar actuator_tau_s = Scalar(0.035);  ///< 0 = the command is applied at once
     /// Inner-loop period the filters are designed for [s]; must equal joint.dt_nominal_s.
