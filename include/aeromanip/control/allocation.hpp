@@ -69,8 +69,8 @@ struct QuadXAllocatorParams {
   bool valid() const { return validate() == nullptr; }
 };
 
-template <typename Scalar, int N>
 /// Mixer parameters of a platform: its rotor positions, yaw signs, kappa and thrust range.
+template <typename Scalar, int N>
 inline QuadXAllocatorParams<Scalar> allocator_params_from_platform(
     const PlatformParams<Scalar, N>& p) {
   QuadXAllocatorParams<Scalar> a;
@@ -82,8 +82,8 @@ inline QuadXAllocatorParams<Scalar> allocator_params_from_platform(
   return a;
 }
 
-template <typename Scalar>
 /// Output of QuadXAllocator::allocate(): the rotor thrusts and which saturation priorities acted.
+template <typename Scalar>
 struct AllocationResult {
   /// Rotor thrusts [N] (PX4 numbering), each within [thrust_min_N, thrust_max_N].
   Eigen::Matrix<Scalar, 4, 1> thrust_N = Eigen::Matrix<Scalar, 4, 1>::Zero();
@@ -101,10 +101,10 @@ struct AllocationResult {
   bool yaw_reduced = false;
 };
 
-template <typename Scalar>
 /// Quad-X mixer: wrench [T, tau_x, tau_y, tau_z] to four rotor thrusts through the exact inverse
 /// of the effectiveness matrix B, with the saturation priorities of this header (roll/pitch, then
 /// collective, then yaw). Holds the last good result; no heap, no exceptions.
+template <typename Scalar>
 class QuadXAllocator {
  public:
   /// A wrench [T_N, tau_x, tau_y, tau_z] (N, N m in {B}) or four rotor thrusts [N].

@@ -124,11 +124,11 @@ inline Scalar wrap_angle_difference(Scalar d) noexcept {
   return d;
 }
 
-template <typename Scalar_, int N = 3, int MaxDelay = 8>
 /// The paper's inner loop: the delay-based (time-delay) estimator controller of this header's
 /// comment, for the base attitude and N arm joints (eta = [roll, pitch, yaw, theta]). Implements
 /// the inner-loop interface (is_inner_loop_v). Scalar_ is float or double, N the number of
 /// joints, MaxDelay the largest delay_steps the delay line can hold. No heap, no exceptions.
+template <typename Scalar_, int N = 3, int MaxDelay = 8>
 class DelayEstimatorController {
  public:
   /// Floating-point type (float or double).

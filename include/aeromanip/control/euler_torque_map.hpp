@@ -101,8 +101,8 @@ struct BodyTorque {
   /// E was evaluated at the clamped pitch.
   bool degenerate;
 };
-template <typename Scalar>
 /// tau_B = E(rpy)^-T tau_eta at the attitude rpy [rad] (see BodyTorque).
+template <typename Scalar>
 inline BodyTorque<Scalar> body_torque_from_euler_torque(const Vector3<Scalar>& rpy,
                                                         const Vector3<Scalar>& tau_eta) {
   const EulerMap<Scalar> m(rpy);

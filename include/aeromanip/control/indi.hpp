@@ -30,11 +30,11 @@
 
 namespace aeromanip {
 
-template <typename Scalar_, int N = 3>
 /// The paper's second baseline inner loop: INDI on the body rates of the base (the law of this
 /// header's comment) and the joint-space JointPid for the arm. Implements the inner-loop
 /// interface (is_inner_loop_v). Scalar_ is float or double, N the number of joints. No heap, no
 /// exceptions.
+template <typename Scalar_, int N = 3>
 class IndiController {
  public:
   /// Floating-point type (float or double).

@@ -75,9 +75,9 @@ inline MellingerParams<Scalar> mellinger_params_from_platform(
   return m;
 }
 
-template <typename Scalar>
 /// Result of mellinger_decompose(): the desired attitude and collective, with the flags of the
 /// limits that acted (see the header comment).
+template <typename Scalar>
 struct ThrustDecomposition {
   /// Desired attitude, body to world; its z column is the limited thrust direction.
   Matrix3<Scalar> R_WB_d = Matrix3<Scalar>::Identity();
@@ -166,8 +166,8 @@ inline ThrustDecomposition<Scalar> mellinger_decompose(const Vector3<Scalar>& a_
   return out;
 }
 
-template <typename Scalar>
 /// Mellinger & Kumar attitude and rate errors, both in {B} (mellinger_attitude_errors()).
+template <typename Scalar>
 struct AttitudeErrors {
   Vector3<Scalar> e_R;      ///< 1/2 vee(R_d^T R - R^T R_d), {B}
   Vector3<Scalar> e_omega;  ///< omega_B - R^T R_d omega_d, {B}

@@ -117,11 +117,11 @@ class JointPid {
   VectorN integ_ = VectorN::Zero();
 };
 
-template <typename Scalar_, int N = 3>
 /// The paper's first baseline inner loop: cascaded attitude-P / rate-PID for the base and the
 /// joint-space JointPid for the arm (the laws of this header's comment). Implements the
 /// inner-loop interface (is_inner_loop_v). Scalar_ is float or double, N the number of joints.
 /// No heap, no exceptions.
+template <typename Scalar_, int N = 3>
 class CascadedPidController {
  public:
   /// Floating-point type (float or double).
