@@ -59,8 +59,11 @@ struct ActionLayout {
 /// Physical range of every action element: raw -1 maps to low, +1 to high.
 template <typename Scalar, int N>
 struct ActionParams {
+  /// One value per action element, in the order of ActionLayout.
   using Vector = Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>;
+  /// Physical value of raw -1 per element (m/s^2, rad/s, rad by block), finite, < high.
   Vector low = -Vector::Ones();
+  /// Physical value of raw +1 per element, finite, > low.
   Vector high = Vector::Ones();
 
   /// Every bound finite, low < high.
@@ -117,7 +120,9 @@ inline ActionParams<Scalar, N> default_action_params(const ArmModel<Scalar, N>& 
 /// Decoded action in physical units.
 template <typename Scalar, int N>
 struct DecodedAction {
+  /// The whole action, in the order of ActionLayout.
   using Vector = Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>;
+  /// One value per arm joint.
   using JointVector = Eigen::Matrix<Scalar, N, 1>;
   Vector3<Scalar> a_d_W_m_s2 = Vector3<Scalar>::Zero();       ///< desired acceleration, {W}
   Vector3<Scalar> omega_d_B_rad_s = Vector3<Scalar>::Zero();  ///< desired body rates, {B}

@@ -25,6 +25,7 @@ namespace aeromanip {
 /// Result of clip_and_rescale().
 template <typename Scalar, int N>
 struct ScaledAction {
+  /// One value per action element.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
   Vector normalized = Vector::Zero();  ///< clamp(raw, -1, 1); 0 when !valid
   Vector physical = Vector::Zero();    ///< rescaled into [low, high]; the centre when !valid
@@ -66,9 +67,11 @@ inline ScaledAction<Scalar, N> clip_and_rescale(const Eigen::MatrixBase<DerivedL
 template <typename Scalar, int N>
 class ActionScaling {
  public:
+  /// One value per action element.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
 
   ActionScaling() noexcept { set_identity(); }
+  /// Back to the identity ranges low = -1, high = 1.
   void set_identity() noexcept {
     low_.setConstant(Scalar(-1));
     high_.setConstant(Scalar(1));
@@ -89,7 +92,9 @@ class ActionScaling {
     }
     return true;
   }
+  /// Physical value of raw -1 for element i.
   Scalar low(int i) const noexcept { return low_(i); }
+  /// Physical value of raw +1 for element i.
   Scalar high(int i) const noexcept { return high_(i); }
 
   /// clip_and_rescale() of a raw network output.

@@ -398,16 +398,25 @@ class BasicMlp {
   static_assert(sizeof...(Sizes) >= 2, "an MLP needs an input and an output size");
 
  public:
+  /// Input size (the first of Sizes).
   static constexpr int kInputs = detail::MlpFirst<Sizes...>::value;
+  /// Output size (the last of Sizes).
   static constexpr int kOutputs = detail::MlpLast<Sizes...>::value;
+  /// Number of dense layers.
   static constexpr int kLayers = int(sizeof...(Sizes)) - 1;
+  /// Activation after every layer but the last.
   static constexpr Activation kActivation = Act;
+  /// Layer widths (input, hidden..., output).
   static constexpr std::array<int, sizeof...(Sizes)> kSizes{{Sizes...}};
+  /// Arithmetic type of forward().
   using value_type = Scalar;
+  /// How the parameters are stored: Scalar, or Bfloat16Weights.
   using weight_tag = WeightTag;
   /// What one stored parameter is: Scalar, or std::uint16_t (bfloat16 bits).
   using stored_type = typename detail::MlpStorage<Scalar, WeightTag>::type;
+  /// An (already normalised) network input.
   using Input = Eigen::Matrix<Scalar, kInputs, 1>;
+  /// A raw network output.
   using Output = Eigen::Matrix<Scalar, kOutputs, 1>;
 
   /// Number of weights + biases (the parameters a file must provide).
@@ -446,12 +455,15 @@ class BasicMlp {
   }
   /// Zero layer `index` (weights and bias). Returns false for an index out of range.
   bool clear_layer(int index) noexcept { return chain_.clear_layer(index); }
+  /// Weight W(o, i) of layer `layer` (0-based), widened to Scalar (PyTorch's [out][in] indexing).
   Scalar weight(int layer, int o, int i) const noexcept { return chain_.weight(layer, o, i); }
+  /// Bias b(o) of layer `layer` (0-based), widened to Scalar.
   Scalar bias(int layer, int o) const noexcept { return chain_.bias(layer, o); }
 
   /// Raw network output for an (already normalised) input; pointers to kInputs / kOutputs.
   void forward(const Scalar* x, Scalar* y) const noexcept { chain_.run(x, y); }
 
+  /// Raw network output for an (already normalised) input.
   Output forward(const Input& x) const noexcept {
     alignas(64) std::array<Scalar, std::size_t(kInputs)> in;
     for (int i = 0; i < kInputs; ++i) in[std::size_t(i)] = x(i);
@@ -475,6 +487,7 @@ using MlpBf16 = BasicMlp<float, Bfloat16Weights, Act, Sizes...>;
 template <typename Scalar, int N>
 class ObservationNormalizer {
  public:
+  /// An observation.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
 
   ObservationNormalizer() noexcept { set_identity(); }
@@ -509,9 +522,13 @@ class ObservationNormalizer {
     return true;
   }
 
+  /// False in the pass-through state (set_identity()), true after a successful set().
   bool enabled() const noexcept { return enabled_; }
+  /// Mean subtracted from element i (0 when disabled).
   Scalar mean(int i) const noexcept { return mean_[std::size_t(i)]; }
+  /// Divisor sqrt(var_i + eps) of element i (1 when disabled).
   Scalar denominator(int i) const noexcept { return denom_[std::size_t(i)]; }
+  /// Symmetric clamp of the normalised value (infinity when disabled).
   Scalar clip() const noexcept { return clip_; }
 
   /// out[i] = clamp((x[i] - mean[i]) / denom[i], -clip, clip); identity when disabled.
@@ -538,12 +555,18 @@ class ObservationNormalizer {
 template <typename Scalar, typename WeightTag, Activation Act, int... Sizes>
 class BasicMlpPolicy {
  public:
+  /// The network type.
   using Network = BasicMlp<Scalar, WeightTag, Act, Sizes...>;
+  /// Observation size.
   static constexpr int kInputs = Network::kInputs;
+  /// Action size.
   static constexpr int kOutputs = Network::kOutputs;
+  /// A raw (not yet normalised) observation.
   using InputVector = Eigen::Matrix<Scalar, kInputs, 1>;
+  /// An action (network output size).
   using ActionVector = Eigen::Matrix<Scalar, kOutputs, 1>;
 
+  /// Result of one update().
   struct Output {
     ActionVector action;   ///< clamp(mu, -1, 1) rescaled to [low, high]
     ActionVector clipped;  ///< clamp(mu, -1, 1)
@@ -568,6 +591,7 @@ class BasicMlpPolicy {
   /// Clear the rejection (loaders call it once the goldens reproduce; a caller that fills the
   /// network by hand after a rejection calls it too).
   void accept() noexcept { rejected_ = false; }
+  /// True between reject() and accept(): update() then never returns a valid action.
   bool rejected() const noexcept { return rejected_; }
 
   /// Forget the last good action (it becomes the centre of the action range, clipped = 0).
@@ -577,11 +601,17 @@ class BasicMlpPolicy {
     last_action_ = c.physical;
   }
 
+  /// The network, to load its layers.
   Network& network() noexcept { return net_; }
+  /// The network.
   const Network& network() const noexcept { return net_; }
+  /// The observation normaliser, to set its statistics.
   ObservationNormalizer<Scalar, kInputs>& normalizer() noexcept { return norm_; }
+  /// The observation normaliser.
   const ObservationNormalizer<Scalar, kInputs>& normalizer() const noexcept { return norm_; }
+  /// The output ranges, to set them (call reset() afterwards so the held action is their centre).
   ActionScaling<Scalar, kOutputs>& scaling() noexcept { return scaling_; }
+  /// The output ranges.
   const ActionScaling<Scalar, kOutputs>& scaling() const noexcept { return scaling_; }
 
   /// Normalise + forward, no clamp: the network's mu for a raw observation.

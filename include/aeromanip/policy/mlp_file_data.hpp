@@ -16,23 +16,33 @@ namespace aeromanip {
 /// Storage type of the weights in a file.
 enum class MlpDtype : std::uint32_t { kFloat32 = 1, kFloat64 = 2, kBfloat16 = 3 };
 
+/// The dtype's name: "float32", "float64" or "bfloat16".
 inline const char* to_string(MlpDtype t) noexcept {
   return t == MlpDtype::kFloat32 ? "float32" : (t == MlpDtype::kFloat64 ? "float64" : "bfloat16");
 }
 
 /// Everything a file holds, in double (exact for float32 weights).
 struct MlpFileData {
+  /// How the file stores the weights and biases (the values here are always double).
   MlpDtype dtype = MlpDtype::kFloat32;
+  /// Activation of every hidden layer.
   Activation activation = Activation::kElu;
   std::vector<int> sizes;                    ///< input, hidden..., output
   std::vector<std::vector<double>> weights;  ///< per layer, row-major [out][in]
   std::vector<std::vector<double>> biases;   ///< per layer, [out]
+  /// The file carries observation statistics (obs_mean, obs_var).
   bool has_normalization = false;
+  /// eps of the normaliser's sqrt(var + eps); > 0 when has_normalization.
   double norm_eps = 1e-5;
+  /// Symmetric clamp of the normalised observation; > 0 when has_normalization.
   double norm_clip = 5.0;
+  /// Observation mean and variance (trainer statistics, float64); variances >= 0.
   std::vector<double> obs_mean, obs_var;  ///< [in] each, iff has_normalization
+  /// The file carries action ranges (action_low, action_high).
   bool has_action_scaling = false;
+  /// Physical value of raw -1 and +1 per output, low <= high.
   std::vector<double> action_low, action_high;  ///< [out] each, iff has_action_scaling
+  /// Relative tolerance of the golden check (policy/mlp_golden.hpp), >= 0.
   double golden_tolerance = 0.0;
   std::vector<std::vector<double>> golden_inputs;   ///< raw observations [in]
   std::vector<std::vector<double>> golden_outputs;  ///< mu [out]

@@ -23,16 +23,22 @@ namespace aeromanip {
 /// (row-major [count][kInputs]) and the network outputs mu before the clamp (row-major
 /// [count][kOutputs]).
 struct MlpGoldens {
+  /// count x kInputs raw observations, row-major (not owned).
   const double* inputs = nullptr;
+  /// count x kOutputs expected network outputs mu, row-major (not owned).
   const double* outputs = nullptr;
+  /// Number of golden pairs; 0 means nothing to check.
   int count = 0;
+  /// Relative tolerance: |mu - mu_ref| <= tolerance * max(1, |mu_ref|).
   double tolerance = 0.0;
 };
 
 /// Result of a golden check: `ok`, and the largest relative error found (0 without goldens,
 /// +inf when some output was not finite).
 struct MlpGoldenCheck {
+  /// Every golden reproduced within the tolerance.
   bool ok = true;
+  /// Largest relative error |mu - mu_ref| / max(1, |mu_ref|) found.
   double worst_error = 0.0;
 };
 

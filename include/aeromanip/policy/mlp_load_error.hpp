@@ -8,7 +8,9 @@
 
 namespace aeromanip {
 
+/// Why a weight file or a load failed (kOk: it did not).
 enum class MlpLoadError {
+  /// Success.
   kOk = 0,
   kCannotOpen,          ///< missing or unreadable file
   kTruncated,           ///< shorter than its header says
@@ -25,6 +27,7 @@ enum class MlpLoadError {
   kGoldenMismatch,      ///< a golden vector does not reproduce
 };
 
+/// A short English description of the error code.
 inline const char* to_string(MlpLoadError e) noexcept {
   switch (e) {
     case MlpLoadError::kOk:
@@ -59,9 +62,13 @@ inline const char* to_string(MlpLoadError e) noexcept {
   return "unknown error";
 }
 
+/// Result of a loader function: an error code and a message saying what failed.
 struct MlpLoadResult {
+  /// kOk on success.
   MlpLoadError error = MlpLoadError::kOk;
+  /// What failed, prefixed by to_string(error); empty on success.
   std::string message;
+  /// True on success.
   bool ok() const noexcept { return error == MlpLoadError::kOk; }
 };
 

@@ -69,6 +69,7 @@ constexpr Scalar kObservationLinearScale = Scalar(10);
 /// Measured state the observation and the reward are built from.
 template <typename Scalar, int N>
 struct PolicyState {
+  /// One value per arm joint.
   using JointVector = Eigen::Matrix<Scalar, N, 1>;
   SE3<Scalar> T_WB;                                   ///< base pose in {W}
   Vector3<Scalar> v_WB = Vector3<Scalar>::Zero();     ///< base velocity, expressed in {W} [m/s]
@@ -76,6 +77,7 @@ struct PolicyState {
   JointVector theta_rad = JointVector::Zero();        ///< joint angles
   JointVector theta_dot_rad_s = JointVector::Zero();  ///< joint rates
 
+  /// True when every field is finite.
   bool is_finite() const noexcept {
     return T_WB.is_finite() && v_WB.allFinite() && omega_B.allFinite() && theta_rad.allFinite() &&
            theta_dot_rad_s.allFinite();
@@ -85,7 +87,9 @@ struct PolicyState {
 /// The observation vector and its status.
 template <typename Scalar, int N>
 struct Observation {
+  /// The packed observation, in the order of ObservationLayout.
   using Vector = Eigen::Matrix<Scalar, ObservationLayout<N>::kSize, 1>;
+  /// o(t), packed as in the header comment.
   Vector o = Vector::Zero();
   bool valid = false;  ///< false for non-finite input; o is then all zeros
 };
@@ -135,12 +139,17 @@ inline Observation<Scalar, N> build_observation(const ArmModel<Scalar, N>& model
 /// End-effector pose and velocity (in {W}) of a state, from the kinematics.
 template <typename Scalar>
 struct EndEffectorState {
+  /// Pose of the gripper centre {E} in {W}.
   SE3<Scalar> T_WE;
   Vector3<Scalar> v_WE = Vector3<Scalar>::Zero();      ///< velocity of the origin of {E}, {W}
   Vector3<Scalar> omega_WE = Vector3<Scalar>::Zero();  ///< angular velocity of {E}, {W}
+  /// False when the state was not finite or the kinematics failed; the other fields are then
+  /// zero / identity.
   bool valid = false;
 };
 
+/// End-effector pose and twist in {W} of a state (forward kinematics from the base pose and the
+/// joint angles); valid = false for non-finite state.
 template <typename Scalar, int N>
 inline EndEffectorState<Scalar> end_effector_state(const ArmModel<Scalar, N>& model,
                                                    const PolicyState<Scalar, N>& s) noexcept {
@@ -161,16 +170,20 @@ inline EndEffectorState<Scalar> end_effector_state(const ArmModel<Scalar, N>& mo
 template <typename Scalar, int N>
 struct ObservationFields {
   Vector3<Scalar> p_goal_minus_base_W;  ///< [m]
+  /// Base attitude, body to world, rebuilt from its two packed columns (Gram-Schmidt).
   Matrix3<Scalar> R_WB;
   Vector3<Scalar> v_WB;               ///< [m/s]
   Vector3<Scalar> omega_B;            ///< [rad/s]
   Vector3<Scalar> p_goal_minus_ee_W;  ///< [m]
   Matrix3<Scalar> R_EG;               ///< R_WE^T R_WG
+  /// Joint angles [rad].
   Eigen::Matrix<Scalar, N, 1> theta_rad;
+  /// Joint rates [rad/s].
   Eigen::Matrix<Scalar, N, 1> theta_dot_rad_s;
   bool valid = false;  ///< false when the 6-D block is degenerate or non-finite
 };
 
+/// The blocks of an observation in physical units (the inverse of build_observation()).
 template <typename Scalar, int N>
 inline ObservationFields<Scalar, N> unpack_observation(
     const Eigen::Matrix<Scalar, ObservationLayout<N>::kSize, 1>& o) noexcept {

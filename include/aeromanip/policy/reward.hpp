@@ -60,12 +60,22 @@ namespace aeromanip {
 /// Coefficients of r = r1 exp(-r2 x^2) + r3 exp(-r4 x^2).
 template <typename Scalar>
 struct TwoScaleCoefficients {
+  /** @var TwoScaleCoefficients::r2
+      Decay rate of the first term [1 / unit of x^2], >= 0. */
+  /** @var TwoScaleCoefficients::r3
+      Weight of the second term (the value at x = 0 is r1 + r3). */
+  /** @var TwoScaleCoefficients::r4
+      Decay rate of the second term [1 / unit of x^2], >= 0. */
+  /// Weight of the first term.
   Scalar r1, r2, r3, r4;
 };
 
 /// Coefficients of p = p1 (exp(-p2 x^2) - 1).
 template <typename Scalar>
 struct PenaltyCoefficients {
+  /** @var PenaltyCoefficients::p2
+      Rate at which the penalty saturates [1 / unit of x^2], >= 0. */
+  /// Magnitude: the penalty tends to -p1 for large x.
   Scalar p1, p2;
 };
 
@@ -86,29 +96,48 @@ inline Scalar penalty(Scalar x2, const PenaltyCoefficients<Scalar>& c) noexcept 
 /// Every coefficient; the defaults are the paper's Table and equations.
 template <typename Scalar>
 struct RewardParams {
+  /// r_pos of |p_WG - p_WE|^2 [m^2].
   TwoScaleCoefficients<Scalar> pos{Scalar(10), Scalar(10), Scalar(2), Scalar(2)};
+  /// r_ori of the squared geodesic angle between R_WE and R_WG [rad^2].
   TwoScaleCoefficients<Scalar> ori{Scalar(20), Scalar(5), Scalar(4), Scalar(1)};
+  /// r_linvel of |v_WB|^2 [m^2/s^2].
   TwoScaleCoefficients<Scalar> linvel{Scalar(1), Scalar(5), Scalar(0), Scalar(0)};
+  /// r_angvel of |omega_B|^2 [rad^2/s^2].
   TwoScaleCoefficients<Scalar> angvel{Scalar(1.5), Scalar(2), Scalar(0), Scalar(0)};
+  /// r_jvel of |theta_dot|^2 [rad^2/s^2].
   TwoScaleCoefficients<Scalar> jvel{Scalar(2), Scalar(5), Scalar(0), Scalar(0)};
+  /// r_eevel of |v_WE|^2 [m^2/s^2].
   TwoScaleCoefficients<Scalar> eevel{Scalar(0.5), Scalar(5), Scalar(0.5), Scalar(2)};
+  /// r_up of (1 - R_WB(2,2))^2 (uprightness of the base).
   TwoScaleCoefficients<Scalar> up{Scalar(2.5), Scalar(5), Scalar(2.5), Scalar(2)};
+  /// Penalty on |a_d|^2.
   PenaltyCoefficients<Scalar> accel{Scalar(4), Scalar(1)};
+  /// Penalty on |omega_d|^2.
   PenaltyCoefficients<Scalar> body_rate{Scalar(4), Scalar(5)};
+  /// Penalty on psi_d^2.
   PenaltyCoefficients<Scalar> yaw{Scalar(2), Scalar(5)};
+  /// Penalty on |a_d(t) - a_d(t-1)|^2.
   PenaltyCoefficients<Scalar> delta_accel{Scalar(4), Scalar(5)};
+  /// Penalty on |omega_d(t) - omega_d(t-1)|^2.
   PenaltyCoefficients<Scalar> delta_body_rate{Scalar(4), Scalar(12)};
+  /// Penalty on (psi_d(t) - psi_d(t-1))^2 (wrapped to (-pi, pi] in physical mode).
   PenaltyCoefficients<Scalar> delta_yaw{Scalar(4), Scalar(12)};
+  /// Penalty on |theta_d(t) - theta_d(t-1)|^2.
   PenaltyCoefficients<Scalar> delta_joint{Scalar(4), Scalar(12)};
   Scalar progress_gain_toward = Scalar(50);  ///< r_prog gain for dE > 0
   Scalar progress_gain_away = Scalar(100);   ///< r_prog gain for dE <= 0
+  /// Weight of r_pos in r_general.
   Scalar k_pos = Scalar(50);
+  /// Weight of r_ori in r_general.
   Scalar k_ori = Scalar(3);
+  /// Weight of the penalty sum in r_general.
   Scalar k_pen = Scalar(2.5);
   Scalar total_divisor = Scalar(100);       ///< the "/ 100" of r_total
   bool penalize_normalized_action = false;  ///< see the header comment
   // Episode termination (Sec. "Policy Training Procedure and Setup").
+  /// Steps after which an episode ends (a time limit), > 0.
   int max_episode_steps = 500;
+  /// End-effector-goal distance above which an episode fails [m], > 0.
   Scalar max_ee_goal_distance_m = Scalar(5.5);
 
   /// All coefficients finite, exponents r2, r4, p2 >= 0 (bounded terms), gains and limits > 0.
@@ -151,16 +180,50 @@ struct RewardHistory {
 /// The total and every term, for logging.
 template <typename Scalar>
 struct RewardTerms {
+  /** @var RewardTerms::ori
+      r_ori. */
+  /** @var RewardTerms::linvel
+      r_linvel. */
+  /** @var RewardTerms::angvel
+      r_angvel. */
+  /** @var RewardTerms::jvel
+      r_jvel. */
+  /** @var RewardTerms::eevel
+      r_eevel. */
+  /** @var RewardTerms::up
+      r_up. */
+  /// r_pos, before weighting (like every term here; the header comment combines them).
   Scalar pos = Scalar(0), ori = Scalar(0), linvel = Scalar(0), angvel = Scalar(0), jvel = Scalar(0),
          eevel = Scalar(0), up = Scalar(0);
+  /** @var RewardTerms::pen_body_rate
+      Penalty on omega_d. */
+  /** @var RewardTerms::pen_yaw
+      Penalty on psi_d. */
+  /** @var RewardTerms::pen_delta_accel
+      Penalty on the change of a_d. */
+  /** @var RewardTerms::pen_delta_body_rate
+      Penalty on the change of omega_d. */
+  /** @var RewardTerms::pen_delta_yaw
+      Penalty on the change of psi_d. */
+  /** @var RewardTerms::pen_delta_joint
+      Penalty on the change of theta_d. */
+  /// Penalty on a_d (each penalty is <= 0).
   Scalar pen_accel = Scalar(0), pen_body_rate = Scalar(0), pen_yaw = Scalar(0),
          pen_delta_accel = Scalar(0), pen_delta_body_rate = Scalar(0), pen_delta_yaw = Scalar(0),
          pen_delta_joint = Scalar(0);
   Scalar penalties = Scalar(0);  ///< sum of the 7 penalties
+  /** @var RewardTerms::general
+      r_general. */
+  /** @var RewardTerms::near
+      r_near. */
+  /** @var RewardTerms::total
+      r_total = r_prog + (r_pos r_near + r_general) / total_divisor: the step's reward. */
+  /// r_prog, the asymmetric progress reward.
   Scalar prog = Scalar(0), general = Scalar(0), near = Scalar(0), total = Scalar(0);
   Scalar distance_m = Scalar(0);  ///< |p_WG - p_WE| at t
   Scalar progress_m = Scalar(0);  ///< dE = |e(t-1)| - |e(t)|
   Scalar angle_rad = Scalar(0);   ///< geodesic angle between R_WE and R_WG
+  /// False for non-finite input (every term is then 0).
   bool valid = false;
 };
 
@@ -259,9 +322,11 @@ inline RewardTerms<Scalar> compute_reward(const RewardParams<Scalar>& p,
 template <typename Scalar, int N>
 class RewardTracker {
  public:
+  /// Empty history (the first update() is an episode's first step).
   explicit RewardTracker(const RewardParams<Scalar>& params = RewardParams<Scalar>()) noexcept
       : params_(params) {}
 
+  /// Forget the history: the next update() is an episode's first step.
   void reset() noexcept { history_ = RewardHistory<Scalar, N>(); }
 
   /// Reward of this step; on success the step becomes the history of the next one.
@@ -275,7 +340,9 @@ class RewardTracker {
     return t;
   }
 
+  /// The coefficients given at construction.
   const RewardParams<Scalar>& params() const noexcept { return params_; }
+  /// What the last valid update() left for the next one.
   const RewardHistory<Scalar, N>& history() const noexcept { return history_; }
 
  private:
@@ -285,6 +352,7 @@ class RewardTracker {
 
 /// Episode end (the paper: 500 steps, or end-effector-goal distance above 5.5 m).
 struct Termination {
+  /// The episode ends: time_limit, too_far or invalid.
   bool done = false;
   bool time_limit = false;  ///< step limit reached: a truncation (bootstrap the value)
   bool too_far = false;     ///< distance above the limit: a failure
@@ -308,11 +376,16 @@ inline Termination check_termination(int steps_taken, Scalar ee_goal_distance_m,
 /// Position: the paper does not give its range; the default box is our choice (docs/policy.md).
 template <typename Scalar>
 struct GoalSamplingParams {
+  /// Lower corner of the goal position box in {W} [m].
   Vector3<Scalar> position_min_m{Scalar(-2), Scalar(-2), Scalar(0.5)};
+  /// Upper corner of the goal position box in {W} [m], >= position_min_m.
   Vector3<Scalar> position_max_m{Scalar(2), Scalar(2), Scalar(2.5)};
+  /// Roll and pitch are drawn from U[-roll_pitch_max_rad, roll_pitch_max_rad] [rad].
   Scalar roll_pitch_max_rad = kPi<Scalar> / Scalar(6);
+  /// Yaw is drawn from U[-yaw_max_rad, yaw_max_rad] [rad].
   Scalar yaw_max_rad = kPi<Scalar>;
 
+  /// Finite box with min <= max, finite non-negative angle limits.
   bool valid() const noexcept {
     return position_min_m.allFinite() && position_max_m.allFinite() &&
            (position_min_m.array() <= position_max_m.array()).all() &&
@@ -321,10 +394,13 @@ struct GoalSamplingParams {
   }
 };
 
+/// One goal drawn by sample_goal(), as position + Euler angles and as a pose.
 template <typename Scalar>
 struct SampledGoal {
+  /// Goal position in {W} [m].
   Vector3<Scalar> p_WG;
   Vector3<Scalar> rpy_rad;  ///< (roll, pitch, yaw), R_WG = Rz(yaw) Ry(pitch) Rx(roll)
+  /// Goal pose: goal_from_position_rpy(p_WG, rpy_rad).
   SE3<Scalar> T_WG;
 };
 
