@@ -82,8 +82,11 @@ enum class FlightFlag : std::uint32_t {
 
 /// Bit set of FlightFlag.
 struct FlightStatus {
+  /// OR of the FlightFlag values set.
   std::uint32_t bits = 0;
+  /// True when flag f is set.
   bool has(FlightFlag f) const noexcept { return (bits & static_cast<std::uint32_t>(f)) != 0u; }
+  /// Sets flag f (the others are kept).
   void set(FlightFlag f) noexcept { bits |= static_cast<std::uint32_t>(f); }
 };
 
@@ -139,15 +142,20 @@ constexpr bool is_outer_policy_v = detail::outer_policy_check<P, S, N>::value;
 /// (step_with_action): step() is not available with it.
 template <typename Scalar, int N>
 struct ExternalPolicy {
+  /// What update() returns: never a valid action.
   struct Output {
+    /// All NaN.
     Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1> action;
+    /// Always false.
     bool valid;
   };
+  /// Never called by a FlightController; returns an invalid, all-NaN action.
   Output update(const Eigen::Matrix<Scalar, ObservationLayout<N>::kSize, 1>&) noexcept {
     return {Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>::Constant(
                 std::numeric_limits<Scalar>::quiet_NaN()),
             false};
   }
+  /// Nothing to reset.
   void reset() noexcept {}
 };
 
@@ -155,13 +163,18 @@ struct ExternalPolicy {
 /// the outer policy type. Build it with FlightController<...>::default_params().
 template <typename InnerLoop>
 struct FlightControllerParams {
+  /// Floating-point type, the inner loop's.
   using Scalar = typename InnerLoop::Scalar;
+  /// Number of arm joints, the inner loop's.
   static constexpr int N = InnerLoop::kJoints;
 
   PlatformParams<Scalar, N> platform;  ///< arm kinematics, rotors (thrust curve, limits)
   ActionParams<Scalar, N> action;      ///< physical ranges of the decoded action
+  /// Mass and collective-thrust limits of the thrust decomposition.
   MellingerParams<Scalar> mellinger;
+  /// The inner loop's parameters; their dt_nominal_s (if any) must be 1 / inner_rate_Hz.
   typename InnerLoop::Params inner;
+  /// Rotor geometry and thrust range of the mixer.
   QuadXAllocatorParams<Scalar> allocation;
   Scalar inner_rate_Hz = Scalar(300);   ///< step() is called at this rate
   Scalar policy_rate_Hz = Scalar(100);  ///< must divide inner_rate_Hz (1, 2, 3, ... ticks)
@@ -178,6 +191,7 @@ struct FlightControllerParams {
     using std::floor;
     return static_cast<int>(floor(inner_rate_Hz / policy_rate_Hz + Scalar(0.5)));
   }
+  /// Inner-loop period 1 / inner_rate_Hz [s], the dt every step() uses.
   Scalar dt_s() const noexcept { return Scalar(1) / inner_rate_Hz; }
 
   /// nullptr when the whole configuration is consistent, otherwise what is wrong.
@@ -207,6 +221,7 @@ struct FlightControllerParams {
     }
     return nullptr;
   }
+  /// True when validate() finds nothing wrong.
   bool valid() const { return validate() == nullptr; }
 
  private:
@@ -219,24 +234,38 @@ struct FlightControllerParams {
   }
 };
 
+/// The composed flight controller of this header's comment: observation, outer policy, action
+/// decoding and Mellinger on policy ticks; the InnerLoop (delay-based estimator, PID, INDI or
+/// any is_inner_loop_v type) and the quad-X mixer on every tick. OuterPolicy satisfies
+/// is_outer_policy_v (ExternalPolicy when actions come from outside). Call step() or
+/// step_with_action() once per inner-loop period. No heap, no exceptions, no clock.
 template <typename InnerLoop, typename OuterPolicy>
 class FlightController {
   static_assert(is_inner_loop_v<InnerLoop>,
                 "InnerLoop must satisfy the inner-loop interface (control/inner_loop.hpp)");
 
  public:
+  /// Floating-point type, the inner loop's.
   using Scalar = typename InnerLoop::Scalar;
+  /// Number of arm joints.
   static constexpr int kJoints = InnerLoop::kJoints;
+  /// Number of arm joints (short name).
   static constexpr int N = kJoints;
   static_assert(is_outer_policy_v<OuterPolicy, Scalar, N>,
                 "OuterPolicy must map the observation to a normalised action (see "
                 "is_outer_policy_v)");
+  /// What the flight stack gives every tick.
   using Measurement = FlightMeasurement<Scalar, N>;
+  /// A normalised policy action, 7 + N numbers in [-1, 1] (clipped when outside).
   using RawAction = Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>;
+  /// A packed observation, 27 + 2N numbers.
   using ObservationVector = Eigen::Matrix<Scalar, ObservationLayout<N>::kSize, 1>;
+  /// One value per rotor (PX4 order).
   using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+  /// One value per arm joint.
   using JointVector = Eigen::Matrix<Scalar, N, 1>;
 
+  /// The configuration.
   using Params = FlightControllerParams<InnerLoop>;
 
   /// Parameters from the platform: the shared inner-loop tuning at the given inner rate
@@ -269,6 +298,7 @@ class FlightController {
     InnerLoopCommand<Scalar, N> inner;         ///< what it commanded
     Scalar collective_N = Scalar(0);           ///< collective sent to the mixer
     AllocationResult<Scalar> allocation;       ///< what the mixer made of it
+    /// Unusable measurements in a row up to this tick (the failsafe acts above failsafe_ticks).
     int consecutive_bad_measurements = 0;
   };
 
@@ -276,10 +306,12 @@ class FlightController {
   struct Output {
     Vector4 rotor_thrust_N = Vector4::Zero();  ///< PX4 rotor order (kinematics/platform.hpp)
     Vector4 motor_command = Vector4::Zero();   ///< rotor speed / max speed in [0, 1]
+    /// Joint torques [N m] (zero when disarmed or in failsafe).
     JointVector joint_torque_Nm = JointVector::Zero();
     Scalar collective_thrust_N = Scalar(0);                 ///< achieved by the rotor thrusts
     Vector3<Scalar> torque_B_Nm = Vector3<Scalar>::Zero();  ///< achieved, {B} FLU
     Px4Setpoints<Scalar> px4;                               ///< normalised, FRD
+    /// Flags of what happened in this tick.
     FlightStatus status;
   };
 
@@ -314,6 +346,7 @@ class FlightController {
     armed_ = false;
     restart();
   }
+  /// True between arm() and disarm().
   bool armed() const noexcept { return armed_; }
 
   /// True when the next step() / step_with_action() is a policy tick.
@@ -432,10 +465,15 @@ class FlightController {
     return o;
   }
 
+  /// The configuration given at construction.
   const Params& params() const noexcept { return p_; }
+  /// The intermediate values of the last tick.
   const Telemetry& telemetry() const noexcept { return tel_; }
+  /// The output of the last tick (what step() returned).
   const Output& output() const noexcept { return out_; }
+  /// The inner loop, for its own getters (e.g. an estimator's lumped estimate).
   const InnerLoop& inner_loop() const noexcept { return inner_; }
+  /// The map from the achieved wrench to the normalised PX4 setpoints in Output::px4.
   const Px4SetpointScaling<Scalar>& px4_scaling() const noexcept { return px4_; }
 
  private:

@@ -25,8 +25,11 @@
 
 namespace aeromanip {
 
+/// What the flight stack knows about the vehicle at an inner-loop tick (see the header comment):
+/// the one input of the composed flight controller.
 template <typename Scalar, int N>
 struct FlightMeasurement {
+  /// One value per arm joint.
   using JointVector = Eigen::Matrix<Scalar, N, 1>;
   Vector3<Scalar> p_WB = Vector3<Scalar>::Zero();            ///< base position in {W} [m]
   Quaternion<Scalar> q_WB = Quaternion<Scalar>::Identity();  ///< base attitude, {B} -> {W}

@@ -31,16 +31,24 @@
 
 namespace aeromanip {
 
+/// Hand-written outer loop with the policy's interface (is_outer_policy_v): the posture model
+/// and translational PD + integral of this header's comment. A baseline and test stimulus, not
+/// the paper's RL policy. Only for the 3-joint shoulder-elbow-wrist arm (N = 3).
 template <typename Scalar, int N = 3>
 class ModelBasedOuterLoop {
   static_assert(N == 3, "the posture model is written for the shoulder-elbow-wrist arm");
 
  public:
+  /// A packed observation o(t).
   using ObservationVector = Eigen::Matrix<Scalar, ObservationLayout<N>::kSize, 1>;
+  /// A normalised action in [-1, 1]^(7+N).
   using ActionVector = Eigen::Matrix<Scalar, ActionLayout<N>::kSize, 1>;
 
+  /// Configuration; validate() says what is wrong.
   struct Params {
+    /// The arm's kinematics (the posture model and the goal orientation use it).
     ArmModel<Scalar, N> arm;
+    /// Action ranges: the physical action is encoded with them, the joint targets clamped to them.
     ActionParams<Scalar, N> action;
     Scalar dt_s = Scalar(0.01);               ///< policy period
     Scalar wn_rad_s = Scalar(2.0);            ///< translational loop natural frequency
@@ -49,6 +57,7 @@ class ModelBasedOuterLoop {
     Scalar integral_limit_m_s = Scalar(0.5);  ///< |integral| bound per axis [m s]
     Scalar shoulder_rad = Scalar(0.6);        ///< fixed shoulder posture (positive: arm down)
 
+    /// nullptr when valid, otherwise what is wrong.
     const char* validate() const {
       const auto pos = [](Scalar x) { return is_finite(x) && x > Scalar(0); };
       if (!arm.valid()) return "model-based outer loop: arm invalid";
@@ -62,18 +71,24 @@ class ModelBasedOuterLoop {
     }
   };
 
+  /// Result of one update().
   struct Output {
     ActionVector action = ActionVector::Zero();  ///< normalised
+    /// False when the observation could not be unpacked, the kinematics failed or the action was
+    /// not finite; action is then zero (the centre of every range).
     bool valid = false;
   };
 
+  /// Asserts p.validate() == nullptr; starts with a zero integral.
   explicit ModelBasedOuterLoop(const Params& p) : p_(p) {
     AEROMANIP_ASSERT(p.validate() == nullptr);
     reset();
   }
 
+  /// Zero the integral of the gripper position error.
   void reset() noexcept { integral_.setZero(); }
 
+  /// One policy step (period Params::dt_s): the normalised action for observation o.
   Output update(const ObservationVector& o) noexcept {
     using L = ActionLayout<N>;
     Output out;
@@ -114,6 +129,7 @@ class ModelBasedOuterLoop {
     return out;
   }
 
+  /// The parameters given at construction.
   const Params& params() const noexcept { return p_; }
 
  private:

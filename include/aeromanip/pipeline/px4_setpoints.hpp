@@ -28,18 +28,24 @@
 
 namespace aeromanip {
 
+/// Normalised PX4 setpoints of one wrench, in FRD (see the header comment).
 template <typename Scalar>
 struct Px4Setpoints {
   Vector3<Scalar> thrust_FRD = Vector3<Scalar>::Zero();  ///< vehicle_thrust_setpoint.xyz
   Vector3<Scalar> torque_FRD = Vector3<Scalar>::Zero();  ///< vehicle_torque_setpoint.xyz
 };
 
+/// The linear map from a wrench [T, tau] in FLU to PX4's normalised thrust and torque setpoints,
+/// with the per-axis scales of PX4's pseudo-inverse allocation (header comment).
 template <typename Scalar>
 class Px4SetpointScaling {
  public:
+  /// A wrench [T_N, tau_x, tau_y, tau_z] (FLU) or the four scales.
   using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+  /// An effectiveness matrix.
   using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
 
+  /// Invalid map (zero scales): every setpoint is zero.
   Px4SetpointScaling() = default;
 
   /// From the allocator's effectiveness (FLU, per newton of rotor thrust: rows [T, tau_x,
@@ -76,6 +82,8 @@ class Px4SetpointScaling {
     if (!valid_) scale_.setZero();
   }
 
+  /// False when the effectiveness was singular or gave a non-positive scale (the scales are then
+  /// zero).
   bool valid() const noexcept { return valid_; }
   /// [s_roll, s_pitch, s_yaw, s_thrust] (normalised units per N m, resp. per N).
   const Vector4& scale() const noexcept { return scale_; }
