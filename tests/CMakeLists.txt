@@ -14,8 +14,16 @@ function(aeromanip_add_test name)
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE aeromanip_test_support Catch2::Catch2WithMain ${ARG_LIBS})
   set(labels unit ${ARG_LABELS})
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES LABELS "${labels}"
-                       DISCOVERY_TIMEOUT 60)
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" TEST_LIST ${name}_TESTS DISCOVERY_TIMEOUT 60)
+  # The labels are not given to catch_discover_tests(PROPERTIES ...): it flattens the properties
+  # into one list, so LABELS "unit;sim" would arrive as LABELS unit plus a property named sim. A test include file of our own, read by ctest after the one that defines
+  # the discovered tests (and the list ${name}_TESTS), sets the whole list instead.
+  set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${labels_file}
+       "if(DEFINED ${name}_TESTS)\n"
+       "  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${labels}\")\n"
+       "endif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
 endfunction()
 
 # Every public header compiles on its own (and twice in one TU: #pragma once works).
