@@ -16,19 +16,26 @@
 namespace aeromanip {
 namespace learning {
 
+/// Hyper-parameters of Adam (torch.optim.Adam's names and defaults, lr the paper's).
 struct AdamParams {
   double lr = 1e-4;  ///< the paper's learning rate
+  /// Decay of the first-moment average, in [0, 1).
   double beta1 = 0.9;
+  /// Decay of the second-moment average, in [0, 1).
   double beta2 = 0.999;
   double eps = 1e-8;  ///< torch default (rl_games passes eps=1e-08 explicitly)
+  /// lr >= 0, beta1 and beta2 in [0, 1), eps >= 0.
   bool valid() const noexcept {
     return lr >= 0.0 && beta1 >= 0.0 && beta1 < 1.0 && beta2 >= 0.0 && beta2 < 1.0 && eps >= 0.0;
   }
 };
 
+/// Adam over a flat array of parameters (see the header comment). Scalar is the type of the
+/// parameters, gradients and moments; the bias corrections are computed in double.
 template <typename Scalar>
 class Adam {
  public:
+  /// A moment buffer (one entry per parameter).
   using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 
   /// Zero moments for n parameters (init time: allocates).
@@ -40,17 +47,24 @@ class Adam {
     step_ = 0;
     return true;
   }
+  /// Zero the moments and the step counter (the size and the parameters are kept).
   void reset() noexcept {
     m_.setZero();
     v_.setZero();
     step_ = 0;
   }
 
+  /// Current learning rate.
   double lr() const noexcept { return params_.lr; }
+  /// Learning rate of the next step() (for a schedule).
   void set_lr(double lr) noexcept { params_.lr = lr; }
+  /// Number of step() calls since init() / reset(): the t of the bias corrections.
   long step_count() const noexcept { return step_; }
+  /// The hyper-parameters (with the current learning rate).
   const AdamParams& params() const noexcept { return params_; }
+  /// The running average m of the gradient.
   const Vector& first_moment() const noexcept { return m_; }
+  /// The running average v of the squared gradient.
   const Vector& second_moment() const noexcept { return v_; }
   /// For checkpoints: restore the moments and the step counter.
   void set_state(const Vector& m, const Vector& v, long step) noexcept {

@@ -33,22 +33,34 @@
 namespace aeromanip {
 namespace learning {
 
+/// A batch: one sample per column (features x n).
 template <typename Scalar>
 using BatchMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+/// A dynamic-size column vector.
 template <typename Scalar>
 using BatchVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 
+/// Training-side MLP over batches: forward and reverse-mode backward on a caller-owned flat
+/// parameter array in torch.nn.Linear order (see the header comment). Sized by init()
+/// (allocates); forward() and backward() do not allocate.
 template <typename Scalar>
 class BatchedMlp {
  public:
+  /// A batch, one sample per column.
   using Matrix = BatchMatrix<Scalar>;
+  /// A column vector.
   using Vector = BatchVector<Scalar>;
+  /// Read-only view of one layer's weight W (out x in, row-major) inside the parameter array.
   using WeightMap =
       Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+  /// Writable view of one layer's weight gradient inside the gradient array.
   using WeightGradMap =
       Eigen::Map<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+  /// Read-only view of one layer's bias inside the parameter array.
   using BiasMap = Eigen::Map<const Vector>;
+  /// Writable view of one layer's bias gradient inside the gradient array.
   using BiasGradMap = Eigen::Map<Vector>;
+  /// The first n columns of a buffer (the current batch's part of an activation).
   using ConstBlock = Eigen::Block<const Matrix, Eigen::Dynamic, Eigen::Dynamic, true>;
 
   /// sizes = (input, hidden..., output), at least two entries, each >= 1; max_batch >= 1.
@@ -81,20 +93,30 @@ class BatchedMlp {
     return true;
   }
 
+  /// True after a successful init().
   bool initialized() const noexcept { return !sizes_.empty(); }
+  /// Layer widths (input, hidden..., output).
   const std::vector<int>& sizes() const noexcept { return sizes_; }
+  /// Activation after every layer but the last.
   Activation activation() const noexcept { return activation_; }
+  /// Number of dense layers.
   int layers() const noexcept { return int(sizes_.size()) - 1; }
+  /// Input width.
   int inputs() const noexcept { return sizes_.front(); }
+  /// Output width.
   int outputs() const noexcept { return sizes_.back(); }
+  /// Largest batch forward() and backward() accept (the buffers' width).
   int max_batch() const noexcept { return max_batch_; }
+  /// Input width of layer l.
   int in_size(int l) const noexcept { return sizes_[std::size_t(l)]; }
+  /// Output width of layer l.
   int out_size(int l) const noexcept { return sizes_[std::size_t(l) + 1]; }
 
   /// Number of weights + biases (the length of the parameter and gradient arrays).
   std::size_t parameter_count() const noexcept { return offsets_.empty() ? 0 : offsets_.back(); }
   /// Offset of layer l's weight (row-major [out][in]); its bias follows at + out * in.
   std::size_t weight_offset(int l) const noexcept { return offsets_[std::size_t(l)]; }
+  /// Offset of layer l's bias in the parameter array (right after its weight).
   std::size_t bias_offset(int l) const noexcept {
     return offsets_[std::size_t(l)] + std::size_t(out_size(l)) * std::size_t(in_size(l));
   }
@@ -105,9 +127,11 @@ class BatchedMlp {
     return n;
   }
 
+  /// Layer l's weight (out x in) inside the parameter array `params`.
   WeightMap weight(const Scalar* params, int l) const noexcept {
     return WeightMap(params + weight_offset(l), out_size(l), in_size(l));
   }
+  /// Layer l's bias inside the parameter array `params`.
   BiasMap bias(const Scalar* params, int l) const noexcept {
     return BiasMap(params + bias_offset(l), out_size(l));
   }

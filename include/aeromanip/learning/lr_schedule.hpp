@@ -8,11 +8,15 @@
 namespace aeromanip {
 namespace learning {
 
+/// Settings of the learning-rate schedule (see the header comment).
 struct AdaptiveLrParams {
+  /// true: rl_games' adaptive schedule; false: constant learning rate.
   bool adaptive = true;
   double kl_threshold = 0.008;  ///< the paper's KL threshold
   double min_lr = 1e-6;         ///< rl_games AdaptiveScheduler bounds
+  /// Upper bound of the adaptive learning rate, >= min_lr.
   double max_lr = 1e-2;
+  /// kl_threshold > 0, 0 < min_lr <= max_lr.
   bool valid() const noexcept { return kl_threshold > 0.0 && min_lr > 0.0 && max_lr >= min_lr; }
 };
 

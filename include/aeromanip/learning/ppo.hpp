@@ -56,26 +56,45 @@ struct EnvStep {
 /// 32, minibatch 8192, 4 epochs, gamma 0.99, lr 1e-4 adaptive with KL threshold 0.008, clip
 /// 0.1), rl_games' otherwise (docs/learning.md lists each choice).
 struct PpoConfig {
+  /// Hidden layer widths of the actor (the paper's).
   std::vector<int> actor_hidden{512, 256, 128};
+  /// Hidden layer widths of the critic.
   std::vector<int> critic_hidden{512, 256, 128};
+  /// Hidden activation of both networks.
   Activation activation = Activation::kElu;
+  /// Steps per environment collected each iteration, >= 1.
   int horizon = 32;
+  /// Samples per minibatch, >= 2; must divide horizon * num_envs.
   int minibatch_size = 8192;
+  /// Passes over the batch per iteration, >= 1.
   int mini_epochs = 4;
+  /// Discount factor, in [0, 1].
   double gamma = 0.99;
   double tau = 0.95;  ///< GAE lambda
+  /// Optimiser settings (the initial learning rate is adam.lr).
   AdamParams adam{};
+  /// Learning-rate schedule.
   AdaptiveLrParams schedule{};
+  /// Loss coefficients.
   PpoLossParams loss{};
+  /// Clip the global gradient norm to grad_norm before each Adam step (rl_games truncate_grads).
   bool truncate_grads = true;
+  /// Maximum global gradient norm, > 0.
   double grad_norm = 1.0;
+  /// Normalise observations with running statistics (RunningMeanStd).
   bool normalize_input = true;
+  /// Train the critic on normalised values and returns (running value statistics).
   bool normalize_value = true;
+  /// Normalise the advantages over the whole batch.
   bool normalize_advantage = true;
+  /// Bootstrap the value at time-limit truncation (gae.hpp).
   bool value_bootstrap = true;
   double sigma_init = 0.0;  ///< initial log-std (rl_games const_initializer 0: std 1)
+  /// Seed of the initialisation, the action noise and the first environment reset.
   std::uint64_t seed = 1;
 
+  /// horizon, minibatch_size, mini_epochs in range; gamma and tau in [0, 1]; the sub-settings
+  /// valid; grad_norm > 0; finite sigma_init.
   bool valid() const noexcept {
     return horizon >= 1 && minibatch_size >= 2 && mini_epochs >= 1 && gamma >= 0.0 &&
            gamma <= 1.0 && tau >= 0.0 && tau <= 1.0 && adam.valid() && schedule.valid() &&
@@ -85,12 +104,18 @@ struct PpoConfig {
 
 /// Figures of one iteration.
 struct PpoIterationStats {
+  /// Iterations completed, this one included.
   long iteration = 0;
   long long samples = 0;   ///< environment steps so far
   int episodes = 0;        ///< episodes completed during the collection
   double mean_return = 0;  ///< undiscounted, over those episodes (NaN when none)
   double mean_length = 0;  ///< steps, over those episodes (NaN when none)
   double mean_reward = 0;  ///< per step, over the collection
+  /** @var PpoIterationStats::critic_loss
+      Value loss, mean over the last epoch's minibatches. */
+  /** @var PpoIterationStats::entropy
+      Policy entropy, mean over the last epoch's minibatches. */
+  /// Actor (surrogate) loss, mean over the last epoch's minibatches.
   double actor_loss = 0, critic_loss = 0, entropy = 0, bounds_loss = 0;  ///< last epoch means
   double kl = 0;             ///< mean minibatch KL of the last epoch
   double clip_fraction = 0;  ///< last epoch mean
@@ -98,12 +123,20 @@ struct PpoIterationStats {
   double lr = 0;             ///< learning rate after the update
 };
 
+/// The PPO driver of this header's comment: Gaussian actor, critic and log-std in one parameter
+/// array, rollout buffers, collection over a batched environment and the minibatch update.
+/// Sized by init() (allocates); collect() and update() reuse the buffers. Scalar is the type of
+/// the networks and buffers (statistics are kept in double).
 template <typename Scalar>
 class PpoTrainer {
  public:
+  /// A batch, one sample per column.
   using Matrix = BatchMatrix<Scalar>;
+  /// A column vector (parameters, per-sample values).
   using Vector = BatchVector<Scalar>;
+  /// Row-major matrix: an (E x T) view of an env-major rollout buffer.
   using RowMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  /// 0/1 flags per sample.
   using Flags = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1>;
 
   /// Sizes every buffer (init time). False for an invalid config or when the minibatch size
@@ -177,37 +210,62 @@ class PpoTrainer {
     return true;
   }
 
+  /// The settings given to init().
   const PpoConfig& config() const noexcept { return cfg_; }
+  /// Observation size O.
   int observation_size() const noexcept { return O_; }
+  /// Action size A.
   int action_size() const noexcept { return A_; }
+  /// Number of environments E.
   int num_envs() const noexcept { return E_; }
+  /// Samples per iteration, horizon * num_envs.
   int batch_size() const noexcept { return N_; }
 
+  /// The actor network (its parameters are actor_parameters()).
   BatchedMlp<Scalar>& actor() noexcept { return actor_; }
+  /// The critic network (its parameters are critic_parameters()).
   BatchedMlp<Scalar>& critic() noexcept { return critic_; }
+  /// The actor network.
   const BatchedMlp<Scalar>& actor() const noexcept { return actor_; }
+  /// The critic network.
   const BatchedMlp<Scalar>& critic() const noexcept { return critic_; }
   /// All trainable parameters: [actor | log_std (A) | critic], each network in its own layout.
   Vector& parameters() noexcept { return params_; }
+  /// All trainable parameters (read-only).
   const Vector& parameters() const noexcept { return params_; }
+  /// Gradient of the last minibatch, in the layout of parameters().
   const Vector& gradients() const noexcept { return grads_; }
+  /// The actor's part of parameters(), in BatchedMlp layout.
   Scalar* actor_parameters() noexcept { return params_.data() + actor_offset_; }
+  /// The actor's part of parameters() (read-only).
   const Scalar* actor_parameters() const noexcept { return params_.data() + actor_offset_; }
+  /// The critic's part of parameters(), in BatchedMlp layout.
   Scalar* critic_parameters() noexcept { return params_.data() + critic_offset_; }
+  /// The critic's part of parameters() (read-only).
   const Scalar* critic_parameters() const noexcept { return params_.data() + critic_offset_; }
+  /// The state-independent log standard deviations of the policy (A entries inside parameters()).
   Eigen::Map<Vector> log_std() noexcept {
     return Eigen::Map<Vector>(params_.data() + log_std_offset_, A_);
   }
+  /// The policy's log standard deviations (read-only).
   Eigen::Map<const Vector> log_std() const noexcept {
     return Eigen::Map<const Vector>(params_.data() + log_std_offset_, A_);
   }
+  /// Running observation statistics (used when normalize_input).
   RunningMeanStd& observation_statistics() noexcept { return obs_rms_; }
+  /// Running observation statistics (read-only).
   const RunningMeanStd& observation_statistics() const noexcept { return obs_rms_; }
+  /// Running value statistics (used when normalize_value).
   RunningMeanStd& value_statistics() noexcept { return value_rms_; }
+  /// Running value statistics (read-only).
   const RunningMeanStd& value_statistics() const noexcept { return value_rms_; }
+  /// The optimiser (for checkpoints).
   Adam<Scalar>& optimizer() noexcept { return adam_; }
+  /// Current learning rate (after the schedule).
   double learning_rate() const noexcept { return lr_; }
+  /// Iterations completed.
   long iteration() const noexcept { return iteration_; }
+  /// Environment steps collected so far.
   long long samples() const noexcept { return samples_; }
   /// For resuming from a checkpoint (with parameters(), optimizer().set_state() and the
   /// statistics' set_state()): iteration and sample counters and the current learning rate.
@@ -250,6 +308,9 @@ class PpoTrainer {
     return s;
   }
 
+  /// The collection half of iterate(): horizon steps of every environment with sampled actions
+  /// (statistics frozen), then GAE. Fills the episode and reward figures of s. Resets the
+  /// environments with config().seed first if reset() was never called.
   template <class Env>
   void collect(Env& env, PpoIterationStats& s) {
     if (!have_obs_) reset(env, cfg_.seed);
@@ -359,8 +420,12 @@ class PpoTrainer {
 
   /// Rollout buffers (env-major: column e * horizon + t), for inspection and tests.
   const Matrix& batch_observations() const noexcept { return b_obs_; }
+  /// Advantages of the last collection (normalised in place by update() when
+  /// normalize_advantage).
   const Vector& batch_advantages() const noexcept { return b_adv_; }
+  /// Returns R = A + V of the last collection (environment reward scale).
   const Vector& batch_returns() const noexcept { return b_ret_; }
+  /// Critic values of the collected states (environment reward scale).
   const Vector& batch_values() const noexcept { return b_val_; }
 
  private:

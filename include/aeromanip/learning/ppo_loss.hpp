@@ -31,6 +31,7 @@ enum class PpoFault : std::uint32_t {
   kRatioOne = 2,           ///< ratio fixed at 1 without gradient: the surrogate cannot learn
 };
 
+/// Coefficients of the PPO loss (rl_games' names; see the header comment).
 struct PpoLossParams {
   double e_clip = 0.1;             ///< the paper's clipping parameter
   bool clip_value = true;          ///< rl_games clip_value
@@ -38,13 +39,25 @@ struct PpoLossParams {
   double entropy_coef = 0.0;       ///< rl_games entropy_coef
   double bounds_loss_coef = 1e-4;  ///< rl_games bounds_loss_coef (bound_loss_type "bound")
   double soft_bound = 1.1;         ///< rl_games' soft bound on mu
+  /// A deliberate error for tests (kNone in training).
   PpoFault fault = PpoFault::kNone;
+  /// Non-negative clip parameter and coefficients, positive soft bound.
   bool valid() const noexcept {
     return e_clip >= 0.0 && critic_coef >= 0.0 && bounds_loss_coef >= 0.0 && soft_bound > 0.0;
   }
 };
 
+/// The loss terms of one minibatch (each a mean over its samples), for logging.
 struct PpoLosses {
+  /** @var PpoLosses::critic
+      Value loss (before the 0.5 critic_coef factor). */
+  /** @var PpoLosses::entropy
+      Entropy of the Gaussian policy (sum over action dimensions). */
+  /** @var PpoLosses::bounds
+      Soft-bound loss on mu. */
+  /** @var PpoLosses::total
+      actor + 0.5 critic_coef critic - entropy_coef entropy + bounds_coef bounds. */
+  /// Clipped surrogate loss.
   double actor = 0, critic = 0, entropy = 0, bounds = 0, total = 0;
   double kl = 0;             ///< mean KL(current || old), rl_games policy_kl
   double clip_fraction = 0;  ///< share of samples with |ratio - 1| > e

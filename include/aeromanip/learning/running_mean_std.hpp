@@ -19,10 +19,15 @@
 namespace aeromanip {
 namespace learning {
 
+/// rl_games' RunningMeanStd (see the header comment): running mean and variance in double,
+/// merged per batch, and the normalisation an exported policy reproduces.
 class RunningMeanStd {
  public:
+  /// One statistic per feature.
   using Vector = Eigen::VectorXd;
 
+  /// size features (>= 1), normalisation eps > 0 and clip > 0; mean 0, var 1, count 1.
+  /// Allocates (init time); false for bad arguments.
   bool init(int size, double eps = 1e-5, double clip = 5.0) {
     if (size < 1 || !(eps > 0.0) || !(clip > 0.0)) return false;
     mean_.setZero(size);
@@ -34,18 +39,26 @@ class RunningMeanStd {
     clip_ = clip;
     return true;
   }
+  /// Back to mean 0, var 1, count 1 (size, eps and clip kept).
   void reset() noexcept {
     mean_.setZero();
     var_.setOnes();
     count_ = 1.0;
   }
 
+  /// Number of features.
   int size() const noexcept { return int(mean_.size()); }
+  /// Running mean per feature.
   const Vector& mean() const noexcept { return mean_; }
+  /// Running variance per feature.
   const Vector& var() const noexcept { return var_; }
+  /// Number of samples merged so far, plus the initial 1.
   double count() const noexcept { return count_; }
+  /// eps of sqrt(var + eps).
   double eps() const noexcept { return eps_; }
+  /// Symmetric clamp of the normalised value.
   double clip() const noexcept { return clip_; }
+  /// For checkpoints: restore the statistics (mean and var of size() entries).
   void set_state(const Vector& mean, const Vector& var, double count) noexcept {
     mean_ = mean;
     var_ = var;
