@@ -25,7 +25,11 @@ namespace learning {
 
 /// One evaluated episode.
 struct ReachEpisodeRecord {
+  /** @var ReachEpisodeRecord::position_m
+      Mean end-effector position error over the final window [m] (NaN if terminated). */
+  /// The episode met the success criterion at its time limit.
   bool success = false;
+  /// The episode ended early (too far, non-finite state).
   bool terminated = false;
   int steps = 0;                                      ///< policy steps flown
   double position_m = 0, angle_rad = 0;               ///< final-window means (NaN if terminated)
@@ -37,12 +41,16 @@ struct ReachEpisodeRecord {
 /// The outcome of evaluate_reach: one record per episode (per environment).
 struct ReachEvaluation {
   std::vector<ReachEpisodeRecord> records;  ///< environment order
+  /// Episodes evaluated (one per environment).
   int episodes = 0;
+  /// Episodes that succeeded.
   int successes = 0;
+  /// Episodes that ended early.
   int terminations = 0;
   std::vector<double> final_position_m;  ///< per episode; NaN for a terminated one
   std::vector<double> final_angle_rad;   ///< per episode; NaN for a terminated one
 
+  /// successes / episodes (0 without episodes).
   double success_rate() const noexcept {
     return episodes > 0 ? double(successes) / double(episodes) : 0.0;
   }
@@ -62,7 +70,9 @@ struct ReachEvaluation {
     if (f == 0.0 || v[hi] == v[lo]) return v[lo];
     return v[lo] + f * (v[hi] - v[lo]);
   }
+  /// quantile() of the final position errors [m].
   double position_quantile(double q) const { return quantile(final_position_m, q); }
+  /// quantile() of the final orientation errors [rad].
   double angle_quantile(double q) const { return quantile(final_angle_rad, q); }
 };
 

@@ -63,10 +63,13 @@ struct ReachTaskParams {
   sim::SensorParams<Scalar> sensors;  ///< the sensors the observation is built from
   RewardParams<Scalar> reward;        ///< coefficients, 500 steps, 5.5 m
   GoalSamplingParams<Scalar> goal;    ///< the paper's orientation ranges, our position box
+  /// Policy steps per second; inner_rate_Hz must be a multiple.
   Scalar policy_rate_Hz = Scalar(100);
   Scalar inner_rate_Hz = Scalar(300);  ///< must equal 1 / plant.control_dt_s
   int threads = 1;                     ///< step() threads (the caller's included)
+  /// Success: mean end-effector position error over the final window below this [m].
   Scalar success_position_m = Scalar(0.05);
+  /// Success: mean orientation error over the final window below this [rad].
   Scalar success_angle_rad = Scalar(10) * kPi<Scalar> / Scalar(180);
   Scalar success_window_s = Scalar(1);  ///< averaged over the episode's last second
   /// reset() starts every environment's first episode at a random step in [0, 500): the time
@@ -101,12 +104,14 @@ struct ReachStepInfo {
   RewardTerms<Scalar> terms;    ///< the reward terms of the step
   Termination termination;      ///< check_termination's verdict
   bool state_rejected = false;  ///< a plant step produced a non-finite state (undone)
+  /// The step ended the episode (terminated or truncated); the environment has started the next.
   bool episode_ended = false;
   bool partial_episode = false;  ///< the episode was a staggered first one (not counted)
   bool success = false;          ///< the episode ended and met the success criterion
   /// Mean end-effector position [m] and orientation [rad] error over the episode's last
   /// success_window_s; NaN unless the episode ended here by its time limit.
   double final_position_m = std::numeric_limits<double>::quiet_NaN();
+  /// Final-window mean orientation error [rad] (NaN like final_position_m).
   double final_angle_rad = std::numeric_limits<double>::quiet_NaN();
   /// Mean of p_WG - p_WE over the same window [m] (NaN like final_position_m).
   Eigen::Vector3d final_error_W =
@@ -118,29 +123,49 @@ struct ReachStepInfo {
 template <typename InnerLoop>
 class ReachTask {
  public:
+  /// Floating-point type, the inner loop's.
   using Scalar = typename InnerLoop::Scalar;
+  /// Number of arm joints (the paper's 3-joint arm).
   static constexpr int N = 3;
   static_assert(InnerLoop::kJoints == N, "the reach task is the paper's 3-joint arm");
+  /// Each environment's flight controller, fed with the actions from step().
   using Controller = FlightController<InnerLoop, ExternalPolicy<Scalar, N>>;
+  /// Each environment's simulated plant and sensors.
   using Env = sim::Environment<Scalar, N>;
+  /// A batch, one environment per column.
   using Matrix = BatchMatrix<Scalar>;
+  /// Observation size O (33).
   static constexpr int kObservationSize = ObservationLayout<N>::kSize;
+  /// Action size A (10).
   static constexpr int kActionSize = ActionLayout<N>::kSize;
 
   /// One environment's whole state.
   struct Slot {
+    /// Plant, sensors, controller and reward tracker from the task's parameters.
     Slot(const ReachTaskParams<Scalar>& p, const typename Controller::Params& cp)
         : env(p.plant, p.sensors), fc(cp), tracker(p.reward) {}
+    /// The simulated plant and sensors.
     Env env;
+    /// The flight controller.
     Controller fc;
+    /// The reward history of the current episode.
     RewardTracker<Scalar, N> tracker;
+    /// The current episode's goal.
     SampledGoal<Scalar> goal;
+    /// The environment's random generator (plant resets, goals).
     std::mt19937_64 rng;
+    /// Policy steps of the current episode.
     int steps = 0;
+    /** @var ReachTask::Slot::window_angle
+        Sum of the orientation errors [rad] over the final window so far. */
+    /// Sum of the position errors [m] over the final window so far.
     double window_distance = 0, window_angle = 0;
+    /// Sum of p_WG - p_WE [m] over the final window so far.
     Eigen::Vector3d window_error = Eigen::Vector3d::Zero();
+    /// Steps summed in the final window so far.
     int window_count = 0;
     bool partial = false;  ///< a staggered first episode (not counted)
+    /// What the last step() did in this environment.
     ReachStepInfo<Scalar> info;
   };
 
@@ -161,8 +186,11 @@ class ReachTask {
     if (window_steps_ < 1) window_steps_ = 1;
   }
 
+  /// Number of environments E.
   int num_envs() const noexcept { return int(slots_.size()); }
+  /// Observation size O.
   int observation_size() const noexcept { return kObservationSize; }
+  /// Action size A.
   int action_size() const noexcept { return kActionSize; }
 
   /// Every environment starts an episode; obs (O x E) receives the first observations.
@@ -220,10 +248,13 @@ class ReachTask {
     episodes_ = successes_ = 0;
   }
 
+  /// The parameters given at construction.
   const ReachTaskParams<Scalar>& params() const noexcept { return p_; }
+  /// The flight controllers' parameters (default_params of the platform at the task's rates).
   const typename Controller::Params& controller_params() const noexcept { return cp_; }
   /// One environment (tests, logging).
   const Slot& slot(int e) const noexcept { return *slots_[std::size_t(e)]; }
+  /// One environment, writable (tests).
   Slot& slot(int e) noexcept { return *slots_[std::size_t(e)]; }
 
  private:
