@@ -56,7 +56,8 @@ template <typename Scalar>
 struct MbarStability {
   bool stable;        ///< max over axes and over the range < 1
   Scalar worst_norm;  ///< max_i max(|1 - Mbar_i / M_min_i|, |1 - Mbar_i / M_max_i|)
-  /// Index of the axis with worst_norm (-1 when K = 0; the failing axis for invalid input).
+  /// Index of the axis with worst_norm (-1 when every norm is 0); for invalid input, the first
+  /// offending axis.
   int worst_axis;
 };
 
@@ -91,7 +92,7 @@ inline MbarStability<Scalar> check_mbar_stability(const Eigen::Matrix<Scalar, K,
 /// Mbar than its diagonal suggests. Set-up time helper (eigen-decomposition, no heap).
 template <typename Scalar>
 struct CoupledMbarStability {
-  /// 0 < lambda_min and lambda_max < 2 (false also for non-finite or non-positive input).
+  /// 0 < lambda_min and lambda_max < 2 (false for non-finite input or a non-positive Mbar).
   bool stable;
   /// Smallest eigenvalue of M^-1 Mbar.
   Scalar lambda_min;

@@ -131,7 +131,7 @@ struct inner_loop_check<
 /// True when C implements the inner-loop interface described at the top of this header.
 template <typename C>
 struct is_inner_loop : std::integral_constant<bool, detail::inner_loop_check<C>::value> {};
-/// is_inner_loop<C>::value.
+/// Shorthand for is_inner_loop<C>::value.
 template <typename C>
 constexpr bool is_inner_loop_v = is_inner_loop<C>::value;
 

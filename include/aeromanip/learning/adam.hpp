@@ -58,7 +58,8 @@ class Adam {
   double lr() const noexcept { return params_.lr; }
   /// Learning rate of the next step() (for a schedule).
   void set_lr(double lr) noexcept { params_.lr = lr; }
-  /// Number of step() calls since init() / reset(): the t of the bias corrections.
+  /// Number of step() calls since init() / reset() (or as set_state() restored it): the t of
+  /// the bias corrections.
   long step_count() const noexcept { return step_; }
   /// The hyper-parameters (with the current learning rate).
   const AdamParams& params() const noexcept { return params_; }

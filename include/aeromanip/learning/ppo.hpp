@@ -233,7 +233,8 @@ class PpoTrainer {
   Vector& parameters() noexcept { return params_; }
   /// All trainable parameters (read-only).
   const Vector& parameters() const noexcept { return params_; }
-  /// Gradient of the last minibatch, in the layout of parameters().
+  /// Gradient of the last minibatch (after norm clipping when truncate_grads), in the layout
+  /// of parameters().
   const Vector& gradients() const noexcept { return grads_; }
   /// The actor's part of parameters(), in BatchedMlp layout.
   Scalar* actor_parameters() noexcept { return params_.data() + actor_offset_; }

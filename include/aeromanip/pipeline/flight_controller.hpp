@@ -469,7 +469,7 @@ class FlightController {
   const Params& params() const noexcept { return p_; }
   /// The intermediate values of the last tick.
   const Telemetry& telemetry() const noexcept { return tel_; }
-  /// The output of the last tick (what step() returned).
+  /// The output of the last tick (what step() or step_with_action() returned).
   const Output& output() const noexcept { return out_; }
   /// The inner loop, for its own getters (e.g. an estimator's lumped estimate).
   const InnerLoop& inner_loop() const noexcept { return inner_; }

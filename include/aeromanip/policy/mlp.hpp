@@ -455,9 +455,9 @@ class BasicMlp {
   }
   /// Zero layer `index` (weights and bias). Returns false for an index out of range.
   bool clear_layer(int index) noexcept { return chain_.clear_layer(index); }
-  /// Weight W(o, i) of layer `layer` (0-based), widened to Scalar (PyTorch's [out][in] indexing).
+  /// Weight W(o, i) of layer `layer` (0-based), as Scalar (PyTorch's [out][in] indexing).
   Scalar weight(int layer, int o, int i) const noexcept { return chain_.weight(layer, o, i); }
-  /// Bias b(o) of layer `layer` (0-based), widened to Scalar.
+  /// Bias b(o) of layer `layer` (0-based), as Scalar.
   Scalar bias(int layer, int o) const noexcept { return chain_.bias(layer, o); }
 
   /// Raw network output for an (already normalised) input; pointers to kInputs / kOutputs.

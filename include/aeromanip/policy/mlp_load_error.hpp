@@ -66,7 +66,7 @@ inline const char* to_string(MlpLoadError e) noexcept {
 struct MlpLoadResult {
   /// kOk on success.
   MlpLoadError error = MlpLoadError::kOk;
-  /// What failed, prefixed by to_string(error); empty on success.
+  /// What failed, starting with to_string(error); empty on success.
   std::string message;
   /// True on success.
   bool ok() const noexcept { return error == MlpLoadError::kOk; }

@@ -181,18 +181,19 @@ struct RewardHistory {
 template <typename Scalar>
 struct RewardTerms {
   /** @var RewardTerms::ori
-      r_ori. */
+      Orientation reward r_ori (geodesic angle between R_WE and R_WG). */
   /** @var RewardTerms::linvel
-      r_linvel. */
+      Base velocity reward r_linvel. */
   /** @var RewardTerms::angvel
-      r_angvel. */
+      Base body-rate reward r_angvel. */
   /** @var RewardTerms::jvel
-      r_jvel. */
+      Joint-rate reward r_jvel. */
   /** @var RewardTerms::eevel
-      r_eevel. */
+      End-effector velocity reward r_eevel. */
   /** @var RewardTerms::up
-      r_up. */
-  /// r_pos, before weighting (like every term here; the header comment combines them).
+      Uprightness reward r_up. */
+  /// Position reward r_pos. The seven rewards and the seven penalties here are unweighted;
+  /// general, near and total combine them as the header comment says.
   Scalar pos = Scalar(0), ori = Scalar(0), linvel = Scalar(0), angvel = Scalar(0), jvel = Scalar(0),
          eevel = Scalar(0), up = Scalar(0);
   /** @var RewardTerms::pen_body_rate
@@ -213,9 +214,9 @@ struct RewardTerms {
          pen_delta_joint = Scalar(0);
   Scalar penalties = Scalar(0);  ///< sum of the 7 penalties
   /** @var RewardTerms::general
-      r_general. */
+      r_general: k_pos r_pos + k_ori r_ori + k_pen penalties + r_up + the velocity terms. */
   /** @var RewardTerms::near
-      r_near. */
+      r_near: the terms that r_total weights by r_pos. */
   /** @var RewardTerms::total
       r_total = r_prog + (r_pos r_near + r_general) / total_divisor: the step's reward. */
   /// r_prog, the asymmetric progress reward.
