@@ -1,4 +1,4 @@
-# policy_tools: AEROMLP info / export to a C++ header / ONNX import (the last only with Debian's
+# policy_tools: AEROMLP info / export to a C++ header / ONNX export and import (the last only with Debian's
 # libonnx-dev + libprotobuf; the header-only library never depends on them).
 add_executable(policy_tools main.cpp)
 target_link_libraries(policy_tools PRIVATE aeromanip aeromanip_warnings aeromanip_app_deps)
@@ -8,7 +8,7 @@ if(Protobuf_FOUND AND TARGET protobuf::libprotobuf)
   find_package(ONNX QUIET)
 endif()
 if(ONNX_FOUND AND TARGET onnx_proto)
-  target_sources(policy_tools PRIVATE onnx_import.cpp)
+  target_sources(policy_tools PRIVATE onnx_import.cpp onnx_export.cpp)
   target_link_libraries(policy_tools PRIVATE onnx_proto)
   target_compile_definitions(policy_tools PRIVATE AEROMANIP_HAVE_ONNX=1)
   message(STATUS "policy_tools: ONNX import enabled")
@@ -22,9 +22,23 @@ if(AEROMANIP_BUILD_TESTS)
   else()
     set(policy_tools_onnx 0)
   endif()
+  # The exported ONNX models are checked independently by check_onnx.py (onnx.checker and a numpy
+  # evaluation of the graph) when Debian's python3 has python3-onnx and python3-numpy.
+  set(policy_tools_pycheck "")
+  if(policy_tools_onnx AND EXISTS /usr/bin/python3)
+    execute_process(COMMAND /usr/bin/python3 -c "import onnx, numpy" RESULT_VARIABLE py_rc
+                    OUTPUT_QUIET ERROR_QUIET)
+    if(py_rc EQUAL 0)
+      set(policy_tools_pycheck /usr/bin/python3)
+    else()
+      message(STATUS "policy_tools: python3-onnx not found, the independent ONNX check is skipped")
+    endif()
+  endif()
   add_test(NAME policy_tools:cli
            COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:policy_tools>
                    -DDATA=${PROJECT_SOURCE_DIR}/tests/data/policy -DOUT=${CMAKE_CURRENT_BINARY_DIR}
-                   -DONNX=${policy_tools_onnx} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
+                   -DONNX=${policy_tools_onnx} -DPYTHON=${policy_tools_pycheck}
+                   -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/check_onnx.py -P
+                   ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
   set_tests_properties(policy_tools:cli PROPERTIES LABELS "policy;tools")
 endif()

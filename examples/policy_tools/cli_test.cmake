@@ -1,5 +1,6 @@
 # End-to-end check of the policy_tools CLI (run by ctest):
-#   cmake -DTOOL=<policy_tools> -DDATA=<tests/data/policy> -DOUT=<dir> -DONNX=0|1 -P cli_test.cmake
+#   cmake -DTOOL=<policy_tools> -DDATA=<tests/data/policy> -DOUT=<dir> -DONNX=0|1
+#         [-DPYTHON=/usr/bin/python3 -DCHECK=check_onnx.py] -P cli_test.cmake
 # export-header must reproduce the committed header byte for byte; import-onnx (when built) must
 # turn the torch.onnx export into a file whose goldens reproduce, and `info` must accept it.
 function(run)
@@ -20,6 +21,14 @@ if(ONNX)
   run(${TOOL} import-onnx ${DATA}/small_f32.onnx ${OUT}/imported.amlp --golden-io
       ${DATA}/small_io_f32.bin --goldens 8)
   run(${TOOL} info ${OUT}/imported.amlp)
+  # export-onnx re-imports what it wrote and compares the actions; check_onnx.py checks the model
+  # with onnx.checker and evaluates the graph with numpy against the same actions.
+  foreach(f small_f32 small_f64 small_bf16)
+    run(${TOOL} export-onnx ${DATA}/${f}.amlp ${OUT}/${f}_export.onnx --io-csv ${OUT}/${f}_io.csv)
+    if(PYTHON)
+      run(${PYTHON} ${CHECK} ${OUT}/${f}_export.onnx ${OUT}/${f}_io.csv)
+    endif()
+  endforeach()
 endif()
 # A missing file must make the tool fail with a message.
 execute_process(COMMAND ${TOOL} info ${OUT}/does_not_exist.amlp RESULT_VARIABLE rc ERROR_VARIABLE err)

@@ -2,11 +2,13 @@
 //   policy_tools info FILE.amlp
 //   policy_tools export-header FILE.amlp OUT.hpp NAMESPACE
 //   policy_tools to-bf16 FILE.amlp OUT.amlp
+//   policy_tools export-onnx FILE.amlp OUT.onnx [--io-csv IO.csv]
 //   policy_tools import-onnx MODEL.onnx OUT.amlp [--golden-io IO.bin] [--goldens N]
 //                [--action-low v0,v1,...] [--action-high v0,v1,...]
-// import-onnx exists when built with Debian's libonnx-dev. Goldens come from a reference io file
-// (u32 n, in, out; per sample f64 obs[in], mu[out], action[out]; e.g. make_fixtures.py); before
-// writing, the tool re-evaluates them in double precision and refuses a mismatch.
+// export-onnx and import-onnx exist when built with Debian's libonnx-dev. Goldens come from a
+// reference io file (u32 n, in, out; per sample f64 obs[in], mu[out], action[out]; e.g.
+// make_fixtures.py); before writing, the tool re-evaluates them in double precision and refuses a
+// mismatch.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -18,6 +20,7 @@
 
 #include "aeromanip/policy/mlp_format.hpp"
 #ifdef AEROMANIP_HAVE_ONNX
+#include "onnx_export.hpp"
 #include "onnx_import.hpp"
 #endif
 
@@ -207,6 +210,75 @@ int import_onnx(const ImportOptions& o) {
   std::printf("wrote %s\n", o.out.c_str());
   return info(o.out);
 }
+
+// Export, then import the written model back and compare the two networks' clipped actions in
+// double on the file's goldens (and on the golden inputs scaled by 3, beyond the normaliser's
+// clip). The round trip changes only the normaliser's denominator, stored once rounded to the
+// tensor type (import recovers var = denom^2 - eps), so the actions agree to about that rounding
+// times the network's gain; refused above 1e-5 (float32) or 1e-12 (float64).
+int export_onnx(const std::string& in, const std::string& out, const std::string& io_csv) {
+  aeromanip::MlpFileData d;
+  auto r = aeromanip::read_mlp_file(in, d);
+  if (!r.ok()) {
+    std::fprintf(stderr, "%s\n", r.message.c_str());
+    return 1;
+  }
+  const std::string why = policy_tools::export_onnx_mlp(d, out);
+  if (!why.empty()) {
+    std::fprintf(stderr, "export-onnx: %s\n", why.c_str());
+    return 1;
+  }
+  aeromanip::MlpFileData back;
+  r = policy_tools::import_onnx_mlp(out, back);
+  if (!r.ok()) {
+    std::fprintf(stderr, "export-onnx: the written model does not import: %s\n", r.message.c_str());
+    return 1;
+  }
+  if (back.sizes != d.sizes || back.activation != d.activation ||
+      back.has_normalization != d.has_normalization) {
+    std::fprintf(stderr, "export-onnx: the re-imported network differs in shape\n");
+    return 1;
+  }
+  const auto clipped = [](std::vector<double> y) {
+    for (double& v : y) v = std::min(1.0, std::max(-1.0, v));
+    return y;
+  };
+  std::vector<std::vector<double>> inputs = d.golden_inputs;
+  for (const auto& x : d.golden_inputs) {
+    std::vector<double> big = x;
+    for (double& v : big) v *= 3.0;
+    inputs.push_back(big);
+  }
+  double worst = 0.0;
+  std::ofstream csv;
+  if (!io_csv.empty()) {
+    csv.open(io_csv);
+    csv.precision(17);
+  }
+  for (const auto& x : inputs) {
+    const auto a = clipped(forward_double(d, x)), b = clipped(forward_double(back, x));
+    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a[i] - b[i]));
+    if (csv.is_open()) {
+      for (double v : x) csv << v << ',';
+      for (std::size_t i = 0; i < a.size(); ++i) csv << a[i] << (i + 1 < a.size() ? ',' : '\n');
+    }
+  }
+  const double tol = d.dtype == aeromanip::MlpDtype::kFloat64 ? 1e-12 : 1e-5;
+  std::printf(
+      "wrote %s (opset 13); re-imported: %zu inputs, largest action difference %.3g "
+      "(limit %g)\n",
+      out.c_str(), inputs.size(), worst, tol);
+  if (inputs.empty()) std::printf("warning: the file has no goldens: nothing was compared\n");
+  if (!(worst <= tol)) {
+    std::fprintf(stderr, "export-onnx: the re-imported model does not reproduce the actions\n");
+    return 1;
+  }
+  if (csv.is_open() && !csv) {
+    std::fprintf(stderr, "cannot write %s\n", io_csv.c_str());
+    return 1;
+  }
+  return 0;
+}
 #endif
 
 }  // namespace
@@ -242,8 +314,15 @@ int main(int argc, char** argv) {
       ->delimiter(',');
   im_cmd->add_option("--action-high", im.high, "action range, high end (comma-separated)")
       ->delimiter(',');
+  std::string eo_in, eo_out, eo_csv;
+  CLI::App* eo_cmd = app.add_subcommand(
+      "export-onnx", "write an AEROMLP policy (normaliser included) as an ONNX model");
+  eo_cmd->add_option("file", eo_in, "AEROMLP file")->required();
+  eo_cmd->add_option("out", eo_out, "ONNX model to write")->required();
+  eo_cmd->add_option("--io-csv", eo_csv,
+                     "also write the compared inputs and the expected actions (one row each)");
 #else
-  app.footer("import-onnx is not built: libonnx-dev was not found.");
+  app.footer("export-onnx and import-onnx are not built: libonnx-dev was not found.");
 #endif
   CLI11_PARSE(app, argc, argv);
   if (info_cmd->parsed()) return info(info_path);
@@ -251,6 +330,7 @@ int main(int argc, char** argv) {
   if (bf_cmd->parsed()) return to_bf16(bf_in, bf_out);
 #ifdef AEROMANIP_HAVE_ONNX
   if (im_cmd->parsed()) return import_onnx(im);
+  if (eo_cmd->parsed()) return export_onnx(eo_in, eo_out, eo_csv);
 #endif
   return 2;
 }

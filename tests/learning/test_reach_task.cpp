@@ -5,17 +5,20 @@
 // same order. Also: determinism per seed and across thread counts, truncation at the time limit,
 // termination beyond 5.5 m, no non-finite output for random or NaN actions; PPO iterates on the
 // task and a checkpoint (learning/checkpoint.hpp) restores the trainer exactly.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <memory>
 #include <random>
+#include <vector>
 
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/pid.hpp"
 #include "aeromanip/learning/checkpoint.hpp"
 #include "aeromanip/learning/ppo.hpp"
+#include "aeromanip/learning/reach_evaluation.hpp"
 #include "aeromanip/learning/reach_task.hpp"
 #include "aeromanip/sim/random.hpp"
 
@@ -65,6 +68,7 @@ struct Replica {
   std::mt19937_64 rng;
   SampledGoal<double> goal;
   int steps = 0;
+  RewardTerms<double> last;  ///< the terms of the last step (kept across a restart)
 
   Replica(const learning::ReachTaskParams<double>& params, std::uint64_t seed, int index)
       : p(params),
@@ -105,6 +109,7 @@ struct Replica {
         goal.T_WG, fc.telemetry().action);
     const RewardTerms<double> t = compute_reward(p.reward, in, history);
     REQUIRE(t.valid);
+    last = t;
     history.previous_action = in.action;
     history.previous_distance_m = t.distance_m;
     history.has_previous = true;
@@ -343,4 +348,107 @@ TEST_CASE("reach task: PPO iterates on it, and a checkpoint restores the trainer
   CHECK(learning::load_checkpoint(path, d) != nullptr);
   CHECK(learning::load_checkpoint("does_not_exist.bin", d) != nullptr);
   std::remove(path.c_str());
+}
+
+TEST_CASE("reach task: staggered first episodes end at spread steps and are not counted",
+          "[reach]") {
+  learning::ReachTaskParams<double> p;
+  p.plant.randomization.enabled = false;
+  p.stagger_first_episodes = true;
+  const int envs = 16;
+  Task task(p, envs);
+  Mat obs;
+  task.reset(11, obs);
+  auto s = make_step(envs);
+  const Mat act = Mat::Zero(10, envs);
+  std::vector<int> first_end(envs, 0);
+  long long counted = 0, successes = 0;
+  for (int t = 1; t <= 1000; ++t) {
+    task.step(act, s);
+    for (int e = 0; e < envs; ++e) {
+      const auto& i = task.slot(e).info;
+      if (!i.episode_ended) continue;
+      REQUIRE(s.truncated(e) == 1);  // hovering: only time limits end episodes
+      if (first_end[std::size_t(e)] == 0) {
+        first_end[std::size_t(e)] = t;
+        CHECK(i.partial_episode);
+      } else {
+        CHECK_FALSE(i.partial_episode);
+        CHECK(t - first_end[std::size_t(e)] == 500);  // the second episode is a whole one
+      }
+    }
+    long long ep = 0, su = 0;
+    task.take_episode_counts(ep, su);
+    counted += ep;
+    successes += su;
+  }
+  std::sort(first_end.begin(), first_end.end());
+  const auto distinct = std::unique(first_end.begin(), first_end.end()) - first_end.begin();
+  // 16 offsets drawn uniformly from 500: all equal would have probability 500^-15.
+  CHECK(distinct >= 12);
+  CHECK(first_end.front() >= 1);
+  CHECK(first_end.back() <= 500);
+  CHECK(counted == envs);  // the whole second episodes only
+  CHECK(successes <= counted);
+}
+
+TEST_CASE("reach evaluation: one record per episode, equal to a replica's window means",
+          "[reach]") {
+  learning::ReachTaskParams<double> p;  // randomised plants, sensors on
+  const int envs = 3;
+  Task task(p, envs);
+  const std::uint64_t seed = 21;
+  // A constant raw action: every environment hovers near its start while the goal is elsewhere.
+  Action raw = Action::Zero();
+  raw(2) = 0.05;
+  const learning::ReachEvaluation r =
+      learning::evaluate_reach(task, seed, [&](const Mat& o, Mat& a) {
+        REQUIRE(o.cols() == envs);
+        for (int e = 0; e < envs; ++e) a.col(e) = raw;
+      });
+  REQUIRE(r.episodes == envs);
+  REQUIRE(r.records.size() == std::size_t(envs));
+  int successes = 0;
+  for (int e = 0; e < envs; ++e) {
+    Replica rep(p, seed, e);
+    double dsum = 0, asum = 0;
+    int n = 0;
+    bool terminated = false, truncated = false;
+    for (int t = 1; t <= 500 && !terminated && !truncated; ++t) {
+      rep.step(raw, terminated, truncated);
+      if (t > 400 && !terminated) {
+        dsum += rep.last.distance_m;
+        asum += rep.last.angle_rad;
+        ++n;
+      }
+    }
+    const auto& rec = r.records[std::size_t(e)];
+    CHECK(rec.terminated == terminated);
+    if (!terminated) {
+      CHECK(rec.steps == 500);
+      // Same code, same order: the sums agree to rounding (the task sums in double as well).
+      CHECK(rec.position_m == Approx(dsum / n).epsilon(1e-12));
+      CHECK(rec.angle_rad == Approx(asum / n).epsilon(1e-12));
+      CHECK(rec.error_W.norm() <= rec.position_m + 1e-12);  // |mean e| <= mean |e|
+    } else {
+      CHECK(std::isnan(rec.position_m));
+    }
+    CHECK(rec.success == (!terminated && rec.position_m < 0.05 &&
+                          rec.angle_rad < 10.0 * 3.14159265358979323846 / 180.0));
+    successes += rec.success ? 1 : 0;
+    CHECK(rec.payload_kg >= 0.1);  // randomised payload in [0.1, 0.5] kg at reset
+    CHECK(rec.payload_kg <= 0.5);
+  }
+  CHECK(r.successes == successes);
+}
+
+TEST_CASE("reach evaluation: quantiles count a terminated episode as infinite error", "[reach]") {
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::vector<double> v{3.0, 1.0, std::nan(""), 2.0, 4.0};
+  CHECK(learning::ReachEvaluation::quantile(v, 0.0) == 1.0);
+  CHECK(learning::ReachEvaluation::quantile(v, 0.25) == 2.0);
+  CHECK(learning::ReachEvaluation::quantile(v, 0.5) == 3.0);
+  CHECK(learning::ReachEvaluation::quantile(v, 0.625) == Approx(3.5));
+  CHECK(learning::ReachEvaluation::quantile(v, 0.9) == inf);
+  CHECK(std::isnan(learning::ReachEvaluation::quantile({}, 0.5)));
 }
