@@ -6,8 +6,13 @@
 // medians and ratios follows, and --json FILE writes the figures. docs/learning.md has the
 // command and the measured table.
 //
+// The whole rollout step (ours_rollout_policy): the networks' part above, then one step of the
+// batched reach task in the deployed loop (learning/reach_task.hpp: 3 ticks of the estimator
+// inner loop with allocation, plant and sensors, reward, termination) on --threads threads.
+//
 //   bench_train [--json FILE] [--threads 2] [--samples 8192] [--rollout-envs 1024,8192]
-//               [--no-torch] [google-benchmark flags, e.g. --benchmark_repetitions=9]
+//               [--policy-envs 1024] [--no-torch]
+//               [google-benchmark flags, e.g. --benchmark_repetitions=9]
 #include <benchmark/benchmark.h>
 #include <dlfcn.h>
 
@@ -24,10 +29,12 @@
 #include <string>
 #include <vector>
 
+#include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/learning/adam.hpp"
 #include "aeromanip/learning/batched_mlp.hpp"
 #include "aeromanip/learning/gaussian_policy.hpp"
 #include "aeromanip/learning/ppo_loss.hpp"
+#include "aeromanip/learning/reach_task.hpp"
 #include "aeromanip/learning/running_mean_std.hpp"
 #ifdef AEROMANIP_BENCH_HAVE_TORCH
 #include "torch_peer.hpp"
@@ -163,6 +170,16 @@ struct Ours {
     gaussian_neglogp<float>(a, mu, ls, nl);
   }
 
+  // One whole rollout step of the reach task: networks on the task's observations, then the task.
+  template <class Task>
+  void rollout_policy_step(Task& task, Matrix& obs, EnvStep<float>& out) {
+    const int n = task.num_envs();
+    xr.leftCols(n) = obs;
+    rollout_forward(n);
+    task.step(act_r.leftCols(n).cwiseMax(-1.0f).cwiseMin(1.0f), out);
+    obs = out.obs;
+  }
+
   std::size_t flops_per_sample_update() const {
     // forward + two backward products (dX, dW) per layer, minus the unused dX of the first
     const std::size_t f = actor.flops_per_sample() + critic.flops_per_sample();
@@ -244,12 +261,15 @@ int main(int argc, char** argv) {
   std::string json_path;
   int threads = 2, samples = 8192;
   std::vector<int> rollout_envs = {1024, 8192};
+  int policy_envs = 1024;
   bool no_torch = false;
   app.add_option("--json", json_path, "write the figures as JSON");
   app.add_option("--threads", threads, "threads for both sides (BLAS / OpenMP / libtorch)");
   app.add_option("--samples", samples, "minibatch size of the update");
   app.add_option("--rollout-envs", rollout_envs, "batch sizes of the rollout forward")
       ->delimiter(',');
+  app.add_option("--policy-envs", policy_envs,
+                 "environments of the whole-rollout-step case (networks + reach task)");
   app.add_flag("--no-torch", no_torch, "skip the libtorch rows");
   app.allow_extras();
   CLI11_PARSE(app, argc, argv);
@@ -271,7 +291,8 @@ int main(int argc, char** argv) {
 #endif
   Eigen::setNbThreads(threads);
   const std::string blas = blas_description(threads);
-  const int max_rollout = *std::max_element(rollout_envs.begin(), rollout_envs.end());
+  const int max_rollout =
+      std::max(policy_envs, *std::max_element(rollout_envs.begin(), rollout_envs.end()));
   auto ours = std::make_unique<Ours>(samples, max_rollout);
 
 #ifdef AEROMANIP_BENCH_HAVE_TORCH
@@ -318,6 +339,22 @@ int main(int argc, char** argv) {
         ->UseRealTime()
         ->MinTime(0.3);
   }
+  using Task = ReachTask<aeromanip::DelayEstimatorController<float, 3>>;
+  ReachTaskParams<float> tp;
+  tp.threads = threads;
+  Task task(tp, policy_envs);
+  Matrix task_obs;
+  EnvStep<float> task_out;
+  task.reset(3, task_obs);
+  benchmark::RegisterBenchmark("ours_rollout_policy",
+                               [&](benchmark::State& st) {
+                                 for (auto _ : st)
+                                   ours->rollout_policy_step(task, task_obs, task_out);
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->MeasureProcessCPUTime()
+      ->UseRealTime()
+      ->MinTime(0.5);
 #ifdef AEROMANIP_BENCH_HAVE_TORCH
   if (torch) {
     benchmark::RegisterBenchmark("libtorch_update",
@@ -403,6 +440,19 @@ int main(int argc, char** argv) {
       std::printf("| %s | %d | %.3f | %.3f | %.0f |\n", side, n, f.median_ms, us, 1e6 / us);
       j[std::string(side) + "_rollout_networks_us_per_step_" + std::to_string(n)] = us;
     }
+  }
+  {
+    const Figure f = figure("ours_rollout_policy");
+    const double sps = f.runs > 0 ? policy_envs / (f.median_ms * 1e-3) : 0.0;
+    std::printf(
+        "\nWhole rollout step (networks + reach task, estimator inner loop, %d envs, %d threads): "
+        "%.3f ms median, %.0f policy steps/s (%.0f per CPU-second)\n",
+        policy_envs, threads, f.median_ms, sps,
+        f.runs > 0 ? policy_envs / (f.cpu_median_ms * 1e-3) : 0.0);
+    j["rollout_policy_envs"] = policy_envs;
+    j["rollout_policy_steps_per_s"] = sps;
+    j["rollout_policy_steps_per_cpu_s"] =
+        f.runs > 0 ? policy_envs / (f.cpu_median_ms * 1e-3) : 0.0;
   }
   if (!json_path.empty()) {
     std::ofstream f(json_path);
