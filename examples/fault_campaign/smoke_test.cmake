@@ -1,0 +1,40 @@
+# ctest case apps:fault_campaign:smoke: 2 seeds x 2 faults x every inner loop on one policy file
+# must exit 0 (no actuator-command violation), write the JSON with one result per fault and inner
+# loop (6) and the per-flight CSV (a header and 12 rows), and give the same CSV with 1 and 2
+# threads.
+#   cmake -DAPP=<fault_campaign> -DPOLICY=<file.amlp> -DOUT=<dir> -P smoke_test.cmake
+file(REMOVE_RECURSE ${OUT})
+file(MAKE_DIRECTORY ${OUT})
+foreach(threads 1 2)
+  execute_process(COMMAND ${APP} --policy ${POLICY} --seeds 2 --faults none,nan_burst
+                          --threads ${threads} --json ${OUT}/t${threads}.json
+                          --csv ${OUT}/t${threads}.csv
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "fault_campaign --threads ${threads} exited with ${rc}\n${out}${err}")
+  endif()
+endforeach()
+message(STATUS "${out}")
+file(READ ${OUT}/t2.json json)
+string(JSON n LENGTH "${json}" results)
+if(NOT n EQUAL 6)
+  message(FATAL_ERROR "the JSON has ${n} results, expected 2 faults x 3 inner loops")
+endif()
+foreach(i RANGE 5)
+  foreach(key fault inner_loop survival_rate rmse_m recovery_s violations)
+    string(JSON v ERROR_VARIABLE e GET "${json}" results ${i} ${key})
+    if(e)
+      message(FATAL_ERROR "result ${i} has no ${key}: ${e}")
+    endif()
+  endforeach()
+endforeach()
+file(STRINGS ${OUT}/t1.csv lines)
+list(LENGTH lines n)
+if(NOT n EQUAL 13)
+  message(FATAL_ERROR "the CSV has ${n} lines, expected a header and 12 flights")
+endif()
+file(READ ${OUT}/t1.csv a)
+file(READ ${OUT}/t2.csv b)
+if(NOT a STREQUAL b)
+  message(FATAL_ERROR "the flights differ between 1 and 2 threads")
+endif()
