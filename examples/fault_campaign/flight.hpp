@@ -25,6 +25,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -56,6 +57,8 @@ struct FlightConfig {
   double band_floor_m = 0.05;
   double recovery_hold_s = 0.5;  ///< ... for this long
   double floor_z_m = 0.0;        ///< base or end effector below: crashed
+  /// The limits every command is checked against; empty: those of the plant's platform.
+  std::optional<ActuatorLimits> limits;
 
   /// nullptr when consistent, otherwise what is wrong.
   const char* validate() const {
@@ -74,6 +77,7 @@ struct FlightResult {
   bool survived = true;
   std::string termination;  ///< empty, "non_finite", "too_far" or "floor"
   double terminated_at_s = std::numeric_limits<double>::quiet_NaN();
+  bool terminated_before_injection = false;
   double band_m = std::numeric_limits<double>::quiet_NaN();  ///< pre-fault band
   double rmse_m = std::numeric_limits<double>::quiet_NaN();  ///< NaN unless survived
   double recovery_s = std::numeric_limits<double>::infinity();
@@ -123,7 +127,8 @@ FlightResult fly(const FlightConfig& cfg, FaultKind fault, CampaignPolicy& polic
       Controller::default_params(tp.plant.platform, tp.policy_rate_Hz, tp.inner_rate_Hz);
   Controller fc(cp, policy);
   fc.arm();
-  const ActuatorLimits limits = ActuatorLimits::of(env.plant().platform());
+  const ActuatorLimits limits =
+      cfg.limits ? *cfg.limits : ActuatorLimits::of(env.plant().platform());
 
   FlightResult r;
   std::vector<double> error(std::size_t(ticks), std::numeric_limits<double>::quiet_NaN());
@@ -165,6 +170,7 @@ FlightResult fly(const FlightConfig& cfg, FaultKind fault, CampaignPolicy& polic
       r.survived = false;
       r.termination = why;
       r.terminated_at_s = double(k + 1) / rate;
+      r.terminated_before_injection = k < inject;
       break;
     }
   }

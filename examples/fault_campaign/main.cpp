@@ -17,6 +17,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "aeromanip/control/delay_estimator_controller.hpp"
@@ -149,21 +150,26 @@ FlightResult fly_with(const std::string& loop, const FlightConfig& cfg, FaultKin
   return fly<DelayEstimatorController<float, 3>>(cfg, fault, policy, seed);
 }
 
-double median(std::vector<double> v) {
+/// The q-quantile, linear between order statistics (an infinite neighbour gives infinity).
+double quantile(std::vector<double> v, double q) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  if (n % 2 == 1) return v[n / 2];
-  const double a = v[n / 2 - 1], b = v[n / 2];
-  if (std::isinf(a) || std::isinf(b)) return std::max(a, b);
-  return 0.5 * (a + b);
+  const double pos = q * double(v.size() - 1);
+  const std::size_t lo = std::size_t(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
+  const double f = pos - double(lo);
+  if (f == 0.0) return v[lo];
+  if (std::isinf(v[lo]) || std::isinf(v[hi])) return std::max(v[lo], v[hi]);
+  return v[lo] + f * (v[hi] - v[lo]);
 }
+
+double median(std::vector<double> v) { return quantile(std::move(v), 0.5); }
 
 struct Cell {
   FaultKind fault;
   std::string loop;
-  int flights = 0, survived = 0, recovered = 0;
-  double rmse_m = 0, band_m = 0, recovery_s = 0;
+  int flights = 0, survived = 0, recovered = 0, lost_before = 0;
+  int too_far = 0, non_finite = 0, floor = 0;
+  double rmse_m = 0, band_m = 0, recovery_s = 0, recovery_p90_s = 0;
   long violations = 0, bad_ticks = 0, failsafe_ticks = 0;
 };
 
@@ -291,9 +297,9 @@ int main(int argc, char** argv) {
           ++c.survived;
           rmse.push_back(r.rmse_m);
         }
-        if (std::isfinite(r.recovery_s)) ++c.recovered;
-        rec.push_back(r.recovery_s);
-        band.push_back(r.band_m);
+        if (r.termination == "too_far") ++c.too_far;
+        if (r.termination == "non_finite") ++c.non_finite;
+        if (r.termination == "floor") ++c.floor;
         c.violations += r.violations;
         c.bad_ticks += r.bad_measurement_ticks;
         c.failsafe_ticks += r.failsafe_ticks;
@@ -302,36 +308,52 @@ int main(int argc, char** argv) {
           first_violation_where = std::string(fault_name(c.fault)) + ", " + c.loop +
                                   ", seed index " + std::to_string(s);
         }
+        if (r.terminated_before_injection) {
+          ++c.lost_before;  // no band, no recovery: the fault never acted
+          continue;
+        }
+        if (std::isfinite(r.recovery_s)) ++c.recovered;
+        rec.push_back(r.recovery_s);
+        band.push_back(r.band_m);
       }
       c.rmse_m = median(rmse);
       c.recovery_s = median(rec);
+      c.recovery_p90_s = quantile(rec, 0.9);
       c.band_m = median(band);
       cells.push_back(c);
     }
 
   std::printf(
       "\nsurvival: no termination (end effector > 5.5 m from the goal, non-finite state, base or "
-      "end effector below z = 0)\nrmse: end-effector position error from the injection to the "
-      "end, median over surviving flights\nrecovery: from the fault's end until the error stays "
-      "within max(1.5 x pre-fault band, 5 cm) for 0.5 s, median over all flights (never = "
-      "infinite)\n\n");
-  std::printf("%-14s %-5s %7s %9s %9s %9s %9s %10s %9s\n", "fault", "loop", "flights", "survival",
-              "band p50", "rmse p50", "recovery", "recovered", "violat.");
-  std::printf("%-14s %-5s %7s %9s %9s %9s %9s %10s %9s\n", "", "", "", "[%]", "[cm]", "[cm]",
-              "p50 [s]", "[%]", "[ticks]");
+      "end effector below z = 0) over all flights; lost pre: terminated before the injection\n"
+      "the columns right of 'lost pre' are over the flights still flying at the injection:\n"
+      "after inj.: survived to the end; band: largest end-effector error in the second before the "
+      "injection\nrmse: end-effector position error from the injection to the end (surviving "
+      "flights)\nrecovery: from the fault's end until the error stays within max(1.5 x band, 5 "
+      "cm) for 0.5 s (never: infinite)\n\n");
+  std::printf("%-14s %-5s %7s %9s %9s %10s %9s %9s %9s %10s %8s\n", "fault", "loop", "flights",
+              "survival", "lost pre", "after inj.", "band p50", "rmse p50", "recovery", "recovered",
+              "violat.");
+  std::printf("%-14s %-5s %7s %9s %9s %10s %9s %9s %9s %10s %8s\n", "", "", "", "[%]", "", "[%]",
+              "[cm]", "[cm]", "p50 [s]", "[%]", "[ticks]");
   for (const Cell& c : cells) {
-    char rec[16], rmse[16];
-    if (std::isfinite(c.recovery_s))
-      std::snprintf(rec, sizeof rec, "%.2f", c.recovery_s);
-    else
-      std::snprintf(rec, sizeof rec, "never");
-    if (std::isfinite(c.rmse_m))
-      std::snprintf(rmse, sizeof rmse, "%.1f", 100 * c.rmse_m);
-    else
-      std::snprintf(rmse, sizeof rmse, "-");
-    std::printf("%-14s %-5s %7d %9.0f %9.1f %9s %9s %10.0f %9ld\n", fault_name(c.fault),
-                c.loop.c_str(), c.flights, 100.0 * c.survived / c.flights, 100 * c.band_m, rmse,
-                rec, 100.0 * c.recovered / c.flights, c.violations);
+    char rec[16], rmse[16], band[16], after[16], recd[16];
+    const int flying = c.flights - c.lost_before;
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    const auto fmt = [](char* b, double x, const char* f, const char* none) {
+      if (std::isfinite(x))
+        std::snprintf(b, 16, f, x);
+      else
+        std::snprintf(b, 16, "%s", none);
+    };
+    fmt(rec, c.recovery_s, "%.2f", flying > 0 ? "never" : "-");
+    fmt(rmse, 100 * c.rmse_m, "%.1f", "-");
+    fmt(band, 100 * c.band_m, "%.1f", "-");
+    fmt(after, flying > 0 ? 100.0 * c.survived / flying : kNaN, "%.0f", "-");
+    fmt(recd, flying > 0 ? 100.0 * c.recovered / flying : kNaN, "%.0f", "-");
+    std::printf("%-14s %-5s %7d %9.0f %9d %10s %9s %9s %9s %10s %8ld\n", fault_name(c.fault),
+                c.loop.c_str(), c.flights, 100.0 * c.survived / c.flights, c.lost_before, after,
+                band, rmse, rec, recd, c.violations);
   }
   std::printf("\n%zu flights in %.1f s wall\n", results.size(), wall_s);
 
@@ -364,9 +386,23 @@ int main(int argc, char** argv) {
                     {"survival_rate", double(c.survived) / c.flights},
                     {"rmse_m", num(c.rmse_m)},
                     {"recovery_s", num(c.recovery_s)},
-                    {"recovered_rate", double(c.recovered) / c.flights},
+                    {"recovery_p90_s", num(c.recovery_p90_s)},
+                    {"flying_at_injection", c.flights - c.lost_before},
+                    {"survival_after_injection",
+                     c.flights > c.lost_before
+                         ? nlohmann::json(double(c.survived) / (c.flights - c.lost_before))
+                         : nlohmann::json(nullptr)},
+                    {"recovered_rate",
+                     c.flights > c.lost_before
+                         ? nlohmann::json(double(c.recovered) / (c.flights - c.lost_before))
+                         : nlohmann::json(nullptr)},
                     {"pre_fault_band_m", num(c.band_m)},
                     {"violations", c.violations},
+                    {"terminations",
+                     {{"too_far", c.too_far},
+                      {"non_finite", c.non_finite},
+                      {"floor", c.floor},
+                      {"before_injection", c.lost_before}}},
                     {"bad_measurement_ticks", c.bad_ticks},
                     {"failsafe_ticks", c.failsafe_ticks}});
     nlohmann::json jp = nlohmann::json::object();

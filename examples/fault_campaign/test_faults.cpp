@@ -500,3 +500,17 @@ TEST_CASE("closed loop: the model-based reference holds the goal and a gust cost
   CHECK(gust.recovery_s > 0.0);
   CHECK(std::isfinite(gust.recovery_s));
 }
+
+TEST_CASE("closed loop: a command outside the asserted limits is counted and reported",
+          "[faults][flight]") {
+  auto outer = model_based_outer_loop();
+  CampaignPolicy policy(outer);
+  FlightConfig cfg = gentle();
+  ActuatorLimits tight = ActuatorLimits::of(cfg.task.plant.platform);
+  tight.thrust_max_N = 6.0;  // below the hover share of a rotor (about 8 N)
+  cfg.limits = tight;
+  const FlightResult r = fly<Tde>(cfg, FaultKind::kNone, policy, 8);
+  CHECK(r.violations > 1000);
+  CHECK(r.first_violation.find("tick 0 ") == 0);
+  CHECK(r.first_violation.find("outside [0.5, 6] N") != std::string::npos);
+}
