@@ -1,8 +1,11 @@
 #pragma once
 // The firmware step: one recorded measurement sample in, the actuator commands out, in float.
 // This is the single entry point a flight-controller port calls at the inner-loop rate (300 Hz);
-// it owns the whole float control path and runs it by tick count, no clock:
-//   every 3rd tick (100 Hz): observation (33) -> MLP actor -> decode_action -> mellinger_decompose
+// it owns the whole float control path, the library's composed controller
+// FlightController<DelayEstimatorController<float, 3>, policy> (pipeline/flight_controller.hpp),
+// which runs by tick count, no clock:
+//   every 3rd tick (100 Hz): observation (33) -> outer policy -> decode_action ->
+//                            mellinger_decompose
 //   every tick   (300 Hz): DelayEstimatorController -> QuadXAllocator
 // Both the host replay and the Cortex-M7 image (QEMU mps2-an500) compile this same source, so
 // their commands differ only by libm and floating-point contraction (docs/firmware.md).
@@ -12,9 +15,11 @@
 // header that policy_tools export-header generates from tests/data/policy/paper_f32.amlp).
 //
 // Action source: the shipped fixture actors carry random weights (they verify the evaluator, they
-// do not fly), so the action that is flown comes from a documented outer stimulus (stimulus_action
-// below); the actor still runs on every policy tick and its output is returned, so the port is
-// exercised and compared in full. A trained policy replaces the stimulus by its own action.
+// do not fly), so the controller's outer policy runs the actor on every policy tick, on the
+// controller's own observation, and returns it (policy_action below), but hands the controller
+// the action of a documented outer stimulus (firmware_step.cpp), so the port is exercised and
+// compared in full. A trained actor is the controller's policy itself:
+// FlightController<DelayEstimatorController<float, 3>, Actor>.
 //
 // Units and frames as in docs/conventions.md: {W} z up, quaternion (w, x, y, z), SI units.
 // No heap, no exceptions, no I/O.
@@ -43,28 +48,28 @@ struct FirmwareCommands {
   float rotor_thrust_N[4];   ///< quad-X allocation output
   float joint_torque_Nm[3];  ///< inner-loop joint torques
   float policy_action[10];   ///< the actor's clamped action of the last policy tick
-  float flown_action[10];    ///< the decoded physical action that was flown (a_d, omega_d, psi_d,
-                             ///< theta_d)
+  float flown_action[10];    ///< the decoded physical action being tracked (a_d, omega_d, psi_d,
+                             ///< theta_d; the controller's telemetry().action.physical)
   std::uint32_t status;      ///< bit field, see kStatus* below
 };
 constexpr int kCommandFloats = 27;
 static_assert(sizeof(FirmwareCommands) == sizeof(float) * (kCommandFloats + 1), "no padding");
 
 constexpr std::uint32_t kStatusPolicyTick = 1u << 0;   ///< this tick ran the 100 Hz part
-constexpr std::uint32_t kStatusPolicyValid = 1u << 1;  ///< actor output valid (last tick)
-constexpr std::uint32_t kStatusObservationValid = 1u << 2;
-constexpr std::uint32_t kStatusMellingerValid = 1u << 3;
-constexpr std::uint32_t kStatusInnerValid = 1u << 4;
-constexpr std::uint32_t kStatusAllocSaturated = 1u << 5;
-constexpr std::uint32_t kStatusInitFailed = 1u << 6;  ///< actor goldens did not reproduce
+constexpr std::uint32_t kStatusPolicyValid = 1u << 1;  ///< actor output valid (last policy tick)
+constexpr std::uint32_t kStatusObservationValid = 1u
+                                                  << 2;  ///< observation valid (last policy tick)
+constexpr std::uint32_t kStatusInitFailed = 1u << 6;     ///< actor goldens did not reproduce
+/// Bits kStatusFlightShift and up: this tick's FlightStatus (aeromanip::FlightFlag bits).
+constexpr int kStatusFlightShift = 8;
 
 /// Loads the actor and resets every controller; false when the actor's exported goldens do not
 /// reproduce on this target (then do not fly). Call once before the first step, and again to
 /// restart from the freshly initialised state.
 bool firmware_init() noexcept;
 
-/// One 300 Hz tick. Non-finite input never yields a non-finite command (each stage holds its
-/// last good output and clears its valid flag).
+/// One 300 Hz tick. Non-finite input never yields a non-finite command (the flight controller's
+/// holds and failsafe, flagged in the status bits).
 FirmwareCommands firmware_step(const FirmwareSample& sample) noexcept;
 
 /// Name of the compiled-in actor ("small 33-64-64-10" or "paper 33-512-256-128-10").

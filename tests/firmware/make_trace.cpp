@@ -1,6 +1,7 @@
 // Generates the recorded closed-loop trace the firmware replay uses: the host simulation
 // (sim::Environment, double, nominal platform, no randomisation, default sensor noise with a fixed
-// seed) flown by the float firmware_step() at 300 Hz, with a documented goal schedule:
+// seed) flown by the float firmware_step() (the composed flight controller) at 300 Hz, with a
+// documented goal schedule:
 //   t in [0, 1) s   goal = where the end effector sits with the base at the start position
 //                   (0, 0, 1.5) m, yaw 0, in the stimulus posture (firmware_step.cpp): the arm
 //                   moves from 0 to that posture while the base holds;
@@ -40,9 +41,8 @@ int main(int argc, char** argv) {
   sim::PlantParams<double, 3> pp;
   pp.randomization.enabled = false;
   sim::SensorParams<double> sp;
-  // The joint encoders without bus latency: with the default 3 ms (one 300 Hz period) the
-  // delay-estimator joint loop at its default gains limit-cycles against its +-1.5 N m torque
-  // limit on this plant (docs/firmware.md), which would make a poor replay trace.
+  // The joint encoders without bus latency (the default is 3 ms, one 300 Hz period, with which
+  // this flight settles four times further from the joint posture: docs/firmware.md).
   sp.joint_latency_s = 0.0;
   if (pp.validate() != nullptr || sp.validate(pp.control_dt_s, 32) != nullptr) {
     std::fprintf(stderr, "make_trace: invalid simulation parameters\n");
