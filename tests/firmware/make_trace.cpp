@@ -8,7 +8,8 @@
 //   t in [1, 2) s   goal + (0.3, -0.2, 0.2) m, yaw 0.3 rad: a step the base has to fly;
 //   t in [2, 4) s   back to the first goal.
 // The measurement of every tick (what firmware_step() read) is written as a trace
-// (trace_format.hpp). The flight must stay bounded and settle on the goal, or no trace is written:
+// (trace_format.hpp). The flight must stay bounded and settle on the goal, and six all-NaN
+// measurements after it must be flagged and give finite commands, or no trace is written:
 //   make_trace OUT.trace
 #include <Eigen/Core>
 #include <cmath>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "aeromanip/kinematics/forward_kinematics.hpp"
+#include "aeromanip/pipeline/flight_controller.hpp"
 #include "aeromanip/sim/environment.hpp"
 #include "firmware_step.hpp"
 #include "trace_format.hpp"
@@ -72,6 +74,7 @@ int main(int argc, char** argv) {
   put_u32(file, 3u);
 
   double max_tilt = 0.0, max_thrust = 0.0;
+  aeromanip_fw::FirmwareSample last{};
   for (int k = 0; k < kTicks; ++k) {
     const double t = k * pp.control_dt_s;
     const bool stepped = t >= 1.0 && t < 2.0;
@@ -92,6 +95,7 @@ int main(int argc, char** argv) {
     s.q_WB[2] = static_cast<float>(r.q_WB.y());
     s.q_WB[3] = static_cast<float>(r.q_WB.z());
     s.goal_rpy_rad[2] = static_cast<float>(yaw);
+    last = s;
     const unsigned char* bytes = reinterpret_cast<const unsigned char*>(&s);
     file.insert(file.end(), bytes, bytes + sizeof(s));
 
@@ -120,6 +124,24 @@ int main(int argc, char** argv) {
   if (!(pos_err < 0.05) || !(joint_err < 0.05) || !(max_tilt < 0.8)) {
     std::fprintf(stderr, "make_trace: the flight did not settle; no trace written\n");
     return 1;
+  }
+  // Bad input after the flight: measurements that are NaN in every field (the goal kept) are
+  // flagged as bad measurements and every command stays finite (the controller holds).
+  aeromanip_fw::FirmwareSample bad = last;
+  float* fields = reinterpret_cast<float*>(&bad);
+  for (int i = 0; i < 19; ++i) fields[i] = std::nanf("");
+  const std::uint32_t bad_bit = static_cast<std::uint32_t>(FlightFlag::kBadMeasurement)
+                                << aeromanip_fw::kStatusFlightShift;
+  for (int k = 0; k < 6; ++k) {
+    const aeromanip_fw::FirmwareCommands c = aeromanip_fw::firmware_step(bad);
+    bool finite = true;
+    for (float v : c.rotor_thrust_N) finite = finite && std::isfinite(v);
+    for (float v : c.joint_torque_Nm) finite = finite && std::isfinite(v);
+    if (!finite || (c.status & bad_bit) == 0u) {
+      std::fprintf(stderr, "make_trace: a NaN measurement gave %s; no trace written\n",
+                   finite ? "no bad-measurement flag" : "a non-finite command");
+      return 1;
+    }
   }
   std::FILE* f = std::fopen(argv[1], "wb");
   if (f == nullptr || std::fwrite(file.data(), 1, file.size(), f) != file.size() ||
