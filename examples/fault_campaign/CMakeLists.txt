@@ -22,6 +22,12 @@ if(AEROMANIP_BUILD_TESTS)
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke -P
                    ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.cmake)
   set_tests_properties(apps:fault_campaign:smoke PROPERTIES LABELS "apps" TIMEOUT 120)
+  # The assertion fires: with the asserted rotor limit below the hover share, exit status 3 and
+  # the first violation on stderr.
+  add_test(NAME apps:fault_campaign:violation
+           COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:fault_campaign> -P
+                   ${CMAKE_CURRENT_SOURCE_DIR}/violation_test.cmake)
+  set_tests_properties(apps:fault_campaign:violation PROPERTIES LABELS "apps")
   add_test(NAME apps:help:fault_campaign
            COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:fault_campaign> -P
                    ${PROJECT_SOURCE_DIR}/examples/help_test.cmake)

@@ -47,6 +47,7 @@ struct Options {
   int threads = 2;
   std::string json, csv;
   bool model_based = false;
+  double thrust_limit_N = 0;
   FlightConfig flight;
 };
 
@@ -217,9 +218,18 @@ int main(int argc, char** argv) {
   app.add_flag("--model-based", o.model_based,
                "fly the hand-written model-based outer loop instead of the policies (a reference "
                "that needs no policy file)");
+  app.add_option("--assert-thrust-max", o.thrust_limit_N,
+                 "assert the rotor thrust commands against this maximum [N] instead of the "
+                 "platform's (to see the assertion fire)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--json", o.json, "write the results as JSON to FILE");
   app.add_option("--csv", o.csv, "write one row per flight to FILE");
   CLI11_PARSE(app, argc, argv);
+  if (o.thrust_limit_N > 0) {
+    ActuatorLimits l = ActuatorLimits::of(o.flight.task.plant.platform);
+    l.thrust_max_N = o.thrust_limit_N;
+    o.flight.limits = l;
+  }
   if (const char* why = o.flight.validate()) {
     std::fprintf(stderr, "fault_campaign: %s\n", why);
     return 2;
