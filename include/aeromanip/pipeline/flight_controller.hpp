@@ -350,7 +350,7 @@ class FlightController {
   bool armed() const noexcept { return armed_; }
 
   /// True when the next step() / step_with_action() is a policy tick.
-  bool policy_due() const noexcept { return armed_ && (tick_ % divisor_) == 0u; }
+  bool policy_due() const noexcept { return armed_ && phase_ == 0; }
 
   /// The observation the policy sees for this measurement and goal (invalid when either is
   /// unusable).
@@ -386,7 +386,7 @@ class FlightController {
     if (!armed_) return disarmed_output();
     InnerLoopMeasurement<Scalar, N> im;
     const bool usable = m.to_inner_loop(&im);
-    const bool policy_tick = (tick_ % divisor_) == 0u;
+    const bool policy_tick = phase_ == 0;
     if (usable) {
       bad_ticks_ = 0;
     } else {
@@ -430,7 +430,7 @@ class FlightController {
       w << hover, Vector3<Scalar>::Zero();
       tel_.allocation = alloc_.allocate(w);
       finish(JointVector::Zero());
-      ++tick_;
+      advance_phase();
       return o;
     }
 
@@ -461,7 +461,7 @@ class FlightController {
     if (tel_.inner.degenerate || tel_.thrust.yaw_degenerate)
       o.status.set(FlightFlag::kDegenerateAttitude);
     finish(tel_.inner.joint_torque_Nm);
-    ++tick_;
+    advance_phase();
     return o;
   }
 
@@ -480,17 +480,23 @@ class FlightController {
   void init() noexcept {
     AEROMANIP_ASSERT(p_.validate() == nullptr);
     AEROMANIP_ASSERT(alloc_.valid());
-    divisor_ = static_cast<std::uint64_t>(p_.policy_divisor() < 1 ? 1 : p_.policy_divisor());
+    divisor_ = p_.policy_divisor() < 1 ? 1 : p_.policy_divisor();
     dt_ = p_.dt_s();
     armed_ = false;
     restart();
+  }
+
+  // The inner tick's place in the policy period: 0 on policy ticks (a counter that wraps, not a
+  // modulo of a tick count: no 64-bit division on a 32-bit target).
+  void advance_phase() noexcept {
+    if (++phase_ >= divisor_) phase_ = 0;
   }
 
   void restart() noexcept {
     inner_.reset();
     alloc_.reset();
     if (policy_ != nullptr) policy_->reset();
-    tick_ = 0;
+    phase_ = 0;
     bad_ticks_ = 0;
     have_action_ = false;
     have_reference_ = false;
@@ -544,10 +550,10 @@ class FlightController {
   QuadXAllocator<Scalar> alloc_;
   OuterPolicy* policy_;
   Px4SetpointScaling<Scalar> px4_;
-  std::uint64_t divisor_ = 3;
+  int divisor_ = 3;  ///< inner ticks per policy tick
   Scalar dt_ = Scalar(1) / Scalar(300);
   bool armed_ = false;
-  std::uint64_t tick_ = 0;
+  int phase_ = 0;  ///< inner ticks since the last policy tick, in [0, divisor_)
   int bad_ticks_ = 0;
   bool have_action_ = false;
   bool have_reference_ = false;
