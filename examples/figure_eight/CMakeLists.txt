@@ -1,0 +1,43 @@
+# figure_eight: the paper's figure-eight experiment (Table III) in simulation
+# (docs/figure_eight.md). The scenario parser is its own library so that the unit test and the
+# libFuzzer target (tests/fuzz/fuzz_scenario.cpp) use the same code. With MuJoCo
+# (examples/mujoco/mujoco.cmake) the app also flies the MuJoCo plant (--plant mujoco).
+include(${PROJECT_SOURCE_DIR}/examples/mujoco/mujoco.cmake)
+find_package(Threads REQUIRED)
+
+add_library(figure_eight_scenario STATIC scenario.cpp)
+target_include_directories(figure_eight_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(figure_eight_scenario PUBLIC Eigen3::Eigen PRIVATE aeromanip_warnings
+                                                   nlohmann_json::nlohmann_json)
+
+add_executable(figure_eight main.cpp)
+target_link_libraries(figure_eight PRIVATE aeromanip aeromanip_warnings aeromanip_app_deps
+                                           figure_eight_scenario Threads::Threads)
+if(TARGET aeromanip_mujoco)
+  target_link_libraries(figure_eight PRIVATE aeromanip_mujoco)
+  target_compile_definitions(figure_eight PRIVATE AEROMANIP_WITH_MUJOCO=1)
+endif()
+
+if(AEROMANIP_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  include(Catch)
+  add_executable(test_figure_eight tests/test_scenario.cpp)
+  target_link_libraries(test_figure_eight PRIVATE figure_eight_scenario aeromanip
+                                                  aeromanip_warnings Catch2::Catch2WithMain)
+  target_compile_definitions(test_figure_eight PRIVATE
+    FIGURE_EIGHT_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
+  catch_discover_tests(test_figure_eight TEST_PREFIX "figure_eight:" PROPERTIES LABELS "apps"
+                       DISCOVERY_TIMEOUT 60)
+
+  add_test(NAME apps:help:figure_eight
+           COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:figure_eight> -P
+                   ${PROJECT_SOURCE_DIR}/examples/help_test.cmake)
+  set_tests_properties(apps:help:figure_eight PROPERTIES LABELS "apps")
+  # Smoke: the quick scenario, one trial per cell; exit status 0 and the JSON keys of every row.
+  add_test(NAME apps:figure_eight:smoke
+           COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:figure_eight>
+                   -DSCENARIO=${CMAKE_CURRENT_SOURCE_DIR}/scenarios/quick.json
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke -P
+                   ${CMAKE_CURRENT_SOURCE_DIR}/tests/smoke_test.cmake)
+  set_tests_properties(apps:figure_eight:smoke PROPERTIES LABELS "apps" TIMEOUT 300)
+endif()

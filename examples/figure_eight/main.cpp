@@ -1,0 +1,543 @@
+// figure_eight: the paper's figure-eight experiment (its Table III, "baseline comparison") in
+// simulation. For every payload x speed condition of a scenario file and every inner loop, N
+// randomised trials fly the RL policy trained with that inner loop along a lemniscate, picking
+// up a payload and dropping it off in flight; the table reports end-effector RMSE and success
+// rate per cell. docs/figure_eight.md has the scenario format, the success definition, the
+// commands and a results table. --help lists the options.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "aeromanip/policy/mlp_format.hpp"
+#include "aeromanip/sim/random.hpp"
+#include "path.hpp"
+#include "scenario.hpp"
+#include "trial.hpp"
+
+namespace {
+
+using namespace figure_eight;
+namespace fs = std::filesystem;
+
+struct Options {
+  std::string scenario_path;
+  std::string plant;  ///< "" = the file's
+  int trials = 0;     ///< 0 = the file's
+  int threads = 2;
+  std::string json, out;
+  bool no_plots = false;
+  std::vector<std::string> policy_overrides;  ///< NAME=FILE
+};
+
+/// One (condition, inner loop) cell.
+struct Cell {
+  std::size_t condition = 0, loop = 0;
+  std::vector<TrialResult> trials;
+  double mean_rmse = NAN, std_rmse = NAN, success_rate = 0, grasp_rate = 0;
+  int terminated = 0, flown = 0;
+};
+
+const char* loop_title(const std::string& l) {
+  if (l == "pid") return "RL+PID";
+  if (l == "indi") return "RL+INDI+PID";
+  if (l == "tde") return "Ours (tde)";
+  return "tde-literal";
+}
+
+std::string condition_tag(const Condition& c) {
+  char b[64];
+  std::snprintf(b, sizeof b, "m%03dg_v%.2f", int(std::lround(c.payload_kg * 1000)), c.speed_m_s);
+  return b;
+}
+
+std::string condition_title(const Condition& c) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%d g, %.1f m/s", int(std::lround(c.payload_kg * 1000)), c.speed_m_s);
+  return b;
+}
+
+nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+/// Fly the trials of one job list on one plant type, `threads` workers pulling jobs in order;
+/// every trial's outcome depends only on its own setup, so the results do not depend on the
+/// thread count.
+template <class PlantT>
+bool run_all(const Scenario& sc, const Lemniscate& path, const std::vector<Actor>& actors,
+             std::vector<Cell>& cells, int threads, bool trace, std::string& error) {
+  std::vector<std::uint64_t> seeds(static_cast<std::size_t>(sc.trials));
+  aeromanip::sim::Rng seeder(sc.seed);
+  for (auto& s : seeds) s = seeder.next_u64();
+  struct Job {
+    std::size_t cell, trial;
+  };
+  std::vector<Job> jobs;
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    cells[c].trials.assign(seeds.size(), TrialResult{});
+    for (std::size_t t = 0; t < seeds.size(); ++t) jobs.push_back({c, t});
+  }
+  const auto p_tde = controller_params<aeromanip::DelayEstimatorController<float, 3>>(false);
+  const auto p_lit = controller_params<aeromanip::DelayEstimatorController<float, 3>>(true);
+  const auto p_pid = controller_params<aeromanip::CascadedPidController<float, 3>>(false);
+  const auto p_indi = controller_params<aeromanip::IndiController<float, 3>>(false);
+  for (const char* m : {p_tde.validate(), p_lit.validate(), p_pid.validate(), p_indi.validate()})
+    if (m != nullptr) {
+      error = m;
+      return false;
+    }
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex err_mutex;
+  const bool tty = isatty(fileno(stderr)) != 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto worker = [&]() {
+    std::vector<std::unique_ptr<Actor>> mine;  // a policy copy per loop (update() has state)
+    for (const Actor& a : actors) mine.emplace_back(new Actor(a));
+    PlantT plant(path);
+    for (;;) {
+      const std::size_t j = next.fetch_add(1);
+      if (j >= jobs.size()) return;
+      Cell& cell = cells[jobs[j].cell];
+      TrialSetup setup;
+      setup.scenario = &sc;
+      setup.path = &path;
+      setup.condition = sc.conditions[cell.condition];
+      setup.seed = seeds[jobs[j].trial];
+      setup.record_trace = trace;
+      const std::string& loop = sc.inner_loops[cell.loop];
+      Actor& actor = *mine[cell.loop];
+      TrialResult r;
+      if (loop == "pid")
+        r = fly_trial<aeromanip::CascadedPidController<float, 3>>(setup, p_pid, actor, plant);
+      else if (loop == "indi")
+        r = fly_trial<aeromanip::IndiController<float, 3>>(setup, p_indi, actor, plant);
+      else if (loop == "tde")
+        r = fly_trial<aeromanip::DelayEstimatorController<float, 3>>(setup, p_tde, actor, plant);
+      else
+        r = fly_trial<aeromanip::DelayEstimatorController<float, 3>>(setup, p_lit, actor, plant);
+      cell.trials[jobs[j].trial] = std::move(r);
+      const std::size_t d = done.fetch_add(1) + 1;
+      if (jobs.size() >= 8) {
+        const std::lock_guard<std::mutex> lock(err_mutex);
+        const double el =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const bool milestone = d * 10 / jobs.size() != (d - 1) * 10 / jobs.size();
+        if (tty || milestone || d == jobs.size())
+          std::fprintf(stderr, "%sfigure_eight: %zu/%zu trials, %.0f s elapsed, ~%.0f s left%s",
+                       tty ? "\r" : "", d, jobs.size(), el,
+                       el / double(d) * double(jobs.size() - d), tty ? "   " : "\n");
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (tty && jobs.size() >= 8) std::fprintf(stderr, "\n");
+  return true;
+}
+
+void summarise(Cell& c) {
+  double sum = 0, sq = 0;
+  int n = 0, succ = 0, grasped = 0;
+  for (const TrialResult& r : c.trials) {
+    if (r.success) ++succ;
+    if (r.grasped) ++grasped;
+    if (r.terminated) {
+      ++c.terminated;
+      continue;
+    }
+    sum += r.rmse_m;
+    ++n;
+  }
+  c.flown = n;
+  c.mean_rmse = n > 0 ? sum / n : NAN;
+  for (const TrialResult& r : c.trials)
+    if (!r.terminated) sq += (r.rmse_m - c.mean_rmse) * (r.rmse_m - c.mean_rmse);
+  c.std_rmse = n > 1 ? std::sqrt(sq / (n - 1)) : (n == 1 ? 0.0 : NAN);
+  c.success_rate = c.trials.empty() ? 0.0 : double(succ) / double(c.trials.size());
+  c.grasp_rate = c.trials.empty() ? 0.0 : double(grasped) / double(c.trials.size());
+}
+
+bool write_trace(const fs::path& file, const TrialResult& r) {
+  std::FILE* f = std::fopen(file.string().c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(f, "t_s,goal_x_m,goal_y_m,goal_z_m,ee_x_m,ee_y_m,ee_z_m,error_m,grasp_state\n");
+  for (const TraceSample& s : r.trace)
+    std::fprintf(f, "%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d\n", double(s.t_s),
+                 double(s.goal.x()), double(s.goal.y()), double(s.goal.z()), double(s.ee.x()),
+                 double(s.ee.y()), double(s.ee.z()), double(s.error_m), s.grasp);
+  return std::fclose(f) == 0;
+}
+
+/// gnuplot scripts (PNG through pngcairo and SVG) for the path, the error over time and the
+/// table; run when gnuplot is on the PATH.
+void write_plots(const Scenario& sc, const Lemniscate& path, const std::vector<Cell>& cells,
+                 std::size_t plot_condition, const fs::path& out, bool run_gnuplot) {
+  const fs::path dir = out / "plots";
+  fs::create_directories(dir);
+  const bool vertical = sc.trajectory.plane == Plane::kVertical;
+  {
+    std::ofstream f(dir / "planned_path.csv");
+    f << "x_m,y_m,z_m\n";
+    const int n = 2000;
+    for (int i = 0; i <= n; ++i) {
+      const Eigen::Vector3d p = path.position(path.lap_length_m() * i / n);
+      f << p.x() << ',' << p.y() << ',' << p.z() << '\n';
+    }
+    std::ofstream m(dir / "markers.csv");
+    const Eigen::Vector3d pu = path.position(sc.payload.pick_up_fraction * path.total_length_m());
+    const Eigen::Vector3d dr = path.position(sc.payload.drop_off_fraction * path.total_length_m());
+    const Eigen::Vector3d st = path.position(0);
+    m << "x_m,y_m,z_m,label\n"
+      << pu.x() << ',' << pu.y() << ',' << pu.z() << ",pick-up\n"
+      << dr.x() << ',' << dr.y() << ',' << dr.z() << ",drop-off\n"
+      << st.x() << ',' << st.y() << ',' << st.z() << ",start\n";
+  }
+  {
+    std::ofstream f(dir / "table.dat");
+    f << "condition";
+    for (const std::string& l : sc.inner_loops) f << ' ' << l << ' ' << l << "_std";
+    f << '\n';
+    for (std::size_t c = 0; c < sc.conditions.size(); ++c) {
+      f << '"' << condition_title(sc.conditions[c]) << '"';
+      for (const Cell& cell : cells)
+        if (cell.condition == c)
+          f << ' ' << (std::isfinite(cell.mean_rmse) ? cell.mean_rmse : 0.0) << ' '
+            << (std::isfinite(cell.std_rmse) ? cell.std_rmse : 0.0);
+      f << '\n';
+    }
+  }
+  const Condition& pc = sc.conditions[plot_condition];
+  const std::string tag = condition_tag(pc);
+  const double move_s = path.total_length_m() / pc.speed_m_s;
+  const double t_pick = sc.settle_s + sc.payload.pick_up_fraction * move_s;
+  const double t_drop = sc.settle_s + sc.payload.drop_off_fraction * move_s;
+  const char* colours[] = {"#d62728", "#ff7f0e", "#1f77b4", "#2ca02c"};
+  std::ofstream g(dir / "plots.gp");
+  g << "# gnuplot " << (dir / "plots.gp").string()
+    << " (run from the output folder); written by figure_eight\n"
+    << "set datafile separator ','\nset key outside right top\nset grid\n";
+  for (const char* term : {"png", "svg"}) {
+    const std::string ext = term;
+    if (ext == "png")
+      g << "set terminal pngcairo size 1000,640 font ',11'\n";
+    else
+      g << "set terminal svg size 1000,640 font 'sans,11' background '#ffffff'\n";
+    // Path plot.
+    g << "set output 'plots/path." << ext << "'\n"
+      << "set title 'Planned vs executed end-effector path, " << condition_title(pc)
+      << ", trial 0 (" << sc.plant << " plant)'\n"
+      << "set xlabel 'x [m]'\nset ylabel '" << (vertical ? "z" : "y") << " [m]'\n"
+      << "set size ratio -1\n"
+      << "plot 'plots/planned_path.csv' every ::1 using 1:" << (vertical ? 3 : 2)
+      << " with lines lw 3 lc rgb '#000000' dt 2 title 'planned'";
+    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
+      g << ", \\\n  'trials/" << tag << "_" << sc.inner_loops[l]
+        << "_trial00.csv' every ::1 using 5:" << (vertical ? 7 : 6) << " with lines lw 1.5 lc rgb '"
+        << colours[l % 4] << "' title '" << loop_title(sc.inner_loops[l]) << "'";
+    g << ", \\\n  'plots/markers.csv' every ::1::1 using 1:" << (vertical ? 3 : 2)
+      << " with points pt 7 ps 2.5 lc rgb '#9467bd' title 'pick-up'"
+      << ", \\\n  'plots/markers.csv' every ::2::2 using 1:" << (vertical ? 3 : 2)
+      << " with points pt 5 ps 2.5 lc rgb '#8c564b' title 'drop-off'"
+      << ", \\\n  'plots/markers.csv' every ::3::3 using 1:" << (vertical ? 3 : 2)
+      << " with points pt 9 ps 2.5 lc rgb '#000000' title 'start'\n"
+      << "set size noratio\n";
+    // Error over time.
+    g << "set output 'plots/error." << ext << "'\n"
+      << "set title 'End-effector error, " << condition_title(pc) << ", trial 0'\n"
+      << "set xlabel 'time [s]'\nset ylabel 'error [m]'\n"
+      << "set arrow 1 from " << sc.settle_s << ", graph 0 to " << sc.settle_s
+      << ", graph 1 nohead dt 3 lc rgb '#7f7f7f'\n"
+      << "set arrow 2 from " << t_pick << ", graph 0 to " << t_pick
+      << ", graph 1 nohead dt 2 lc rgb '#9467bd'\n"
+      << "set arrow 3 from " << t_drop << ", graph 0 to " << t_drop
+      << ", graph 1 nohead dt 2 lc rgb '#8c564b'\n"
+      << "set label 1 'moving' at " << sc.settle_s << ", graph 0.95 offset 0.5,0\n"
+      << "set label 2 'pick-up' at " << t_pick << ", graph 0.9 offset 0.5,0\n"
+      << "set label 3 'drop-off' at " << t_drop << ", graph 0.85 offset 0.5,0\n"
+      << "plot ";
+    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
+      g << (l == 0 ? "" : ", \\\n  ") << "'trials/" << tag << "_" << sc.inner_loops[l]
+        << "_trial00.csv' every ::1 using 1:8 with lines lw 1.5 lc rgb '" << colours[l % 4]
+        << "' title '" << loop_title(sc.inner_loops[l]) << "'";
+    g << "\nunset arrow\nunset label\n";
+    // Bar chart of the table.
+    g << "set output 'plots/table." << ext << "'\n"
+      << "set datafile separator whitespace\n"
+      << "set title 'Mean end-effector RMSE per condition (error bars: std across trials)'\n"
+      << "set xlabel ''\nset ylabel 'RMSE [m]'\nset yrange [0:*]\n"
+      << "set style data histogram\nset style histogram errorbars gap 2 lw 1\n"
+      << "set style fill solid 0.8 border -1\nset boxwidth 0.9\nset xtics nomirror\n"
+      << "plot ";
+    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
+      g << (l == 0 ? "" : ", \\\n  ") << "'plots/table.dat' using " << 2 + 2 * l << ":" << 3 + 2 * l
+        << (l == 0 ? ":xtic(1)" : "") << " title '" << loop_title(sc.inner_loops[l]) << "' lc rgb '"
+        << colours[l % 4] << "'";
+    g << "\nset datafile separator ','\nset yrange [*:*]\n";
+  }
+  g.close();
+  if (!run_gnuplot) return;
+  const std::string cmd = "cd '" + out.string() + "' && gnuplot plots/plots.gp";
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) {
+    std::fprintf(stderr, "figure_eight: gnuplot not found, plots/plots.gp written but not run\n");
+    return;
+  }
+  if (std::system(cmd.c_str()) != 0)
+    std::fprintf(stderr, "figure_eight: gnuplot failed on %s\n", (dir / "plots.gp").c_str());
+}
+
+int run(const Options& o) {
+  ScenarioResult sr = load_scenario(o.scenario_path);
+  if (!sr.ok) {
+    std::fprintf(stderr, "figure_eight: %s\n", sr.error.message().c_str());
+    return 2;
+  }
+  Scenario sc = sr.scenario;
+  if (!o.plant.empty()) sc.plant = o.plant;
+  if (o.trials > 0) sc.trials = o.trials;
+  for (const std::string& ov : o.policy_overrides) {
+    const std::size_t eq = ov.find('=');
+    const std::string name = eq == std::string::npos ? std::string() : ov.substr(0, eq);
+    const auto it = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), name);
+    if (it == sc.inner_loops.end() || eq + 1 >= ov.size()) {
+      std::fprintf(stderr,
+                   "figure_eight: --policy %s: expected NAME=FILE with NAME one of the "
+                   "scenario's inner loops\n",
+                   ov.c_str());
+      return 2;
+    }
+    sc.policy_paths[std::size_t(it - sc.inner_loops.begin())] = ov.substr(eq + 1);
+  }
+#ifndef AEROMANIP_WITH_MUJOCO
+  if (sc.plant == "mujoco") {
+    std::fprintf(stderr,
+                 "figure_eight: %s: plant: \"mujoco\" needs a build with MuJoCo "
+                 "(libmujoco-dev); this one has only \"ours\"\n",
+                 o.scenario_path.c_str());
+    return 2;
+  }
+#endif
+  // Every policy is loaded (and its goldens checked) before anything flies.
+  std::vector<Actor> actors(sc.inner_loops.size());
+  for (std::size_t l = 0; l < sc.inner_loops.size(); ++l) {
+    const aeromanip::MlpLoadResult r = aeromanip::load_policy_file(sc.policy_paths[l], actors[l]);
+    if (!r.ok()) {
+      std::fprintf(stderr,
+                   "figure_eight: %s: policies.%s: expected a 33-128-128-10 ELU float32 "
+                   "AEROMLP policy: %s\n",
+                   o.scenario_path.c_str(), sc.inner_loops[l].c_str(), r.message.c_str());
+      return 2;
+    }
+  }
+  const Lemniscate path(sc.trajectory);
+  std::vector<Cell> cells;
+  for (std::size_t c = 0; c < sc.conditions.size(); ++c)
+    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l) cells.push_back({c, l, {}});
+
+  std::printf(
+      "figure_eight: %s (%s), %s plant, %d trials per cell, %zu conditions x %zu inner loops\n"
+      "path: %s lemniscate, %.2f x %.2f m half-extents, %d lap(s) of %.2f m, centre (%.2f, "
+      "%.2f, %.2f) m, %s\n",
+      sc.name.c_str(), o.scenario_path.c_str(), sc.plant.c_str(), sc.trials, sc.conditions.size(),
+      sc.inner_loops.size(), sc.trajectory.shape == Shape::kGerono ? "Gerono" : "Bernoulli",
+      sc.trajectory.half_width_m, sc.trajectory.half_height_m, sc.trajectory.laps,
+      path.lap_length_m(), sc.trajectory.centre_m.x(), sc.trajectory.centre_m.y(),
+      sc.trajectory.centre_m.z(),
+      sc.trajectory.plane == Plane::kHorizontal ? "horizontal" : "vertical");
+  for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
+    std::printf("policy %-11s %s\n", sc.inner_loops[l].c_str(), sc.policy_paths[l].c_str());
+  std::fflush(stdout);
+
+  const bool trace = !o.out.empty();
+  std::string error;
+  const auto t0 = std::chrono::steady_clock::now();
+  bool ok = false;
+  if (sc.plant == "ours") {
+    ok = run_all<OursPlant>(sc, path, actors, cells, o.threads, trace, error);
+  } else {
+#ifdef AEROMANIP_WITH_MUJOCO
+    ok = run_all<MujocoPlantAdapter>(sc, path, actors, cells, o.threads, trace, error);
+#endif
+  }
+  if (!ok) {
+    std::fprintf(stderr, "figure_eight: %s\n", error.c_str());
+    return 1;
+  }
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (Cell& c : cells) summarise(c);
+
+  // Per inner loop: condition-averaged mean RMSE, mean of the per-condition std, reduction of
+  // the averaged mean RMSE against RL+PID.
+  const std::size_t L = sc.inner_loops.size();
+  std::vector<double> loop_mean(L, 0), loop_std(L, 0);
+  std::vector<int> loop_n(L, 0), loop_n_std(L, 0);
+  for (const Cell& c : cells) {
+    if (std::isfinite(c.mean_rmse)) {
+      loop_mean[c.loop] += c.mean_rmse;
+      ++loop_n[c.loop];
+    }
+    if (std::isfinite(c.std_rmse)) {
+      loop_std[c.loop] += c.std_rmse;
+      ++loop_n_std[c.loop];
+    }
+  }
+  for (std::size_t l = 0; l < L; ++l) {
+    loop_mean[l] = loop_n[l] == int(sc.conditions.size()) ? loop_mean[l] / loop_n[l] : NAN;
+    loop_std[l] = loop_n_std[l] > 0 ? loop_std[l] / loop_n_std[l] : NAN;
+  }
+  const auto pid = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), "pid");
+  const double pid_mean =
+      pid == sc.inner_loops.end() ? NAN : loop_mean[std::size_t(pid - sc.inner_loops.begin())];
+  std::vector<double> reduction(L, NAN);
+  for (std::size_t l = 0; l < L; ++l) reduction[l] = 1.0 - loop_mean[l] / pid_mean;
+
+  // The table as the paper's Table III.
+  std::printf("\nBaseline comparison on the figure-eight path: RMSE [m] / success rate [%%]\n");
+  std::printf("%-8s %-9s", "Payload", "Speed");
+  for (const std::string& l : sc.inner_loops) std::printf(" %15s", loop_title(l));
+  std::printf("\n");
+  for (std::size_t c = 0; c < sc.conditions.size(); ++c) {
+    std::printf(
+        "%-8s %-9s",
+        (std::to_string(int(std::lround(sc.conditions[c].payload_kg * 1000))) + " g").c_str(),
+        (std::to_string(sc.conditions[c].speed_m_s).substr(0, 4) + " m/s").c_str());
+    for (const Cell& cell : cells)
+      if (cell.condition == c) {
+        char b[40];
+        std::snprintf(b, sizeof b, "%.3f / %.0f%s", cell.mean_rmse, 100 * cell.success_rate,
+                      cell.terminated > 0 ? "*" : "");
+        std::printf(" %15s", b);
+      }
+    std::printf("\n");
+  }
+  std::printf("%-18s", "RMSE std. [m]");
+  for (std::size_t l = 0; l < L; ++l) std::printf(" %15.3f", loop_std[l]);
+  std::printf("\n%-18s", "RMSE red. [%]");
+  for (std::size_t l = 0; l < L; ++l) std::printf(" %15.1f", 100 * reduction[l]);
+  std::printf(
+      "\nRMSE over the moving part, mean over the trials that flew the whole path (* = some "
+      "trials terminated;\nthey count as failures); RMSE std: mean over the conditions of the "
+      "std across trials;\nRMSE red.: reduction of the condition-averaged mean RMSE against "
+      "RL+PID. Success: flew the\nwhole path, grasped the payload within %.2f m of the pick-up "
+      "point (+-%.1f s), end-effector\nerror <= %.2f m throughout the moving part. %.1f s wall "
+      "time on %d thread(s).\n",
+      sc.payload.tolerance_m, sc.payload.window_s, sc.max_error_m, wall_s, o.threads);
+
+  if (!o.out.empty()) {
+    const fs::path out(o.out);
+    fs::create_directories(out / "trials");
+    for (const Cell& c : cells)
+      for (std::size_t t = 0; t < c.trials.size(); ++t) {
+        char name[160];
+        std::snprintf(name, sizeof name, "%s_%s_trial%02zu.csv",
+                      condition_tag(sc.conditions[c.condition]).c_str(),
+                      sc.inner_loops[c.loop].c_str(), t);
+        if (!write_trace(out / "trials" / name, c.trials[t])) {
+          std::fprintf(stderr, "figure_eight: cannot write %s\n", (out / "trials" / name).c_str());
+          return 1;
+        }
+      }
+    std::ofstream f(out / "trials.csv");
+    f << "payload_kg,speed_m_s,inner_loop,trial,seed,success,terminated,rmse_m,max_error_m,"
+         "grasped,grasp_time_s,grasp_error_m,drop_error_m,termination\n";
+    std::vector<std::uint64_t> seeds(static_cast<std::size_t>(sc.trials));
+    aeromanip::sim::Rng seeder(sc.seed);
+    for (auto& s : seeds) s = seeder.next_u64();
+    for (const Cell& c : cells)
+      for (std::size_t t = 0; t < c.trials.size(); ++t) {
+        const TrialResult& r = c.trials[t];
+        f << sc.conditions[c.condition].payload_kg << ',' << sc.conditions[c.condition].speed_m_s
+          << ',' << sc.inner_loops[c.loop] << ',' << t << ',' << seeds[t] << ',' << r.success << ','
+          << r.terminated << ',' << r.rmse_m << ',' << r.max_error_m << ',' << r.grasped << ','
+          << r.grasp_time_s << ',' << r.grasp_error_m << ',' << r.drop_error_m << ",\""
+          << r.termination << "\"\n";
+      }
+    write_plots(sc, path, cells, sc.conditions.size() - 1, out, !o.no_plots);
+  }
+
+  if (!o.json.empty()) {
+    nlohmann::json results = nlohmann::json::array();
+    for (const Cell& c : cells)
+      results.push_back({{"payload_kg", sc.conditions[c.condition].payload_kg},
+                         {"speed_m_s", sc.conditions[c.condition].speed_m_s},
+                         {"inner_loop", sc.inner_loops[c.loop]},
+                         {"rmse_m", num(c.mean_rmse)},
+                         {"rmse_std_m", num(c.std_rmse)},
+                         {"success_rate", c.success_rate},
+                         {"grasp_rate", c.grasp_rate},
+                         {"trials", c.trials.size()},
+                         {"terminated", c.terminated},
+                         {"plant", sc.plant}});
+    nlohmann::json summary = nlohmann::json::array();
+    for (std::size_t l = 0; l < L; ++l)
+      summary.push_back({{"inner_loop", sc.inner_loops[l]},
+                         {"policy", sc.policy_paths[l]},
+                         {"mean_rmse_m", num(loop_mean[l])},
+                         {"rmse_std_m", num(loop_std[l])},
+                         {"rmse_reduction_vs_pid", num(reduction[l])}});
+    nlohmann::json j{{"scenario", sc.name},
+                     {"scenario_file", o.scenario_path},
+                     {"plant", sc.plant},
+                     {"trials", sc.trials},
+                     {"seed", sc.seed},
+                     {"lap_length_m", path.lap_length_m()},
+                     {"success",
+                      {{"max_error_m", sc.max_error_m},
+                       {"grasp_tolerance_m", sc.payload.tolerance_m},
+                       {"grasp_window_s", sc.payload.window_s}}},
+                     {"wall_s", wall_s},
+                     {"threads", o.threads},
+                     {"results", results},
+                     {"summary", summary}};
+    std::ofstream f(o.json);
+    f << j.dump(2) << "\n";
+    if (!f) {
+      std::fprintf(stderr, "figure_eight: cannot write %s\n", o.json.c_str());
+      return 1;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "The paper's figure-eight experiment (Table III) in simulation: RL policy + inner loop "
+      "tracking a lemniscate with in-flight pick-up and drop-off"};
+  Options o;
+  app.add_option("--scenario", o.scenario_path, "scenario file (JSON; docs/figure_eight.md)")
+      ->required();
+  app.add_option("--plant", o.plant, "override the scenario's plant: ours or mujoco")
+      ->check(CLI::IsMember({"ours", "mujoco"}));
+  app.add_option("--trials", o.trials, "override the scenario's trials per condition")
+      ->check(CLI::Range(1, 10000));
+  app.add_option("--threads", o.threads, "worker threads (results do not depend on it)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--policy", o.policy_overrides,
+                 "override a policy file: NAME=FILE (NAME an inner loop of the scenario); "
+                 "repeatable");
+  app.add_option("--json", o.json, "write the table as JSON to FILE");
+  app.add_option("--out", o.out,
+                 "write per-trial CSV time series (DIR/trials/), trials.csv and gnuplot plots "
+                 "(DIR/plots/, PNG and SVG) into DIR");
+  app.add_flag("--no-plots", o.no_plots, "with --out: write the gnuplot script but do not run it");
+  CLI11_PARSE(app, argc, argv);
+  return run(o);
+}

@@ -1,0 +1,122 @@
+#pragma once
+// The figure-eight path parametrised by arc length, so that a goal moving at constant speed v
+// is at position(v t). Two lemniscates, with u in [0, 2 pi) and unit-amplitude shape functions:
+//   Gerono     f(u) = (sin u, sin u cos u / (1/2))          crossing at u = 0 (the start)
+//   Bernoulli  f(u) = (sin u, sin u cos u * 2 sqrt 2) / (1 + cos^2 u)
+//                                                         crossing at u = 0 (the start)
+// (the Bernoulli form is the classic cos/(1 + sin^2) one shifted by a quarter turn so that both
+// start at the crossing point heading into the first lobe). In the path plane the point is
+// (half_width f_x, half_height f_y): horizontal = world x-y at the centre's height, vertical =
+// world x-z; the long axis is then turned by heading about world z.
+// Arc length: s(u) is tabulated on a fine grid (5-point Gauss-Legendre per cell); u(s) is the
+// cubic Hermite interpolant of the inverse (slopes 1/|r'(u)|) followed by one Newton step on
+// the exact s(u), which leaves |s(u(s)) - s| below 1e-9 of the lap length.
+// App side: allocates the table at construction.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "scenario.hpp"
+
+namespace figure_eight {
+
+class Lemniscate {
+ public:
+  explicit Lemniscate(const TrajectorySpec& t, int cells = 2048) : t_(t) {
+    const double heading = t.heading_deg * kPi / 180.0;
+    R_ = Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    u_.resize(static_cast<std::size_t>(cells) + 1);
+    s_.resize(u_.size());
+    for (int k = 0; k <= cells; ++k) {
+      u_[static_cast<std::size_t>(k)] = 2.0 * kPi * k / cells;
+      s_[static_cast<std::size_t>(k)] =
+          k == 0 ? 0.0
+                 : s_[static_cast<std::size_t>(k - 1)] +
+                       arc(u_[static_cast<std::size_t>(k - 1)], u_[static_cast<std::size_t>(k)]);
+    }
+    lap_m_ = s_.back();
+  }
+
+  /// One lap's length [m].
+  double lap_length_m() const { return lap_m_; }
+  /// All laps [m].
+  double total_length_m() const { return lap_m_ * t_.laps; }
+
+  /// Point at arc length s [m] from the start (any s: laps repeat; clamped to >= 0).
+  Eigen::Vector3d position(double s) const { return point(parameter(s)); }
+  /// Unit tangent at arc length s.
+  Eigen::Vector3d tangent(double s) const { return derivative(parameter(s)).normalized(); }
+
+  /// The curve parameter u of arc length s (reduced to one lap).
+  double parameter(double s) const {
+    s = std::max(0.0, s);
+    const double laps = std::floor(s / lap_m_);
+    double r = s - laps * lap_m_;
+    if (r >= lap_m_) r = 0.0;
+    const auto it = std::upper_bound(s_.begin(), s_.end(), r);
+    std::size_t k = static_cast<std::size_t>(std::distance(s_.begin(), it));
+    k = std::min(std::max<std::size_t>(k, 1), s_.size() - 1) - 1;
+    const double s0 = s_[k], s1 = s_[k + 1], h = s1 - s0;
+    const double u0 = u_[k], u1 = u_[k + 1];
+    const double m0 = 1.0 / speed(u0), m1 = 1.0 / speed(u1);
+    const double x = (r - s0) / h, x2 = x * x, x3 = x2 * x;
+    double u = (2 * x3 - 3 * x2 + 1) * u0 + (x3 - 2 * x2 + x) * h * m0 + (-2 * x3 + 3 * x2) * u1 +
+               (x3 - x2) * h * m1;
+    u -= (s0 + arc(u0, u) - r) / speed(u);  // one Newton step on the exact arc length
+    return u + 2.0 * kPi * laps;
+  }
+
+  /// The curve at parameter u.
+  Eigen::Vector3d point(double u) const {
+    const Eigen::Vector2d f = shape(u);
+    return t_.centre_m + R_ * in_plane(t_.half_width_m * f.x(), t_.half_height_m * f.y());
+  }
+  /// dr/du.
+  Eigen::Vector3d derivative(double u) const {
+    const Eigen::Vector2d d = shape_derivative(u);
+    return R_ * in_plane(t_.half_width_m * d.x(), t_.half_height_m * d.y());
+  }
+
+ private:
+  static constexpr double kPi = 3.14159265358979323846;
+
+  Eigen::Vector3d in_plane(double a, double b) const {
+    return t_.plane == Plane::kHorizontal ? Eigen::Vector3d(a, b, 0) : Eigen::Vector3d(a, 0, b);
+  }
+  Eigen::Vector2d shape(double u) const {
+    const double su = std::sin(u), cu = std::cos(u);
+    if (t_.shape == Shape::kGerono) return {su, 2.0 * su * cu};
+    const double d = 1.0 + cu * cu;
+    return {su / d, 2.0 * std::sqrt(2.0) * su * cu / d};
+  }
+  Eigen::Vector2d shape_derivative(double u) const {
+    const double su = std::sin(u), cu = std::cos(u);
+    if (t_.shape == Shape::kGerono) return {cu, 2.0 * (cu * cu - su * su)};
+    const double d = 1.0 + cu * cu, dd = -2.0 * cu * su;
+    const double gx = su, gxd = cu;
+    const double gy = su * cu, gyd = cu * cu - su * su;
+    return {(gxd * d - gx * dd) / (d * d), 2.0 * std::sqrt(2.0) * (gyd * d - gy * dd) / (d * d)};
+  }
+  double speed(double u) const { return derivative(u).norm(); }
+  /// Arc length from a to b (5-point Gauss-Legendre).
+  double arc(double a, double b) const {
+    static const double x[5] = {0.0, -0.5384693101056831, 0.5384693101056831, -0.9061798459386640,
+                                0.9061798459386640};
+    static const double w[5] = {0.5688888888888889, 0.4786286704993665, 0.4786286704993665,
+                                0.2369268850561891, 0.2369268850561891};
+    const double c = 0.5 * (a + b), h = 0.5 * (b - a);
+    double sum = 0;
+    for (int i = 0; i < 5; ++i) sum += w[i] * speed(c + h * x[i]);
+    return h * sum;
+  }
+
+  TrajectorySpec t_;
+  Eigen::Matrix3d R_;
+  std::vector<double> u_, s_;
+  double lap_m_ = 0;
+};
+
+}  // namespace figure_eight

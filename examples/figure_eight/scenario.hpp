@@ -1,0 +1,121 @@
+#pragma once
+// The figure-eight experiment's scenario: what is flown (the path, the goal orientation along it,
+// the payload's pick-up and drop-off), under which disturbances, with which inner loops and
+// policies, over which payload x speed conditions, and how success is judged. One JSON file
+// (docs/figure_eight.md lists every field); parse_scenario() checks all of it before anything
+// runs and names the file, the field (its JSON path, e.g. "conditions[1].speed_m_s") and what was
+// expected when something is wrong. Unknown fields are errors too (a misspelt key never falls
+// back to a default silently).
+//
+// App side (nlohmann-json; init time): allocates and uses exceptions internally, but every
+// function here returns its errors as values and lets nothing escape.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace figure_eight {
+
+/// The two lemniscates (docs/figure_eight.md, "Path").
+enum class Shape { kGerono, kBernoulli };
+/// The plane the path lies in: horizontal (x-y at the centre's height) or vertical (x-z).
+enum class Plane { kHorizontal, kVertical };
+/// How the goal orientation follows the path.
+enum class OrientationMode { kFixed, kTangent };
+
+/// Where and how big the figure eight is.
+struct TrajectorySpec {
+  Shape shape = Shape::kGerono;
+  Eigen::Vector3d centre_m = Eigen::Vector3d(0, 0, 1.5);  ///< crossing point, {W}
+  double half_width_m = 1.0;   ///< extent along the long axis, either side of the centre
+  double half_height_m = 0.5;  ///< extent across it (the lobes' half height)
+  Plane plane = Plane::kHorizontal;
+  double heading_deg = 0;  ///< rotation of the long axis about world z
+  int laps = 1;
+};
+
+/// The goal orientation along the path.
+struct OrientationSpec {
+  OrientationMode mode = OrientationMode::kFixed;
+  double roll_deg = 0, pitch_deg = 0;
+  double yaw_deg = 0;  ///< fixed: the yaw; tangent: an offset added to the tangent's heading
+};
+
+/// Pick-up and drop-off (fractions of the whole moving part, all laps).
+struct PayloadSpec {
+  double pick_up_fraction = 0.25;
+  double drop_off_fraction = 0.75;
+  double tolerance_m = 0.15;  ///< grasp radius around the pick-up point
+  double window_s = 1.0;      ///< the grasp may happen this long before/after the goal passes
+};
+
+/// A constant wind force switched on for a while (start from the beginning of the moving part).
+struct GustSpec {
+  bool enabled = false;
+  Eigen::Vector3d force_W_N = Eigen::Vector3d::Zero();
+  double start_s = 0;
+  double duration_s = 0;
+};
+
+struct DisturbanceSpec {
+  GustSpec gust;
+  double latency_ms = 0;  ///< extra delay of the whole measurement, on top of the sensor model
+};
+
+/// One payload x speed cell of the table.
+struct Condition {
+  double payload_kg = 0.2;
+  double speed_m_s = 0.5;
+};
+
+/// The inner loops the app knows (tde-literal: the estimator as the paper writes it).
+inline const std::array<const char*, 4>& inner_loop_names() {
+  static const std::array<const char*, 4> names{{"pid", "indi", "tde", "tde-literal"}};
+  return names;
+}
+
+struct Scenario {
+  std::string name;
+  std::string source;          ///< the file it was read from (for messages)
+  std::string plant = "ours";  ///< "ours" or "mujoco"
+  std::uint64_t seed = 1;
+  int trials = 20;
+  double settle_s = 3.0;  ///< hover at the path start before the goal moves
+  TrajectorySpec trajectory;
+  OrientationSpec orientation;
+  PayloadSpec payload;
+  DisturbanceSpec disturbances;
+  double max_error_m = 0.5;  ///< success: end-effector error bound over the whole moving part
+  std::vector<std::string> inner_loops;
+  /// Policy file per inner loop, in inner_loops order, resolved against the scenario file's
+  /// folder when relative. tde-literal flies the tde policy unless it names its own.
+  std::vector<std::string> policy_paths;
+  std::vector<Condition> conditions;
+};
+
+/// Why a scenario was refused: the file, the field (JSON path; "" for the document) and what
+/// was expected there.
+struct ScenarioError {
+  std::string file;
+  std::string field;
+  std::string expected;
+  /// "FILE: FIELD: expected ..." on one line.
+  std::string message() const;
+};
+
+struct ScenarioResult {
+  bool ok = false;
+  Scenario scenario;
+  ScenarioError error;  ///< filled when !ok
+};
+
+/// Parse and check a scenario from JSON text; `source` names it in messages and relative
+/// policy paths are resolved against its folder. Never throws.
+ScenarioResult parse_scenario(const std::string& text, const std::string& source) noexcept;
+
+/// Read a file and parse_scenario() it (an unreadable file is an error naming it).
+ScenarioResult load_scenario(const std::string& path) noexcept;
+
+}  // namespace figure_eight

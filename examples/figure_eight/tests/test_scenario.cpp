@@ -1,0 +1,250 @@
+// The figure-eight scenario parser and path (examples/figure_eight/scenario.hpp, path.hpp):
+// the shipped scenarios parse to the values written in them; broken files are refused with the
+// offending field named; the lemniscates move at the nominal speed when sampled at s = v t and
+// close after each lap.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <string>
+
+#include "path.hpp"
+#include "scenario.hpp"
+
+using namespace figure_eight;
+
+namespace {
+
+const std::string kDir = FIGURE_EIGHT_SCENARIOS;
+
+/// A valid minimal scenario built from its required sections; `extra` is appended to the root
+/// object's members.
+std::string minimal(const std::string& trajectory = R"({"shape": "gerono", "centre_m": [0, 0, 1.5],
+    "half_width_m": 1.0, "half_height_m": 0.5})",
+                    const std::string& payload = R"({"pick_up_fraction": 0.25,
+    "drop_off_fraction": 0.75})",
+                    const std::string& conditions = R"([{"payload_kg": 0.2, "speed_m_s": 0.5}])",
+                    const std::string& extra = "") {
+  return R"({"trajectory": )" + trajectory + R"(, "payload": )" + payload +
+         R"(, "inner_loops": ["tde", "pid"], "policies": {"tde": "a.amlp", "pid": "/abs/b.amlp"},
+    "conditions": )" +
+         conditions + extra + "}";
+}
+
+ScenarioError rejected(const std::string& text) {
+  const ScenarioResult r = parse_scenario(text, "dir/broken.json");
+  INFO(text);
+  REQUIRE_FALSE(r.ok);
+  CHECK(r.error.file == "dir/broken.json");
+  CHECK_FALSE(r.error.expected.empty());
+  return r.error;
+}
+
+}  // namespace
+
+TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][figure_eight]") {
+  const ScenarioResult r = load_scenario(kDir + "/paper.json");
+  INFO(r.error.message());
+  REQUIRE(r.ok);
+  const Scenario& s = r.scenario;
+  CHECK(s.plant == "ours");
+  CHECK(s.trials == 20);
+  REQUIRE(s.conditions.size() == 4);
+  const double payload[4] = {0.2, 0.2, 0.4, 0.4}, speed[4] = {0.5, 1.0, 0.5, 1.0};
+  for (std::size_t i = 0; i < 4; ++i) {
+    CHECK(s.conditions[i].payload_kg == payload[i]);
+    CHECK(s.conditions[i].speed_m_s == speed[i]);
+  }
+  REQUIRE(s.inner_loops.size() == 4);
+  CHECK(s.inner_loops[3] == "tde-literal");
+  REQUIRE(s.policy_paths.size() == 4);
+  // tde-literal names no policy of its own: it flies the tde policy.
+  CHECK(s.policy_paths[3] == s.policy_paths[2]);
+  // Relative policy paths are resolved against the scenario's folder.
+  CHECK(s.policy_paths[2].find("scenarios/../") == std::string::npos);
+  CHECK(s.policy_paths[2].find("docs/training/tde_cpu_run1/policy.amlp") != std::string::npos);
+  CHECK(s.trajectory.shape == Shape::kGerono);
+  CHECK(s.trajectory.half_width_m == 1.0);
+  CHECK(s.payload.pick_up_fraction == 0.25);
+  CHECK_FALSE(s.disturbances.gust.enabled);
+
+  const ScenarioResult q = load_scenario(kDir + "/quick.json");
+  INFO(q.error.message());
+  REQUIRE(q.ok);
+  CHECK(q.scenario.disturbances.gust.enabled);
+  CHECK(q.scenario.disturbances.gust.force_W_N.x() == 3.0);
+}
+
+TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight]") {
+  const ScenarioResult r = parse_scenario(minimal(), "x/s.json");
+  INFO(r.error.message());
+  REQUIRE(r.ok);
+  const Scenario& s = r.scenario;
+  CHECK(s.plant == "ours");
+  CHECK(s.trials == 20);
+  CHECK(s.settle_s == 3.0);
+  CHECK(s.trajectory.plane == Plane::kHorizontal);
+  CHECK(s.trajectory.laps == 1);
+  CHECK(s.orientation.mode == OrientationMode::kFixed);
+  CHECK(s.payload.tolerance_m == 0.15);
+  CHECK(s.max_error_m == 0.5);
+  CHECK(s.policy_paths[0] == "x/a.amlp");
+  CHECK(s.policy_paths[1] == "/abs/b.amlp");
+}
+
+TEST_CASE("Broken scenarios are refused with the field named", "[apps][figure_eight]") {
+  SECTION("not JSON") {
+    const ScenarioError e = rejected("{\"trajectory\": ");
+    CHECK(e.expected.find("valid JSON") == 0);
+  }
+  SECTION("document is not an object") { CHECK(rejected("[1, 2]").field == "(document)"); }
+  SECTION("missing required section") {
+    const ScenarioError e = rejected(R"({"payload": {}, "inner_loops": ["tde"]})");
+    CHECK(e.field == "trajectory");
+    CHECK(e.expected.find("required") != std::string::npos);
+  }
+  SECTION("missing required field inside a section") {
+    const ScenarioError e =
+        rejected(minimal(R"({"shape": "gerono", "centre_m": [0, 0, 1.5], "half_width_m": 1})"));
+    CHECK(e.field == "trajectory.half_height_m");
+  }
+  SECTION("unknown field (a misspelt key)") {
+    const ScenarioError e = rejected(minimal(R"({"shape": "gerono", "centre_m": [0, 0, 1.5],
+        "half_width_m": 1, "half_height_m": 0.5, "lap": 2})"));
+    CHECK(e.field == "trajectory.lap");
+    CHECK(e.expected.find("laps") != std::string::npos);
+  }
+  SECTION("wrong type") {
+    const ScenarioError e = rejected(minimal(R"({"shape": "gerono", "centre_m": [0, 0, 1.5],
+        "half_width_m": "1", "half_height_m": 0.5})"));
+    CHECK(e.field == "trajectory.half_width_m");
+    CHECK(e.expected.find("a number in [") == 0);
+  }
+  SECTION("vector of the wrong length, and a bad element") {
+    CHECK(rejected(minimal(R"({"shape": "gerono", "centre_m": [0, 1.5],
+        "half_width_m": 1, "half_height_m": 0.5})"))
+              .field == "trajectory.centre_m");
+    CHECK(rejected(minimal(R"({"shape": "gerono", "centre_m": [0, null, 1.5],
+        "half_width_m": 1, "half_height_m": 0.5})"))
+              .field == "trajectory.centre_m[1]");
+  }
+  SECTION("path too low") {
+    CHECK(rejected(minimal(R"({"shape": "gerono", "centre_m": [0, 0, 0.2],
+        "half_width_m": 1, "half_height_m": 0.5})"))
+              .field == "trajectory.centre_m[2]");
+  }
+  SECTION("bad enumeration") {
+    const ScenarioError e = rejected(minimal(R"({"shape": "circle", "centre_m": [0, 0, 1.5],
+        "half_width_m": 1, "half_height_m": 0.5})"));
+    CHECK(e.field == "trajectory.shape");
+    CHECK(e.expected.find("\"gerono\"") != std::string::npos);
+  }
+  SECTION("drop-off before pick-up") {
+    CHECK(rejected(minimal(R"({"shape": "gerono", "centre_m": [0, 0, 1.5],
+        "half_width_m": 1, "half_height_m": 0.5})",
+                           R"({"pick_up_fraction": 0.6, "drop_off_fraction": 0.5})"))
+              .field == "payload.drop_off_fraction");
+  }
+  SECTION("condition out of range, by index") {
+    const ScenarioError e = rejected(minimal(
+        R"({"shape": "gerono", "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5})",
+        R"({"pick_up_fraction": 0.25, "drop_off_fraction": 0.75})",
+        R"([{"payload_kg": 0.2, "speed_m_s": 0.5}, {"payload_kg": 0.4, "speed_m_s": -1}])"));
+    CHECK(e.field == "conditions[1].speed_m_s");
+  }
+  SECTION("unknown or repeated inner loop, missing policy") {
+    const std::string traj =
+        R"({"shape": "gerono", "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5})";
+    const std::string pay = R"({"pick_up_fraction": 0.25, "drop_off_fraction": 0.75})";
+    const std::string cond = R"([{"payload_kg": 0.2, "speed_m_s": 0.5}])";
+    const auto doc = [&](const std::string& loops, const std::string& policies) {
+      return R"({"trajectory": )" + traj + R"(, "payload": )" + pay + R"(, "inner_loops": )" +
+             loops + R"(, "policies": )" + policies + R"(, "conditions": )" + cond + "}";
+    };
+    CHECK(rejected(doc(R"(["tde", "lqr"])", R"({"tde": "a"})")).field == "inner_loops[1]");
+    CHECK(rejected(doc(R"(["tde", "tde"])", R"({"tde": "a"})")).field == "inner_loops[1]");
+    CHECK(rejected(doc(R"(["tde", "indi"])", R"({"tde": "a"})")).field == "policies.indi");
+    // tde-literal without its own policy needs the tde one.
+    CHECK(rejected(doc(R"(["tde-literal"])", R"({"pid": "a"})")).field == "policies.tde");
+    CHECK(rejected(doc(R"([])", R"({"tde": "a"})")).field == "inner_loops");
+  }
+  SECTION("integer fields refuse fractions and out-of-range values") {
+    CHECK(rejected(minimal().substr(0, minimal().size() - 1) + R"(, "trials": 2.5})").field ==
+          "trials");
+    CHECK(rejected(minimal().substr(0, minimal().size() - 1) + R"(, "trials": 0})").field ==
+          "trials");
+    CHECK(rejected(minimal().substr(0, minimal().size() - 1) + R"(, "seed": -3})").field == "seed");
+  }
+  SECTION("tangent yaw needs the horizontal plane") {
+    const std::string doc = minimal(R"({"shape": "bernoulli", "centre_m": [0, 0, 1.5],
+        "half_width_m": 1, "half_height_m": 0.5, "plane": "vertical"})");
+    CHECK(rejected(doc.substr(0, doc.size() - 1) + R"(, "orientation": {"mode": "tangent"}})")
+              .field == "orientation.mode");
+  }
+  SECTION("gust without a duration") {
+    const std::string doc = minimal();
+    CHECK(rejected(doc.substr(0, doc.size() - 1) +
+                   R"(, "disturbances": {"gust": {"force_N": [1, 0, 0], "start_s": 1}}})")
+              .field == "disturbances.gust.duration_s");
+  }
+  SECTION("the message names file, field and expectation") {
+    const ScenarioError e = rejected(minimal(
+        R"({"shape": "gerono", "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5})",
+        R"({"pick_up_fraction": 0.25, "drop_off_fraction": 0.75})",
+        R"([{"payload_kg": 3, "speed_m_s": 0.5}])"));
+    CHECK(e.message() == "dir/broken.json: conditions[0].payload_kg: expected a number in [0, 2]");
+  }
+}
+
+TEST_CASE("A lemniscate sampled at s = v t moves at the nominal speed and closes",
+          "[apps][figure_eight]") {
+  for (const Shape shape : {Shape::kGerono, Shape::kBernoulli})
+    for (const Plane plane : {Plane::kHorizontal, Plane::kVertical}) {
+      TrajectorySpec t;
+      t.shape = shape;
+      t.plane = plane;
+      t.centre_m = Eigen::Vector3d(0.3, -0.2, 1.6);
+      t.half_width_m = 1.2;
+      t.half_height_m = 0.45;
+      t.heading_deg = 30;
+      t.laps = 2;
+      const Lemniscate path(t);
+      const double v = 0.8, dt = 1e-4;
+      INFO("shape " << int(shape) << " plane " << int(plane));
+      // Length against an independent fine polyline over u (1e6 chords; error O(1/n^2)).
+      double polyline = 0;
+      const int n = 1000000;
+      for (int i = 0; i < n; ++i)
+        polyline += (path.point(2 * M_PI * (i + 1) / n) - path.point(2 * M_PI * i / n)).norm();
+      CHECK(path.lap_length_m() == Approx(polyline).epsilon(1e-9));
+      // Central differences of s = v t over both laps: the speed is v to 1e-6 relative (a chord
+      // of arc 2 v dt is shorter than the arc by (kappa 2 v dt)^2 / 24, below 1e-7 for the
+      // tightest turn here, kappa = 1.2 / 0.45^2 = 5.9 /m).
+      double worst = 0;
+      const double T = path.total_length_m() / v;
+      for (double time = dt; time < T - dt; time += 0.0137) {
+        const double speed =
+            (path.position(v * (time + dt)) - path.position(v * (time - dt))).norm() / (2 * dt);
+        worst = std::max(worst, std::abs(speed / v - 1));
+      }
+      CHECK(worst < 1e-6);
+      // Closes: the start, the end of each lap, and a whole lap later are the same point.
+      const Eigen::Vector3d start = path.position(0);
+      CHECK((path.position(path.lap_length_m()) - start).norm() < 1e-9);
+      CHECK((path.position(path.total_length_m()) - start).norm() < 1e-9);
+      CHECK((path.position(0.37 + path.lap_length_m()) - path.position(0.37)).norm() < 1e-9);
+      // The start is the crossing point, the centre.
+      CHECK((start - t.centre_m).norm() < 1e-12);
+      // Extents: half_width along the heading, half_height across it.
+      double max_a = 0, max_b = 0;
+      const Eigen::Vector3d ax(std::cos(M_PI / 6), std::sin(M_PI / 6), 0);
+      const Eigen::Vector3d bx = plane == Plane::kHorizontal
+                                     ? Eigen::Vector3d(-std::sin(M_PI / 6), std::cos(M_PI / 6), 0)
+                                     : Eigen::Vector3d(0, 0, 1);
+      for (int i = 0; i < 20000; ++i) {
+        const Eigen::Vector3d d = path.point(2 * M_PI * i / 20000) - t.centre_m;
+        max_a = std::max(max_a, std::abs(d.dot(ax)));
+        max_b = std::max(max_b, std::abs(d.dot(bx)));
+      }
+      CHECK(max_a == Approx(1.2).epsilon(1e-6));
+      CHECK(max_b == Approx(0.45).epsilon(1e-6));
+    }
+}
