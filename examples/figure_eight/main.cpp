@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -33,6 +34,7 @@ namespace {
 
 using namespace figure_eight;
 namespace fs = std::filesystem;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 struct Options {
   std::string scenario_path;
@@ -48,7 +50,7 @@ struct Options {
 struct Cell {
   std::size_t condition = 0, loop = 0;
   std::vector<TrialResult> trials;
-  double mean_rmse = NAN, std_rmse = NAN, success_rate = 0, grasp_rate = 0;
+  double mean_rmse = kNaN, std_rmse = kNaN, success_rate = 0, grasp_rate = 0;
   int terminated = 0, flown = 0;
 };
 
@@ -164,10 +166,10 @@ void summarise(Cell& c) {
     ++n;
   }
   c.flown = n;
-  c.mean_rmse = n > 0 ? sum / n : NAN;
+  c.mean_rmse = n > 0 ? sum / n : kNaN;
   for (const TrialResult& r : c.trials)
     if (!r.terminated) sq += (r.rmse_m - c.mean_rmse) * (r.rmse_m - c.mean_rmse);
-  c.std_rmse = n > 1 ? std::sqrt(sq / (n - 1)) : (n == 1 ? 0.0 : NAN);
+  c.std_rmse = n > 1 ? std::sqrt(sq / (n - 1)) : (n == 1 ? 0.0 : kNaN);
   c.success_rate = c.trials.empty() ? 0.0 : double(succ) / double(c.trials.size());
   c.grasp_rate = c.trials.empty() ? 0.0 : double(grasped) / double(c.trials.size());
 }
@@ -209,15 +211,16 @@ void write_plots(const Scenario& sc, const Lemniscate& path, const std::vector<C
   }
   {
     std::ofstream f(dir / "table.dat");
-    f << "condition";
-    for (const std::string& l : sc.inner_loops) f << ' ' << l << ' ' << l << "_std";
+    // Tab-separated; a cell without a flown trial is written as NaN (no bar).
+    f << "# condition";
+    for (const std::string& l : sc.inner_loops) f << '\t' << l << '\t' << l << "_std";
     f << '\n';
     for (std::size_t c = 0; c < sc.conditions.size(); ++c) {
-      f << '"' << condition_title(sc.conditions[c]) << '"';
+      f << condition_title(sc.conditions[c]);
       for (const Cell& cell : cells)
         if (cell.condition == c)
-          f << ' ' << (std::isfinite(cell.mean_rmse) ? cell.mean_rmse : 0.0) << ' '
-            << (std::isfinite(cell.std_rmse) ? cell.std_rmse : 0.0);
+          f << '\t' << (std::isfinite(cell.mean_rmse) ? std::to_string(cell.mean_rmse) : "NaN")
+            << '\t' << (std::isfinite(cell.std_rmse) ? std::to_string(cell.std_rmse) : "NaN");
       f << '\n';
     }
   }
@@ -277,16 +280,24 @@ void write_plots(const Scenario& sc, const Lemniscate& path, const std::vector<C
     g << "\nunset arrow\nunset label\n";
     // Bar chart of the table.
     g << "set output 'plots/table." << ext << "'\n"
-      << "set datafile separator whitespace\n"
+      << "set datafile separator tab\n"
       << "set title 'Mean end-effector RMSE per condition (error bars: std across trials)'\n"
       << "set xlabel ''\nset ylabel 'RMSE [m]'\nset yrange [0:*]\n"
       << "set style data histogram\nset style histogram errorbars gap 2 lw 1\n"
       << "set style fill solid 0.8 border -1\nset boxwidth 0.9\nset xtics nomirror\n"
       << "plot ";
-    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
-      g << (l == 0 ? "" : ", \\\n  ") << "'plots/table.dat' using " << 2 + 2 * l << ":" << 3 + 2 * l
-        << (l == 0 ? ":xtic(1)" : "") << " title '" << loop_title(sc.inner_loops[l]) << "' lc rgb '"
+    // Only inner loops with at least one flown cell (gnuplot refuses an all-NaN column).
+    bool first = true;
+    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l) {
+      bool any = false;
+      for (const Cell& cell : cells) any = any || (cell.loop == l && std::isfinite(cell.mean_rmse));
+      if (!any) continue;
+      g << (first ? "" : ", \\\n  ") << "'plots/table.dat' using " << 2 + 2 * l << ":" << 3 + 2 * l
+        << (first ? ":xtic(1)" : "") << " title '" << loop_title(sc.inner_loops[l]) << "' lc rgb '"
         << colours[l % 4] << "'";
+      first = false;
+    }
+    if (first) g << "NaN notitle";
     g << "\nset datafile separator ','\nset yrange [*:*]\n";
   }
   g.close();
@@ -397,13 +408,13 @@ int run(const Options& o) {
     }
   }
   for (std::size_t l = 0; l < L; ++l) {
-    loop_mean[l] = loop_n[l] == int(sc.conditions.size()) ? loop_mean[l] / loop_n[l] : NAN;
-    loop_std[l] = loop_n_std[l] > 0 ? loop_std[l] / loop_n_std[l] : NAN;
+    loop_mean[l] = loop_n[l] == int(sc.conditions.size()) ? loop_mean[l] / loop_n[l] : kNaN;
+    loop_std[l] = loop_n_std[l] > 0 ? loop_std[l] / loop_n_std[l] : kNaN;
   }
   const auto pid = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), "pid");
   const double pid_mean =
-      pid == sc.inner_loops.end() ? NAN : loop_mean[std::size_t(pid - sc.inner_loops.begin())];
-  std::vector<double> reduction(L, NAN);
+      pid == sc.inner_loops.end() ? kNaN : loop_mean[std::size_t(pid - sc.inner_loops.begin())];
+  std::vector<double> reduction(L, kNaN);
   for (std::size_t l = 0; l < L; ++l) reduction[l] = 1.0 - loop_mean[l] / pid_mean;
 
   // The table as the paper's Table III.

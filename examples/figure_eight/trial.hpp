@@ -92,7 +92,7 @@ aeromanip::sim::PlantParams<S, 3> plant_params(const Lemniscate& path) {
     q_mid(i) = 0.5 * (j.lower_rad + j.upper_rad);
   }
   const Eigen::Vector3d p_BE =
-      forward_kinematics(nominal.arm, SE3<double>::Identity(), q_mid).T_WE.translation();
+      forward_kinematics(nominal.arm, SE3<double>(), q_mid).T_WE.translation();
   const Eigen::Vector3d base = path.position(0.0) - p_BE;
   r.position_centre_m = base.cast<S>();
   r.position_half_range_m = Vector3<S>::Constant(S(0.05));
