@@ -28,6 +28,18 @@ std::string join_path(const std::string& prefix, const std::string& key) {
   return prefix.empty() ? key : prefix + "." + key;
 }
 
+/// The JSON path of a member: prefix.key for a plain key, prefix["..."] (JSON-quoted) for an
+/// empty key or one with other characters, so that every field has a non-empty, unambiguous name.
+std::string member_path(const std::string& prefix, const std::string& key) {
+  bool plain = !key.empty();
+  for (const char c : key)
+    plain = plain && ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                      c == '_' || c == '-');
+  if (plain) return join_path(prefix, key);
+  return (prefix.empty() ? std::string("(document)") : prefix) + "[" +
+         json(key).dump(-1, ' ', false, json::error_handler_t::replace) + "]";
+}
+
 std::string format_number(double x) {
   std::ostringstream s;
   s << x;
@@ -62,7 +74,7 @@ class Reader {
       if (!found) {
         std::string list;
         for (const char* k : known) list += std::string(list.empty() ? "" : ", ") + k;
-        return fail(join_path(path, it.key()), "no such field; known fields here: " + list);
+        return fail(member_path(path, it.key()), "no such field; known fields here: " + list);
       }
     }
     return true;
@@ -331,7 +343,7 @@ ScenarioResult parse_scenario(const std::string& text, const std::string& source
     json root;
     try {
       root = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
       r.fail("", "valid JSON (" + std::string(e.what()) + ")");
       res.error = r.error;
       return res;

@@ -1,5 +1,5 @@
-# Fuzzing of the init-time loaders (docs/firmware.md, "Fuzzing"): the AEROMLP weight loader and
-# the ONNX importer. The seed corpora run through the targets in every test build (replay_main);
+# Fuzzing of the init-time loaders (docs/firmware.md, "Fuzzing"): the AEROMLP weight loader, the
+# ONNX importer and the figure-eight scenario parser (docs/figure_eight.md). The seed corpora run through the targets in every test build (replay_main);
 # with AEROMANIP_BUILD_FUZZERS (clang, libFuzzer + ASan + UBSan; preset "fuzz") the same targets
 # are built as libFuzzer executables.
 option(AEROMANIP_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
@@ -7,6 +7,8 @@ option(AEROMANIP_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 set(fuzz_corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 set(policy_data ${PROJECT_SOURCE_DIR}/tests/data/policy)
 set(onnx_import_dir ${PROJECT_SOURCE_DIR}/examples/policy_tools)
+set(scenario_dir ${PROJECT_SOURCE_DIR}/examples/figure_eight)
+find_package(nlohmann_json 3 QUIET CONFIG)
 
 find_package(Protobuf QUIET)
 if(Protobuf_FOUND AND TARGET protobuf::libprotobuf)
@@ -37,6 +39,19 @@ else()
   message(STATUS "fuzz: libonnx-dev not found, the ONNX importer target is skipped")
 endif()
 
+if(nlohmann_json_FOUND)
+  add_executable(fuzz_replay_scenario replay_main.cpp fuzz_scenario.cpp ${scenario_dir}/scenario.cpp)
+  target_include_directories(fuzz_replay_scenario PRIVATE ${scenario_dir})
+  target_link_libraries(fuzz_replay_scenario PRIVATE aeromanip aeromanip_warnings
+                                                     nlohmann_json::nlohmann_json)
+  add_test(NAME fuzz:scenario_seeds
+           COMMAND fuzz_replay_scenario ${fuzz_corpus}/scenario
+                   ${CMAKE_CURRENT_SOURCE_DIR}/regressions/scenario ${scenario_dir}/scenarios)
+  set_tests_properties(fuzz:scenario_seeds PROPERTIES LABELS "fuzz" TIMEOUT 120)
+else()
+  message(STATUS "fuzz: nlohmann-json not found, the scenario parser target is skipped")
+endif()
+
 if(AEROMANIP_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(WARNING "AEROMANIP_BUILD_FUZZERS needs clang (libFuzzer); use the 'fuzz' preset")
@@ -48,6 +63,13 @@ if(AEROMANIP_BUILD_FUZZERS)
   target_link_libraries(fuzz_amlp_loader PRIVATE aeromanip)
   target_compile_options(fuzz_amlp_loader PRIVATE ${fuzz_flags})
   target_link_options(fuzz_amlp_loader PRIVATE ${fuzz_flags})
+  if(nlohmann_json_FOUND)
+    add_executable(fuzz_scenario fuzz_scenario.cpp ${scenario_dir}/scenario.cpp)
+    target_include_directories(fuzz_scenario PRIVATE ${scenario_dir})
+    target_link_libraries(fuzz_scenario PRIVATE aeromanip nlohmann_json::nlohmann_json)
+    target_compile_options(fuzz_scenario PRIVATE ${fuzz_flags})
+    target_link_options(fuzz_scenario PRIVATE ${fuzz_flags})
+  endif()
   if(fuzz_have_onnx)
     add_executable(fuzz_onnx_import fuzz_onnx_import.cpp ${onnx_import_dir}/onnx_import.cpp)
     target_include_directories(fuzz_onnx_import PRIVATE ${onnx_import_dir})
