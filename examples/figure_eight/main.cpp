@@ -73,6 +73,14 @@ std::string condition_title(const Condition& c) {
   return b;
 }
 
+/// x with `digits` decimals, "--" when not finite (a cell without a flown trial).
+std::string fixed(double x, int digits) {
+  if (!std::isfinite(x)) return "--";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.*f", digits, x);
+  return b;
+}
+
 nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
 
 /// Fly the trials of one job list on one plant type, `threads` workers pulling jobs in order;
@@ -430,19 +438,20 @@ int run(const Options& o) {
     for (const Cell& cell : cells)
       if (cell.condition == c) {
         char b[40];
-        std::snprintf(b, sizeof b, "%.3f / %.0f%s", cell.mean_rmse, 100 * cell.success_rate,
-                      cell.terminated > 0 ? "*" : "");
+        std::snprintf(b, sizeof b, "%s / %.0f%s", fixed(cell.mean_rmse, 3).c_str(),
+                      100 * cell.success_rate, cell.terminated > 0 ? "*" : "");
         std::printf(" %15s", b);
       }
     std::printf("\n");
   }
   std::printf("%-18s", "RMSE std. [m]");
-  for (std::size_t l = 0; l < L; ++l) std::printf(" %15.3f", loop_std[l]);
+  for (std::size_t l = 0; l < L; ++l) std::printf(" %15s", fixed(loop_std[l], 3).c_str());
   std::printf("\n%-18s", "RMSE red. [%]");
-  for (std::size_t l = 0; l < L; ++l) std::printf(" %15.1f", 100 * reduction[l]);
+  for (std::size_t l = 0; l < L; ++l) std::printf(" %15s", fixed(100 * reduction[l], 1).c_str());
   std::printf(
       "\nRMSE over the moving part, mean over the trials that flew the whole path (* = some "
-      "trials terminated;\nthey count as failures); RMSE std: mean over the conditions of the "
+      "trials terminated;\nthey count as failures; -- = none flew the whole path); RMSE std: mean "
+      "over the conditions of the "
       "std across trials;\nRMSE red.: reduction of the condition-averaged mean RMSE against "
       "RL+PID. Success: flew the\nwhole path, grasped the payload within %.2f m of the pick-up "
       "point (+-%.1f s), end-effector\nerror <= %.2f m throughout the moving part. %.1f s wall "
