@@ -340,6 +340,7 @@ int run(const Options& o) {
       return 2;
     }
     sc.policy_paths[std::size_t(it - sc.inner_loops.begin())] = ov.substr(eq + 1);
+    sc.policy_fields[std::size_t(it - sc.inner_loops.begin())] = "--policy " + name;
   }
 #ifndef AEROMANIP_WITH_MUJOCO
   if (sc.plant == "mujoco") {
@@ -356,9 +357,9 @@ int run(const Options& o) {
     const aeromanip::MlpLoadResult r = aeromanip::load_policy_file(sc.policy_paths[l], actors[l]);
     if (!r.ok()) {
       std::fprintf(stderr,
-                   "figure_eight: %s: policies.%s: expected a 33-128-128-10 ELU float32 "
-                   "AEROMLP policy: %s\n",
-                   o.scenario_path.c_str(), sc.inner_loops[l].c_str(), r.message.c_str());
+                   "figure_eight: %s: %s: expected a 33-128-128-10 ELU float32 AEROMLP "
+                   "policy: %s\n",
+                   o.scenario_path.c_str(), sc.policy_fields[l].c_str(), r.message.c_str());
       return 2;
     }
   }

@@ -74,7 +74,8 @@ class Reader {
       if (!found) {
         std::string list;
         for (const char* k : known) list += std::string(list.empty() ? "" : ", ") + k;
-        return fail(member_path(path, it.key()), "no such field; known fields here: " + list);
+        return fail(member_path(path, it.key()),
+                    "one of the fields known here (" + list + "), not an unknown one");
       }
     }
     return true;
@@ -303,13 +304,12 @@ bool read_loops_and_policies(Reader& r, const json& root, Scenario& s) {
   if (!r.object(*pol, "policies", {"pid", "indi", "tde", "tde-literal"})) return false;
   for (const std::string& name : s.inner_loops) {
     const char* key = name.c_str();
-    bool required = true;
-    if (name == "tde-literal" && pol->find("tde-literal") == pol->end()) {
+    if (name == "tde-literal" && pol->find("tde-literal") == pol->end())
       key = "tde";  // the literal estimator flies the tde policy unless it names its own
-    }
     std::string file;
-    if (!r.string(*pol, "policies", key, required, file)) return false;
+    if (!r.string(*pol, "policies", key, true, file)) return false;
     s.policy_paths.push_back(resolve(s.source, file));
+    s.policy_fields.push_back(std::string("policies.") + key);
   }
   return true;
 }

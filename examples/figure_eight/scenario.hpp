@@ -92,6 +92,8 @@ struct Scenario {
   /// Policy file per inner loop, in inner_loops order, resolved against the scenario file's
   /// folder when relative. tde-literal flies the tde policy unless it names its own.
   std::vector<std::string> policy_paths;
+  /// The field each policy path came from ("policies.tde", ...), for messages.
+  std::vector<std::string> policy_fields;
   std::vector<Condition> conditions;
 };
 

@@ -58,6 +58,8 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   REQUIRE(s.policy_paths.size() == 4);
   // tde-literal names no policy of its own: it flies the tde policy.
   CHECK(s.policy_paths[3] == s.policy_paths[2]);
+  CHECK(s.policy_fields[3] == "policies.tde");
+  CHECK(s.policy_fields[0] == "policies.pid");
   // Relative policy paths are resolved against the scenario's folder.
   CHECK(s.policy_paths[2].find("scenarios/../") == std::string::npos);
   CHECK(s.policy_paths[2].find("docs/training/tde_cpu_run1/policy.amlp") != std::string::npos);
@@ -111,6 +113,8 @@ TEST_CASE("Broken scenarios are refused with the field named", "[apps][figure_ei
         "half_width_m": 1, "half_height_m": 0.5, "lap": 2})"));
     CHECK(e.field == "trajectory.lap");
     CHECK(e.expected.find("laps") != std::string::npos);
+    // An empty key still gets a name.
+    CHECK(rejected(R"({"": 1})").field == "(document)[\"\"]");
   }
   SECTION("wrong type") {
     const ScenarioError e = rejected(minimal(R"({"shape": "gerono", "centre_m": [0, 0, 1.5],
