@@ -43,6 +43,7 @@ struct Options {
   int threads = 2;
   std::string json, out;
   bool no_plots = false;
+  std::string rows = "conditions";  ///< table rows: "conditions" (the paper's) or "inner-loops"
   std::vector<std::string> policy_overrides;  ///< NAME=FILE
 };
 
@@ -426,29 +427,47 @@ int run(const Options& o) {
   std::vector<double> reduction(L, kNaN);
   for (std::size_t l = 0; l < L; ++l) reduction[l] = 1.0 - loop_mean[l] / pid_mean;
 
-  // The table as the paper's Table III.
-  std::printf("\nBaseline comparison on the figure-eight path: RMSE [m] / success rate [%%]\n");
-  std::printf("%-8s %-9s", "Payload", "Speed");
-  for (const std::string& l : sc.inner_loops) std::printf(" %15s", loop_title(l));
-  std::printf("\n");
-  for (std::size_t c = 0; c < sc.conditions.size(); ++c) {
-    std::printf(
-        "%-8s %-9s",
-        (std::to_string(int(std::lround(sc.conditions[c].payload_kg * 1000))) + " g").c_str(),
-        (std::to_string(sc.conditions[c].speed_m_s).substr(0, 4) + " m/s").c_str());
+  // The table as the paper's Table III (rows payload x speed, then the RMSE std. and RMSE red.
+  // rows; columns the inner loops), or transposed (--rows inner-loops).
+  const auto entry = [&](std::size_t c, std::size_t l) {
     for (const Cell& cell : cells)
-      if (cell.condition == c) {
+      if (cell.condition == c && cell.loop == l) {
         char b[40];
         std::snprintf(b, sizeof b, "%s / %.0f%s", fixed(cell.mean_rmse, 3).c_str(),
                       100 * cell.success_rate, cell.terminated > 0 ? "*" : "");
-        std::printf(" %15s", b);
+        return std::string(b);
       }
+    return std::string("?");
+  };
+  std::printf("\nBaseline comparison on the figure-eight path: RMSE [m] / success rate [%%]\n");
+  if (o.rows == "conditions") {
+    std::printf("%-8s %-9s", "Payload", "Speed");
+    for (const std::string& l : sc.inner_loops) std::printf(" %15s", loop_title(l));
     std::printf("\n");
+    for (std::size_t c = 0; c < sc.conditions.size(); ++c) {
+      std::printf(
+          "%-8s %-9s",
+          (std::to_string(int(std::lround(sc.conditions[c].payload_kg * 1000))) + " g").c_str(),
+          (std::to_string(sc.conditions[c].speed_m_s).substr(0, 4) + " m/s").c_str());
+      for (std::size_t l = 0; l < L; ++l) std::printf(" %15s", entry(c, l).c_str());
+      std::printf("\n");
+    }
+    std::printf("%-18s", "RMSE std. [m]");
+    for (std::size_t l = 0; l < L; ++l) std::printf(" %15s", fixed(loop_std[l], 3).c_str());
+    std::printf("\n%-18s", "RMSE red. [%]");
+    for (std::size_t l = 0; l < L; ++l) std::printf(" %15s", fixed(100 * reduction[l], 1).c_str());
+  } else {
+    std::printf("%-12s", "Inner loop");
+    for (const Condition& c : sc.conditions) std::printf(" %16s", condition_title(c).c_str());
+    std::printf(" %14s %14s\n", "RMSE std. [m]", "RMSE red. [%]");
+    for (std::size_t l = 0; l < L; ++l) {
+      std::printf("%-12s", loop_title(sc.inner_loops[l]));
+      for (std::size_t c = 0; c < sc.conditions.size(); ++c)
+        std::printf(" %16s", entry(c, l).c_str());
+      std::printf(" %14s %14s\n", fixed(loop_std[l], 3).c_str(),
+                  fixed(100 * reduction[l], 1).c_str());
+    }
   }
-  std::printf("%-18s", "RMSE std. [m]");
-  for (std::size_t l = 0; l < L; ++l) std::printf(" %15s", fixed(loop_std[l], 3).c_str());
-  std::printf("\n%-18s", "RMSE red. [%]");
-  for (std::size_t l = 0; l < L; ++l) std::printf(" %15s", fixed(100 * reduction[l], 1).c_str());
   std::printf(
       "\nRMSE over the moving part, mean over the trials that flew the whole path (* = some "
       "trials terminated;\nthey count as failures; -- = none flew the whole path); RMSE std: mean "
@@ -558,6 +577,11 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out,
                  "write per-trial CSV time series (DIR/trials/), trials.csv and gnuplot plots "
                  "(DIR/plots/, PNG and SVG) into DIR");
+  app.add_option("--rows", o.rows,
+                 "table rows: conditions (payload x speed, the paper's Table III layout) or "
+                 "inner-loops (transposed)")
+      ->check(CLI::IsMember({"conditions", "inner-loops"}))
+      ->capture_default_str();
   app.add_flag("--no-plots", o.no_plots, "with --out: write the gnuplot script but do not run it");
   CLI11_PARSE(app, argc, argv);
   return run(o);

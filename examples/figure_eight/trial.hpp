@@ -110,7 +110,9 @@ class OursPlant {
  public:
   explicit OursPlant(const Lemniscate& path)
       : env_(plant_params<float>(path), aeromanip::sim::SensorParams<float>()) {}
+  /// A fresh trial: set_wind() persists across Plant::reset(), so the wind is cleared first.
   bool reset(std::uint64_t seed, std::string&) {
+    env_.plant().set_wind(Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero());
     env_.reset(seed);
     return true;
   }

@@ -1,5 +1,6 @@
 # ctest case apps:figure_eight:smoke: the quick scenario with one trial per cell (and no plots);
-# the app must exit 0 and write a JSON whose every result row has the table's keys.
+# the app must exit 0 and write a JSON whose every result row has the table's keys; with three
+# trials per cell, 1 and 2 threads give the same results.
 #   cmake -DAPP=<figure_eight> -DSCENARIO=<quick.json> -DOUT=<dir> -P smoke_test.cmake
 file(REMOVE_RECURSE ${OUT})
 file(MAKE_DIRECTORY ${OUT})
@@ -27,6 +28,21 @@ foreach(i RANGE ${last})
     message(FATAL_ERROR "results[${i}].success_rate = ${rate} outside [0, 1]")
   endif()
 endforeach()
+# The results do not depend on the thread count (nor on which worker flew which trial before).
+execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 3 --threads 1 --json ${OUT}/t1.json
+                RESULT_VARIABLE rc1 OUTPUT_QUIET ERROR_QUIET)
+execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 3 --threads 2 --json ${OUT}/t2.json
+                RESULT_VARIABLE rc2 OUTPUT_QUIET ERROR_QUIET)
+if(NOT rc1 EQUAL 0 OR NOT rc2 EQUAL 0)
+  message(FATAL_ERROR "figure_eight --threads 1 / 2 exited with ${rc1} / ${rc2}")
+endif()
+file(READ ${OUT}/t1.json j1)
+file(READ ${OUT}/t2.json j2)
+string(JSON r1 GET "${j1}" results)
+string(JSON r2 GET "${j2}" results)
+if(NOT r1 STREQUAL r2)
+  message(FATAL_ERROR "results differ between 1 and 2 threads\n${r1}\n${r2}")
+endif()
 if(NOT EXISTS ${OUT}/run/trials.csv OR NOT EXISTS ${OUT}/run/plots/plots.gp)
   message(FATAL_ERROR "figure_eight --out wrote no trials.csv or plots/plots.gp")
 endif()
