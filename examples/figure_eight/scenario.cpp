@@ -235,7 +235,7 @@ bool read_payload(Reader& r, const json& root, PayloadSpec& s) {
   r.number(*v, p, "pick_up_fraction", 0.0, 1.0, true, s.pick_up_fraction, "a path fraction");
   r.number(*v, p, "drop_off_fraction", 0.0, 1.0, true, s.drop_off_fraction, "a path fraction");
   r.number(*v, p, "tolerance_m", 0.001, 5.0, false, s.tolerance_m);
-  r.number(*v, p, "window_s", 0.0, 60.0, false, s.window_s);
+  r.number(*v, p, "window_s", 0.01, 60.0, false, s.window_s);
   if (r.failed) return false;
   if (!(s.drop_off_fraction > s.pick_up_fraction))
     return r.fail(p + ".drop_off_fraction", "a fraction greater than pick_up_fraction (" +
