@@ -178,7 +178,7 @@ void summarise(Cell& c) {
   c.mean_rmse = n > 0 ? sum / n : kNaN;
   for (const TrialResult& r : c.trials)
     if (!r.terminated) sq += (r.rmse_m - c.mean_rmse) * (r.rmse_m - c.mean_rmse);
-  c.std_rmse = n > 1 ? std::sqrt(sq / (n - 1)) : (n == 1 ? 0.0 : kNaN);
+  c.std_rmse = n > 1 ? std::sqrt(sq / (n - 1)) : kNaN;  // sample std: needs two
   c.success_rate = c.trials.empty() ? 0.0 : double(succ) / double(c.trials.size());
   c.grasp_rate = c.trials.empty() ? 0.0 : double(grasped) / double(c.trials.size());
 }
