@@ -156,16 +156,7 @@ class MujocoPlantAdapter {
     return true;
   }
   aeromanip::FlightMeasurement<float, 3> measurement() const {
-    const auto& r = sensors_.readings();
-    aeromanip::FlightMeasurement<float, 3> m;
-    m.p_WB = r.p_WB.cast<float>();
-    m.q_WB = r.q_WB.cast<float>();
-    m.v_WB = r.v_WB.cast<float>();
-    m.omega_B = r.omega_B.cast<float>();
-    m.theta_rad = r.q.cast<float>();
-    m.theta_dot_rad_s = r.q_dot.cast<float>();
-    m.valid = r.valid;
-    return m;
+    return aeromanip::sim::measurement_from_readings(sensors_.readings()).template cast<float>();
   }
   bool step(const Eigen::Vector4f& thrust_N, const Eigen::Vector3f& joint_torque_Nm) {
     mj_->step(thrust_N.cast<double>(), joint_torque_Nm.cast<double>());

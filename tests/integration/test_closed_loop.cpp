@@ -91,15 +91,8 @@ FlightStats fly(std::uint64_t seed, bool randomize, const std::vector<Goal>& goa
     }
     const SE3<S> T_WG = goal_from_position_rpy<S>(goals[g].p.cast<S>(), goals[g].rpy.cast<S>());
     const SE3<double> T_WG_d = goal_from_position_rpy<double>(goals[g].p, goals[g].rpy);
-    const auto md = sim::measurement_from_readings(env.readings());
-    FlightMeasurement<S, 3> m;
-    m.p_WB = md.p_WB.cast<S>();
-    m.q_WB = md.q_WB.cast<S>();
-    m.v_WB = md.v_WB.cast<S>();
-    m.omega_B = md.omega_B.cast<S>();
-    m.theta_rad = md.theta_rad.cast<S>();
-    m.theta_dot_rad_s = md.theta_dot_rad_s.cast<S>();
-    m.valid = md.valid;
+    const FlightMeasurement<S, 3> m =
+        sim::measurement_from_readings(env.readings()).template cast<S>();
     aeromanip_test::AllocationGuard guard;
     const auto& out = pipe.step(m, T_WG);
     st.allocations += guard.count();

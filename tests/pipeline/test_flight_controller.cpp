@@ -293,3 +293,24 @@ TEMPLATE_TEST_CASE("PX4 setpoints: the quad-X closed form", "[pipeline][px4]", f
   const Eigen::Matrix<S, 4, 1> u = mix * sp4;
   for (int i = 0; i < 4; ++i) REQUIRE(u(i) == Approx(t(i) / T).epsilon(S(10) * tol));
 }
+
+TEST_CASE("FlightMeasurement::cast converts every field and keeps the flag", "[pipeline]") {
+  FlightMeasurement<double, 3> d;
+  d.p_WB << 0.1, -0.2, 1.3;
+  d.q_WB = Eigen::Quaterniond(0.9, 0.1, -0.3, 0.2);
+  d.v_WB << 1.0 / 3.0, 2.0, -0.5;
+  d.omega_B << 0.01, -0.02, 0.03;
+  d.theta_rad << 0.4, -0.6, 0.7;
+  d.theta_dot_rad_s << -1.0, 0.25, 2.0 / 3.0;
+  d.valid = false;
+  const FlightMeasurement<float, 3> f = d.cast<float>();
+  CHECK(f.p_WB == d.p_WB.cast<float>());
+  CHECK(f.q_WB.coeffs() == d.q_WB.coeffs().cast<float>());
+  CHECK(f.v_WB == d.v_WB.cast<float>());
+  CHECK(f.omega_B == d.omega_B.cast<float>());
+  CHECK(f.theta_rad == d.theta_rad.cast<float>());
+  CHECK(f.theta_dot_rad_s == d.theta_dot_rad_s.cast<float>());
+  CHECK_FALSE(f.valid);
+  d.valid = true;
+  CHECK(d.cast<float>().valid);
+}

@@ -61,6 +61,21 @@ struct FlightMeasurement {
     return true;
   }
 
+  /// The same measurement in another scalar type (e.g. a double simulation feeding a float
+  /// controller); every field is cast, `valid` copied.
+  template <typename Other>
+  FlightMeasurement<Other, N> cast() const noexcept {
+    FlightMeasurement<Other, N> m;
+    m.p_WB = p_WB.template cast<Other>();
+    m.q_WB = q_WB.template cast<Other>();
+    m.v_WB = v_WB.template cast<Other>();
+    m.omega_B = omega_B.template cast<Other>();
+    m.theta_rad = theta_rad.template cast<Other>();
+    m.theta_dot_rad_s = theta_dot_rad_s.template cast<Other>();
+    m.valid = valid;
+    return m;
+  }
+
   /// The policy layer's view (pose with the normalised quaternion).
   PolicyState<Scalar, N> policy_state() const noexcept {
     PolicyState<Scalar, N> s;
