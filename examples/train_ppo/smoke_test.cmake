@@ -1,18 +1,20 @@
 # ctest case train_ppo:smoke: two iterations of train_ppo with a tiny network must exit 0 and
 # write the CSV log (a header and two rows), the JSON, the checkpoint, the generated header and
 # an AEROMLP file that policy_tools info accepts (its loader re-evaluates the trainer's golden
-# vectors); a third iteration resumed from the checkpoint appends its row to the log.
+# vectors), the evaluation log (a header and a row per iteration) and the best evaluated policy;
+# a third iteration resumed from the checkpoint appends its row to the log.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
                         --horizon 8 --minibatch 32 --iterations 2 --seed 3 --out ${OUT}
-                        --json ${OUT}/result.json
+                        --eval-every 1 --eval-envs 4 --json ${OUT}/result.json
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
 endif()
 message(STATUS "${out}")
-foreach(f train_log.csv policy.amlp policy.hpp checkpoint.bin result.json)
+foreach(f train_log.csv policy.amlp policy.hpp checkpoint.bin result.json eval_log.csv
+          policy_best.amlp)
   if(NOT EXISTS ${OUT}/${f})
     message(FATAL_ERROR "train_ppo did not write ${OUT}/${f}")
   endif()
@@ -22,12 +24,17 @@ list(LENGTH lines n)
 if(NOT n EQUAL 3)
   message(FATAL_ERROR "train_log.csv has ${n} lines, expected a header and 2 rows")
 endif()
+file(STRINGS ${OUT}/eval_log.csv eval_lines)
+list(LENGTH eval_lines n)
+if(NOT n EQUAL 3)
+  message(FATAL_ERROR "eval_log.csv has ${n} lines, expected a header and 2 rows")
+endif()
 if(NOT out MATCHES "probe: .* expected")
   message(FATAL_ERROR "train_ppo printed no expected wall time")
 endif()
 execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
                         --horizon 8 --minibatch 32 --iterations 1 --seed 3 --out ${OUT}
-                        --resume ${OUT}/checkpoint.bin
+                        --eval-envs 4 --resume ${OUT}/checkpoint.bin
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT out MATCHES "resumed from .* at iteration 2")
   message(FATAL_ERROR "train_ppo --resume exited with ${rc}\n${out}${err}")
