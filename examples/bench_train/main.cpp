@@ -451,8 +451,7 @@ int main(int argc, char** argv) {
         f.runs > 0 ? policy_envs / (f.cpu_median_ms * 1e-3) : 0.0);
     j["rollout_policy_envs"] = policy_envs;
     j["rollout_policy_steps_per_s"] = sps;
-    j["rollout_policy_steps_per_cpu_s"] =
-        f.runs > 0 ? policy_envs / (f.cpu_median_ms * 1e-3) : 0.0;
+    j["rollout_policy_steps_per_cpu_s"] = f.runs > 0 ? policy_envs / (f.cpu_median_ms * 1e-3) : 0.0;
   }
   if (!json_path.empty()) {
     std::ofstream f(json_path);
