@@ -2,27 +2,16 @@
 # and write a JSON with one result per inner loop and its figures, and a CSV with one row per
 # episode; a file that is not a policy must be refused with a message and a non-zero status.
 #   cmake -DAPP=<eval_reach> -DPOLICY=<policy.amlp> -DOUT=<dir> -P smoke_test.cmake
+include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
 file(MAKE_DIRECTORY ${OUT})
-execute_process(COMMAND ${APP} --policy ${POLICY} --inner-loop tde,pid --goals 6 --threads 2
-                        --json ${OUT}/eval.json --csv ${OUT}/episodes.csv
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "eval_reach exited with ${rc}\n${out}${err}")
-endif()
-message(STATUS "${out}")
+smoke_run(NAME eval_reach COMMAND ${APP} --policy ${POLICY} --inner-loop tde,pid --goals 6
+          --threads 2 --json ${OUT}/eval.json --csv ${OUT}/episodes.csv)
+message(STATUS "${SMOKE_OUT}")
 file(READ ${OUT}/eval.json j)
-string(JSON n LENGTH "${j}" results)
-if(NOT n EQUAL 2)
-  message(FATAL_ERROR "eval.json has ${n} results, expected 2")
-endif()
+smoke_require_results("${j}" 2 inner_loop success_rate terminations episodes position_error_m
+                      orientation_error_deg)
 foreach(i 0 1)
-  foreach(key inner_loop success_rate terminations episodes)
-    string(JSON v ERROR_VARIABLE e GET "${j}" results ${i} ${key})
-    if(e)
-      message(FATAL_ERROR "eval.json results[${i}] lacks ${key}")
-    endif()
-  endforeach()
   string(JSON ep GET "${j}" results ${i} episodes)
   if(NOT ep EQUAL 6)
     message(FATAL_ERROR "results[${i}] has ${ep} episodes, expected 6")
@@ -32,11 +21,7 @@ foreach(i 0 1)
     message(FATAL_ERROR "results[${i}] lacks position_error_m.median")
   endif()
 endforeach()
-file(STRINGS ${OUT}/episodes.csv lines)
-list(LENGTH lines n)
-if(NOT n EQUAL 13)
-  message(FATAL_ERROR "episodes.csv has ${n} lines, expected a header and 12 rows")
-endif()
+smoke_require_lines(${OUT}/episodes.csv 13)  # a header and 2 x 6 episodes
 execute_process(COMMAND ${APP} --policy ${OUT}/episodes.csv --goals 2 RESULT_VARIABLE rc
                 ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "eval_reach: ")

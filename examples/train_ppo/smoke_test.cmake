@@ -4,6 +4,7 @@
 # vectors), the evaluation log (a header and a row per iteration) and the best evaluated policy;
 # a third iteration resumed from the checkpoint appends its row to the log.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
+include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
                         --horizon 8 --minibatch 32 --iterations 2 --seed 3 --out ${OUT}
@@ -19,16 +20,8 @@ foreach(f train_log.csv policy.amlp policy.hpp checkpoint.bin result.json eval_l
     message(FATAL_ERROR "train_ppo did not write ${OUT}/${f}")
   endif()
 endforeach()
-file(STRINGS ${OUT}/train_log.csv lines)
-list(LENGTH lines n)
-if(NOT n EQUAL 3)
-  message(FATAL_ERROR "train_log.csv has ${n} lines, expected a header and 2 rows")
-endif()
-file(STRINGS ${OUT}/eval_log.csv eval_lines)
-list(LENGTH eval_lines n)
-if(NOT n EQUAL 3)
-  message(FATAL_ERROR "eval_log.csv has ${n} lines, expected a header and 2 rows")
-endif()
+smoke_require_lines(${OUT}/train_log.csv 3)  # a header and 2 rows
+smoke_require_lines(${OUT}/eval_log.csv 3)   # a header and an evaluation per iteration
 if(NOT out MATCHES "probe: .* expected")
   message(FATAL_ERROR "train_ppo printed no expected wall time")
 endif()

@@ -2,6 +2,7 @@
 # the app must exit 0 and write a JSON whose every result row has the table's keys; with three
 # trials per cell, 1 and 2 threads give the same results.
 #   cmake -DAPP=<figure_eight> -DSCENARIO=<quick.json> -DOUT=<dir> -P smoke_test.cmake
+include(${CMAKE_CURRENT_LIST_DIR}/../../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
 file(MAKE_DIRECTORY ${OUT})
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --json ${OUT}/result.json
@@ -11,18 +12,11 @@ if(NOT rc EQUAL 0)
   message(FATAL_ERROR "figure_eight exited with ${rc}\n${out}${err}")
 endif()
 file(READ ${OUT}/result.json j)
+smoke_require_results("${j}" 0 payload_kg speed_m_s inner_loop rmse_m rmse_std_m success_rate
+                      plant)
 string(JSON n LENGTH "${j}" results)
-if(n LESS 1)
-  message(FATAL_ERROR "no result rows\n${j}")
-endif()
 math(EXPR last "${n} - 1")
 foreach(i RANGE ${last})
-  foreach(key payload_kg speed_m_s inner_loop rmse_m rmse_std_m success_rate plant)
-    string(JSON v ERROR_VARIABLE e GET "${j}" results ${i} ${key})
-    if(e)
-      message(FATAL_ERROR "results[${i}] has no ${key}: ${e}\n${j}")
-    endif()
-  endforeach()
   string(JSON rate GET "${j}" results ${i} success_rate)
   if(rate LESS 0 OR rate GREATER 1)
     message(FATAL_ERROR "results[${i}].success_rate = ${rate} outside [0, 1]")
