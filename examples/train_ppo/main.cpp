@@ -42,6 +42,7 @@ struct Options {
   std::vector<int> actor_hidden, critic_hidden;
   int envs = 0, horizon = 0, minibatch = 0, epochs = 0;
   double lr = 0, kl_threshold = 0, gamma = 0, tau = 0, e_clip = 0, entropy_coef = -1;
+  double sigma_init = std::nan("");
   int iterations = 10;
   int threads = 1;
   int goldens = 16;
@@ -81,6 +82,7 @@ void apply_preset(Options& o, learning::PpoConfig& c, int& envs) {
   if (o.tau > 0) c.tau = o.tau;
   if (o.e_clip > 0) c.loss.e_clip = o.e_clip;
   if (o.entropy_coef >= 0) c.loss.entropy_coef = o.entropy_coef;
+  if (std::isfinite(o.sigma_init)) c.sigma_init = o.sigma_init;
   c.seed = o.seed;
 }
 
@@ -439,6 +441,9 @@ int main(int argc, char** argv) {
   app.add_option("--clip", o.e_clip, "PPO clip (default 0.1)")->check(CLI::PositiveNumber);
   app.add_option("--entropy-coef", o.entropy_coef, "entropy coefficient (default 0)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--sigma-init", o.sigma_init,
+                 "initial log standard deviation of the actions (default 0: std 1)")
+      ->check(CLI::Range(-5.0, 1.0));
   app.add_option("--goldens", o.goldens, "golden vectors in the exported file")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
