@@ -25,14 +25,15 @@ namespace learning {
 
 /// One evaluated episode.
 struct ReachEpisodeRecord {
-  /** @var ReachEpisodeRecord::position_m
-      Mean end-effector position error over the final window [m] (NaN if terminated). */
   /// The episode met the success criterion at its time limit.
   bool success = false;
   /// The episode ended early (too far, non-finite state).
   bool terminated = false;
-  int steps = 0;                                      ///< policy steps flown
-  double position_m = 0, angle_rad = 0;               ///< final-window means (NaN if terminated)
+  int steps = 0;  ///< policy steps flown
+  /// Final-window mean position error [m]; NaN unless the episode reached its time limit.
+  double position_m = std::numeric_limits<double>::quiet_NaN();
+  /// Final-window mean orientation error [rad]; NaN like position_m.
+  double angle_rad = std::numeric_limits<double>::quiet_NaN();
   Eigen::Vector3d error_W = Eigen::Vector3d::Zero();  ///< final-window mean of p_WG - p_WE
   double payload_kg = 0;                              ///< the episode's drawn payload (0: none)
   double link_length_scale = 1;                       ///< the episode's drawn arm-length factor
@@ -47,8 +48,6 @@ struct ReachEvaluation {
   int successes = 0;
   /// Episodes that ended early.
   int terminations = 0;
-  std::vector<double> final_position_m;  ///< per episode; NaN for a terminated one
-  std::vector<double> final_angle_rad;   ///< per episode; NaN for a terminated one
 
   /// successes / episodes (0 without episodes).
   double success_rate() const noexcept {
@@ -71,9 +70,21 @@ struct ReachEvaluation {
     return v[lo] + f * (v[hi] - v[lo]);
   }
   /// quantile() of the final position errors [m].
-  double position_quantile(double q) const { return quantile(final_position_m, q); }
+  double position_quantile(double q) const {
+    return quantile(column(&ReachEpisodeRecord::position_m), q);
+  }
   /// quantile() of the final orientation errors [rad].
-  double angle_quantile(double q) const { return quantile(final_angle_rad, q); }
+  double angle_quantile(double q) const {
+    return quantile(column(&ReachEpisodeRecord::angle_rad), q);
+  }
+
+ private:
+  std::vector<double> column(double ReachEpisodeRecord::*field) const {
+    std::vector<double> v;
+    v.reserve(records.size());
+    for (const ReachEpisodeRecord& r : records) v.push_back(r.*field);
+    return v;
+  }
 };
 
 /// Fly one episode in each of the task's environments from reset(seed). `act(obs, actions)`
@@ -88,8 +99,6 @@ ReachEvaluation evaluate_reach(ReachTask<InnerLoop>& task, std::uint64_t seed, A
   EnvStep<Scalar> out;
   task.reset(seed, obs);
   ReachEvaluation r;
-  r.final_position_m.assign(std::size_t(E), std::numeric_limits<double>::quiet_NaN());
-  r.final_angle_rad.assign(std::size_t(E), std::numeric_limits<double>::quiet_NaN());
   r.records.assign(std::size_t(E), ReachEpisodeRecord{});
   for (int e = 0; e < E; ++e) {
     const auto& smp = task.slot(e).env.plant().sample();
@@ -111,8 +120,6 @@ ReachEvaluation evaluate_reach(ReachTask<InnerLoop>& task, std::uint64_t seed, A
       ++r.episodes;
       if (out.terminated(e) != 0) ++r.terminations;
       if (i.success) ++r.successes;
-      r.final_position_m[std::size_t(e)] = i.final_position_m;
-      r.final_angle_rad[std::size_t(e)] = i.final_angle_rad;
       ReachEpisodeRecord& rec = r.records[std::size_t(e)];
       rec.success = i.success;
       rec.terminated = out.terminated(e) != 0;

@@ -180,7 +180,6 @@ class ReachTask {
     AEROMANIP_ASSERT(num_envs >= 1);
     slots_.reserve(std::size_t(num_envs));
     for (int e = 0; e < num_envs; ++e) slots_.emplace_back(new Slot(p_, cp_));
-    success_flags_.assign(std::size_t(num_envs), 0);
     const Scalar window = params.success_window_s * params.policy_rate_Hz;
     window_steps_ = int(std::lround(double(window)));
     if (window_steps_ < 1) window_steps_ = 1;
@@ -237,7 +236,7 @@ class ReachTask {
       const ReachStepInfo<Scalar>& i = slots_[std::size_t(e)]->info;
       if (!i.episode_ended || i.partial_episode) continue;
       ++episodes_;
-      if (success_flags_[std::size_t(e)] != 0) ++successes_;
+      if (i.success) ++successes_;
     }
   }
 
@@ -314,18 +313,13 @@ class ReachTask {
       s.window_error += (in.T_WG.translation() - in.T_WE.translation()).template cast<double>();
       ++s.window_count;
     }
-    std::uint8_t success = 0;
     if (truncated && s.window_count > 0) {
       info.final_position_m = s.window_distance / s.window_count;
       info.final_angle_rad = s.window_angle / s.window_count;
       info.final_error_W = s.window_error / double(s.window_count);
-      success = (s.window_distance / s.window_count < double(p_.success_position_m) &&
-                 s.window_angle / s.window_count < double(p_.success_angle_rad))
-                    ? 1
-                    : 0;
+      info.success = info.final_position_m < double(p_.success_position_m) &&
+                     info.final_angle_rad < double(p_.success_angle_rad);
     }
-    success_flags_[std::size_t(e)] = success;
-    info.success = success != 0;
     info.episode_ended = terminated || truncated;
     info.partial_episode = s.partial;
     if (info.episode_ended) start_episode(s);
@@ -337,7 +331,6 @@ class ReachTask {
   typename Controller::Params cp_;
   std::unique_ptr<sim::BatchStepper> pool_;
   std::vector<std::unique_ptr<Slot>> slots_;
-  std::vector<std::uint8_t> success_flags_;
   int window_steps_ = 100;
   long long episodes_ = 0, successes_ = 0;
 };
