@@ -3,6 +3,7 @@
 // more inner loops (cross-evaluation). docs/learning.md ("Evaluation") has the command, the
 // success definition and the figures. --help lists the options.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include "aeromanip/control/pid.hpp"
 #include "aeromanip/learning/reach_evaluation.hpp"
 #include "aeromanip/learning/reach_task.hpp"
+#include "aeromanip/pipeline/model_based_outer_loop.hpp"
 #include "aeromanip/policy/mlp.hpp"
 #include "aeromanip/policy/mlp_format.hpp"
 
@@ -34,6 +36,7 @@ struct Options {
   std::string json, csv;
   bool no_randomization = false;
   double payload_kg = -1;
+  bool model_based = false;
 };
 
 struct LoopResult {
@@ -43,9 +46,9 @@ struct LoopResult {
   double wall_s = 0;
 };
 
-template <typename Inner, class Actor>
-LoopResult evaluate(const Options& o, const std::string& name, Actor& actor) {
-  using Scalar = typename Inner::Scalar;
+// Task settings of the evaluation (the training task's, with the options applied).
+template <typename Scalar>
+learning::ReachTaskParams<Scalar> task_params(const Options& o) {
   learning::ReachTaskParams<Scalar> tp;
   tp.threads = o.threads;
   tp.plant.randomization.enabled = !o.no_randomization;
@@ -54,15 +57,24 @@ LoopResult evaluate(const Options& o, const std::string& name, Actor& actor) {
     if (o.payload_kg > 0)
       tp.plant.randomization.payload_mass_kg = {Scalar(o.payload_kg), Scalar(o.payload_kg)};
   }
+  return tp;
+}
+
+// actor_for(e) is the outer loop of environment e (one shared stateless network, or one
+// stateful model-based loop per environment); its update(x) is what the flight controller calls.
+template <typename Inner, class ActorFor>
+LoopResult evaluate(const Options& o, const std::string& name, ActorFor&& actor_for) {
+  using Scalar = typename Inner::Scalar;
   LoopResult r;
   r.inner_loop = name;
-  learning::ReachTask<Inner> task(tp, o.goals);
+  learning::ReachTask<Inner> task(task_params<Scalar>(o), o.goals);
   const auto t0 = std::chrono::steady_clock::now();
   r.eval = learning::evaluate_reach(
       task, o.seed,
       [&](const learning::BatchMatrix<Scalar>& obs, learning::BatchMatrix<Scalar>& a) {
         for (Eigen::Index e = 0; e < obs.cols(); ++e) {
-          const typename Actor::InputVector x = obs.col(e);
+          auto& actor = actor_for(e);
+          const Eigen::Matrix<Scalar, ObservationLayout<3>::kSize, 1> x = obs.col(e);
           const auto out = actor.update(x);
           if (out.valid) {
             a.col(e) = out.action;
@@ -76,32 +88,37 @@ LoopResult evaluate(const Options& o, const std::string& name, Actor& actor) {
   return r;
 }
 
-template <class Actor>
-int run(const Options& o, const MlpFileData& d) {
-  std::unique_ptr<Actor> actor(new Actor());  // the paper's actor is too large for the stack
-  const MlpLoadResult lr = load_policy(d, *actor);
-  if (!lr.ok()) {
-    std::fprintf(stderr, "eval_reach: %s: %s\n", o.policy.c_str(), lr.message.c_str());
-    return 2;
-  }
+// Every inner loop of the options with actor_for (see evaluate()); make_actors() is called
+// before each inner loop (fresh per-environment state).
+template <class MakeActors>
+std::vector<LoopResult> evaluate_all(const Options& o, const std::string& label,
+                                     MakeActors&& make_actors) {
   std::vector<LoopResult> results;
   for (const std::string& l : o.inner_loops) {
-    std::printf("eval_reach: %s over the %s inner loop, %d goals ...\n", o.policy.c_str(),
-                l.c_str(), o.goals);
+    std::printf("eval_reach: %s over the %s inner loop, %d goals ...\n", label.c_str(), l.c_str(),
+                o.goals);
     std::fflush(stdout);
+    auto actor_for = make_actors();
     if (l == "pid")
-      results.push_back(evaluate<CascadedPidController<float, 3>>(o, l, *actor));
+      results.push_back(evaluate<CascadedPidController<float, 3>>(o, l, actor_for));
     else if (l == "indi")
-      results.push_back(evaluate<IndiController<float, 3>>(o, l, *actor));
+      results.push_back(evaluate<IndiController<float, 3>>(o, l, actor_for));
     else
-      results.push_back(evaluate<DelayEstimatorController<float, 3>>(o, l, *actor));
+      results.push_back(evaluate<DelayEstimatorController<float, 3>>(o, l, actor_for));
   }
+  return results;
+}
 
+// The table, the CSV and the JSON of the results. `d` is the policy file (nullptr: the
+// model-based outer loop).
+int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>& results) {
   std::printf(
       "\nsuccess: mean end-effector error over the last 1 s of a 5 s episode < 5 cm and < 10 "
-      "deg\n%-10s %8s %6s %21s %21s %18s\n",
-      "inner", "success", "term.", "position p50/p90/p99", "angle p50/p90/p99", "mean error x,y,z");
-  std::printf("%-10s %8s %6s %21s %21s %18s\n", "loop", "[%]", "", "[cm]", "[deg]", "[cm]");
+      "deg\n%-10s %8s %6s %21s %21s %18s %8s\n",
+      "inner", "success", "term.", "position p50/p90/p99", "angle p50/p90/p99", "mean error x,y,z",
+      "reward");
+  std::printf("%-10s %8s %6s %21s %21s %18s %8s\n", "loop", "[%]", "", "[cm]", "[deg]", "[cm]",
+              "/step");
   nlohmann::json jl = nlohmann::json::array();
   for (const LoopResult& r : results) {
     const learning::ReachEvaluation& e = r.eval;
@@ -116,10 +133,10 @@ int run(const Options& o, const MlpFileData& d) {
     const double p[3] = {e.position_quantile(0.5), e.position_quantile(0.9),
                          e.position_quantile(0.99)};
     const double a[3] = {e.angle_quantile(0.5), e.angle_quantile(0.9), e.angle_quantile(0.99)};
-    std::printf("%-10s %8.1f %6d %6.1f/%6.1f/%7.1f %6.1f/%6.1f/%7.1f %5.1f,%5.1f,%5.1f\n",
+    std::printf("%-10s %8.1f %6d %6.1f/%6.1f/%7.1f %6.1f/%6.1f/%7.1f %5.1f,%5.1f,%5.1f %8.3f\n",
                 r.inner_loop.c_str(), 100 * e.success_rate(), e.terminations, 100 * p[0],
                 100 * p[1], 100 * p[2], kDeg * a[0], kDeg * a[1], kDeg * a[2], 100 * mean.x(),
-                100 * mean.y(), 100 * mean.z());
+                100 * mean.y(), 100 * mean.z(), e.mean_reward());
     const auto num = [](double x) {
       return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
     };
@@ -132,6 +149,7 @@ int run(const Options& o, const MlpFileData& d) {
          {"orientation_error_deg",
           {{"median", num(kDeg * a[0])}, {"p90", num(kDeg * a[1])}, {"p99", num(kDeg * a[2])}}},
          {"mean_error_W_m", {mean.x(), mean.y(), mean.z()}},
+         {"mean_reward_per_step", num(e.mean_reward())},
          {"invalid_policy_outputs", r.invalid_outputs},
          {"wall_s", r.wall_s}});
   }
@@ -155,9 +173,9 @@ int run(const Options& o, const MlpFileData& d) {
     }
   }
   if (!o.json.empty()) {
-    nlohmann::json j{{"policy", o.policy},
-                     {"actor_sizes", d.sizes},
-                     {"dtype", to_string(d.dtype)},
+    nlohmann::json j{{"policy", d ? nlohmann::json(o.policy) : nlohmann::json("model-based")},
+                     {"actor_sizes", d ? nlohmann::json(d->sizes) : nlohmann::json(nullptr)},
+                     {"dtype", d ? nlohmann::json(to_string(d->dtype)) : nlohmann::json(nullptr)},
                      {"goals", o.goals},
                      {"seed", o.seed},
                      {"randomization", !o.no_randomization},
@@ -176,14 +194,51 @@ int run(const Options& o, const MlpFileData& d) {
   return 0;
 }
 
+template <class Actor>
+int run(const Options& o, const MlpFileData& d) {
+  std::unique_ptr<Actor> actor(new Actor());  // the paper's actor is too large for the stack
+  const MlpLoadResult lr = load_policy(d, *actor);
+  if (!lr.ok()) {
+    std::fprintf(stderr, "eval_reach: %s: %s\n", o.policy.c_str(), lr.message.c_str());
+    return 2;
+  }
+  Actor& shared = *actor;  // stateless: one network serves every environment
+  return report(o, &d, evaluate_all(o, o.policy, [&] {
+                  return [&shared](Eigen::Index) -> Actor& { return shared; };
+                }));
+}
+
+// The hand-written model-based outer loop (pipeline/model_based_outer_loop.hpp) on the same
+// goals: a reference for what the plant, the sensing and the inner loop allow without learning.
+int run_model_based(const Options& o) {
+  using Outer = ModelBasedOuterLoop<float, 3>;
+  Outer::Params p;
+  const auto tp = task_params<float>(o);
+  p.arm = tp.plant.platform.arm;
+  p.action = default_action_params(p.arm);
+  p.dt_s = 1.0f / tp.policy_rate_Hz;
+  if (const char* why = p.validate()) {
+    std::fprintf(stderr, "eval_reach: model-based outer loop: %s\n", why);
+    return 2;
+  }
+  std::vector<Outer> outers;
+  return report(o, nullptr, evaluate_all(o, "model-based outer loop", [&] {
+                  outers.assign(std::size_t(o.goals), Outer(p));  // zero integrals
+                  return [&outers](Eigen::Index e) -> Outer& { return outers[std::size_t(e)]; };
+                }));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Evaluate a reach policy deterministically in the deployed loop"};
   Options o;
-  app.add_option("--policy", o.policy, "policy file (AEROMLP, e.g. from train_ppo)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  auto* policy_opt =
+      app.add_option("--policy", o.policy, "policy file (AEROMLP, e.g. from train_ppo)")
+          ->check(CLI::ExistingFile);
+  app.add_flag("--model-based", o.model_based,
+               "fly the hand-written model-based outer loop instead of a policy (a reference)")
+      ->excludes(policy_opt);
   app.add_option("--inner-loop", o.inner_loops,
                  "inner loops to fly it over: tde (ours), pid, indi; several for "
                  "cross-evaluation (tde,pid,indi)")
@@ -206,6 +261,11 @@ int main(int argc, char** argv) {
                  "fixed payload mass for every episode (0: none; default: randomised)")
       ->check(CLI::Range(0.0, 2.0));
   CLI11_PARSE(app, argc, argv);
+  if (o.model_based) return run_model_based(o);
+  if (o.policy.empty()) {
+    std::fprintf(stderr, "eval_reach: --policy FILE or --model-based is required\n");
+    return 2;
+  }
 
   MlpFileData d;
   const MlpLoadResult rr = read_mlp_file(o.policy, d);

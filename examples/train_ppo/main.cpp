@@ -10,6 +10,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -43,6 +44,9 @@ struct Options {
   int envs = 0, horizon = 0, minibatch = 0, epochs = 0;
   double lr = 0, kl_threshold = 0, gamma = 0, tau = 0, e_clip = 0, entropy_coef = -1;
   double sigma_init = std::nan("");
+  double sigma_max = std::nan(""), sigma_max_end = std::nan("");  // exploration cap schedule
+  int sigma_anneal = 0;
+  std::vector<double> reward_pos;  // r1, r2, r3, r4 of the position reward (default: the paper's)
   int iterations = 10;
   int threads = 1;
   int goldens = 16;
@@ -83,7 +87,19 @@ void apply_preset(Options& o, learning::PpoConfig& c, int& envs) {
   if (o.e_clip > 0) c.loss.e_clip = o.e_clip;
   if (o.entropy_coef >= 0) c.loss.entropy_coef = o.entropy_coef;
   if (std::isfinite(o.sigma_init)) c.sigma_init = o.sigma_init;
+  if (std::isfinite(o.sigma_max)) c.log_std_max = std::log(o.sigma_max);
   c.seed = o.seed;
+}
+
+// The exploration cap for iteration `it` of this run (counted from its start, after a resume
+// too): log(sigma_max), moving geometrically to log(sigma_max_end) over sigma_anneal iterations;
+// +inf without --sigma-max.
+double log_std_cap(const Options& o, int it) {
+  if (!std::isfinite(o.sigma_max)) return std::numeric_limits<double>::infinity();
+  const double a = std::log(o.sigma_max);
+  if (!std::isfinite(o.sigma_max_end) || o.sigma_anneal <= 0) return a;
+  const double f = std::min(1.0, double(it) / double(o.sigma_anneal));
+  return a + (std::log(o.sigma_max_end) - a) * f;
 }
 
 std::string sizes_string(const std::vector<int>& v) {
@@ -106,6 +122,12 @@ int train(const Options& o) {
   tp.threads = o.threads;
   tp.plant.randomization.enabled = !o.no_randomization;
   tp.stagger_first_episodes = true;  // spread the time limits over the episode (reach_task.hpp)
+  if (o.reward_pos.size() == 4) {
+    tp.reward.pos = {Scalar(o.reward_pos[0]), Scalar(o.reward_pos[1]), Scalar(o.reward_pos[2]),
+                     Scalar(o.reward_pos[3])};
+    std::printf("train_ppo: position reward %g exp(-%g d^2) + %g exp(-%g d^2) (not the paper's)\n",
+                o.reward_pos[0], o.reward_pos[1], o.reward_pos[2], o.reward_pos[3]);
+  }
   if (const char* why = tp.validate()) {
     std::fprintf(stderr, "train_ppo: %s\n", why);
     return 2;
@@ -128,6 +150,14 @@ int train(const Options& o) {
     std::printf("train_ppo: resumed from %s at iteration %ld (%lld samples, lr %.3g)\n",
                 o.resume.c_str(), trainer.iteration(), trainer.samples(), trainer.learning_rate());
   }
+  if (std::isfinite(o.sigma_max)) {
+    std::printf("train_ppo: action std capped at %.4g%s", o.sigma_max,
+                std::isfinite(o.sigma_max_end) && o.sigma_anneal > 0 ? "" : "\n");
+    if (std::isfinite(o.sigma_max_end) && o.sigma_anneal > 0) {
+      std::printf(", moving to %.4g over %d iterations\n", o.sigma_max_end, o.sigma_anneal);
+    }
+  }
+
   std::printf(
       "train_ppo: inner loop %s, actor %s, critic %s, %d envs x horizon %d = %lld "
       "samples/iteration, minibatch %d, %d epochs, lr %.3g, KL %.3g, seed %llu, "
@@ -289,6 +319,7 @@ int train(const Options& o) {
   bool any_success = false;  // some iteration ended an episode (the success column is defined)
   for (int it = 0; it < o.iterations; ++it) {
     const auto ti = Clock::now();
+    trainer.set_log_std_max(log_std_cap(o, it));
     last = trainer.iterate(task);
     const double dt = seconds_since(ti), wall = seconds_since(t_start);
     long long episodes, successes;
@@ -376,6 +407,16 @@ int train(const Options& o) {
          std::isfinite(last_success) ? nlohmann::json(last_success) : nlohmann::json(nullptr)},
         {"kl", last.kl},
         {"lr", last.lr},
+        {"sigma_mean",
+         [&] {
+           double m = 0.0;
+           for (int a = 0; a < trainer.action_size(); ++a)
+             m += std::exp(double(trainer.log_std()(a)));
+           return m / trainer.action_size();
+         }()},
+        {"sigma_max_last", std::isfinite(trainer.log_std_max())
+                               ? nlohmann::json(std::exp(trainer.log_std_max()))
+                               : nlohmann::json(nullptr)},
         {"eval_success_rate", std::isfinite(last_eval_success) ? nlohmann::json(last_eval_success)
                                                                : nlohmann::json(nullptr)},
         {"best_eval_success_rate",
@@ -444,6 +485,21 @@ int main(int argc, char** argv) {
   app.add_option("--sigma-init", o.sigma_init,
                  "initial log standard deviation of the actions (default 0: std 1)")
       ->check(CLI::Range(-5.0, 1.0));
+  app.add_option("--sigma-max", o.sigma_max,
+                 "cap on every action standard deviation from the start of this run (none by "
+                 "default)")
+      ->check(CLI::Range(1e-3, 10.0));
+  app.add_option("--sigma-max-end", o.sigma_max_end,
+                 "cap reached after --sigma-anneal iterations (geometric from --sigma-max)")
+      ->check(CLI::Range(1e-3, 10.0));
+  app.add_option("--sigma-anneal", o.sigma_anneal,
+                 "iterations over which the cap moves from --sigma-max to --sigma-max-end")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--reward-pos", o.reward_pos,
+                 "r1,r2,r3,r4 of the position reward r1 exp(-r2 d^2) + r3 exp(-r4 d^2) instead of "
+                 "the paper's 10,10,2,2 (an experiment: the shipped policies use the paper's)")
+      ->delimiter(',')
+      ->expected(4);
   app.add_option("--goldens", o.goldens, "golden vectors in the exported file")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();

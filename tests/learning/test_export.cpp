@@ -207,3 +207,72 @@ TEST_CASE("PPO driver: invalid settings are rejected at init", "[learning][ppo]"
   CHECK_FALSE(net.init({4, 0, 2}, Activation::kElu, 8));
   CHECK_FALSE(net.init({4, 2}, Activation::kElu, 0));
 }
+
+TEST_CASE("PPO driver: the log-std cap bounds the exploration and changes nothing below it",
+          "[learning][ppo]") {
+  const double log_half = std::log(0.5);
+  auto run = [](PpoConfig c, int iterations, double cap_from_iteration_2) {
+    learning_test::ReachEnv<float> env(32);
+    PpoTrainer<float> tr;
+    REQUIRE(tr.init(c, 4, 2, 32));
+    tr.reset(env, 5);
+    PpoIterationStats s;
+    for (int i = 0; i < iterations; ++i) {
+      if (i == 2) tr.set_log_std_max(cap_from_iteration_2);
+      s = tr.iterate(env);
+    }
+    return std::make_pair(BatchVector<float>(tr.parameters()), s);
+  };
+  const float inf = std::numeric_limits<float>::infinity();
+  PpoConfig c = small_config();
+  c.sigma_init = 0.0;
+
+  // A cap far above every log-std (which moves by much less than 5 here) and an infinite one
+  // leave the training bit for bit as it is without a cap.
+  const auto free_run = run(c, 4, inf);
+  PpoConfig high = c;
+  high.log_std_max = 5.0;
+  const auto high_run = run(high, 4, 5.0);
+  CHECK(high_run.first == free_run.first);
+  CHECK(high_run.second.lr == free_run.second.lr);
+
+  // A binding cap at init: every log-std starts at it and stays at or below it; the entropy the
+  // loss reports is that of the capped std (per component 0.5 + 0.5 log(2 pi) + log_std).
+  PpoConfig capped = c;
+  capped.log_std_max = log_half;
+  learning_test::ReachEnv<float> env(32);
+  PpoTrainer<float> tr;
+  REQUIRE(tr.init(capped, 4, 2, 32));
+  for (int a = 0; a < 2; ++a) CHECK(tr.log_std()(a) == static_cast<float>(log_half));
+  tr.reset(env, 5);
+  PpoIterationStats s;
+  for (int i = 0; i < 3; ++i) {
+    s = tr.iterate(env);
+    for (int a = 0; a < 2; ++a) CHECK(tr.log_std()(a) <= static_cast<float>(log_half));
+  }
+  const double ent_bound = 2.0 * (0.5 + 0.5 * std::log(2.0 * 3.14159265358979) + log_half);
+  CHECK(s.entropy <= ent_bound + 1e-5);
+  // The free run's log-std is above the cap (so the cap did bind) and its parameters differ.
+  const auto& fp = free_run.first;
+  const Eigen::Index ls =
+      Eigen::Index(tr.parameters().size()) - Eigen::Index(tr.critic().parameter_count()) - 2;
+  CHECK(fp(ls) > static_cast<float>(log_half));
+
+  // Lowered between iterations (a schedule): projected at once, the parameters before the log-std
+  // are untouched by the projection itself.
+  const BatchVector<float> before(tr.parameters());
+  tr.set_log_std_max(std::log(0.2));
+  for (int a = 0; a < 2; ++a) CHECK(tr.log_std()(a) == static_cast<float>(std::log(0.2)));
+  CHECK(tr.parameters().head(ls) == before.head(ls));
+  CHECK(tr.log_std_max() == std::log(0.2));
+  tr.set_log_std_max(std::nan(""));  // ignored
+  CHECK(tr.log_std_max() == std::log(0.2));
+  const auto late = run(c, 4, std::log(0.2));  // binding from iteration 2 on
+  CHECK(late.first != free_run.first);
+
+  // NaN is rejected at init.
+  PpoConfig bad = c;
+  bad.log_std_max = std::nan("");
+  PpoTrainer<float> t2;
+  CHECK_FALSE(t2.init(bad, 4, 2, 32));
+}

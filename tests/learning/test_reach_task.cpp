@@ -411,11 +411,12 @@ TEST_CASE("reach evaluation: one record per episode, equal to a replica's window
   int successes = 0;
   for (int e = 0; e < envs; ++e) {
     Replica rep(p, seed, e);
-    double dsum = 0, asum = 0;
-    int n = 0;
+    double dsum = 0, asum = 0, rsum = 0;
+    int n = 0, steps = 0;
     bool terminated = false, truncated = false;
     for (int t = 1; t <= 500 && !terminated && !truncated; ++t) {
-      rep.step(raw, terminated, truncated);
+      rsum += rep.step(raw, terminated, truncated);
+      ++steps;
       if (t > 400 && !terminated) {
         dsum += rep.last.distance_m;
         asum += rep.last.angle_rad;
@@ -424,6 +425,7 @@ TEST_CASE("reach evaluation: one record per episode, equal to a replica's window
     }
     const auto& rec = r.records[std::size_t(e)];
     CHECK(rec.terminated == terminated);
+    CHECK(rec.mean_reward == Approx(rsum / steps).epsilon(1e-12));  // whole episode
     if (!terminated) {
       CHECK(rec.steps == 500);
       // Same code, same order: the sums agree to rounding (the task sums in double as well).
@@ -440,6 +442,9 @@ TEST_CASE("reach evaluation: one record per episode, equal to a replica's window
     CHECK(rec.payload_kg <= 0.5);
   }
   CHECK(r.successes == successes);
+  double mean = 0;
+  for (const auto& rec : r.records) mean += rec.mean_reward / envs;
+  CHECK(r.mean_reward() == Approx(mean).epsilon(1e-12));
 }
 
 TEST_CASE("reach evaluation: quantiles count a terminated episode as infinite error", "[reach]") {

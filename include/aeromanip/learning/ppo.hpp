@@ -27,8 +27,10 @@
 // Deterministic: same seed, same build and thread count give bit-identical iterations.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "aeromanip/learning/adam.hpp"
@@ -90,15 +92,19 @@ struct PpoConfig {
   /// Bootstrap the value at time-limit truncation (gae.hpp).
   bool value_bootstrap = true;
   double sigma_init = 0.0;  ///< initial log-std (rl_games const_initializer 0: std 1)
+  /// Upper bound of every log-std component (+inf: none, rl_games). The trainer projects the
+  /// log-std onto it at init() and after every Adam step; set_log_std_max() changes it between
+  /// iterations (an exploration schedule). Not NaN.
+  double log_std_max = std::numeric_limits<double>::infinity();
   /// Seed of the initialisation, the action noise and the first environment reset.
   std::uint64_t seed = 1;
 
   /// horizon, minibatch_size, mini_epochs in range; gamma and tau in [0, 1]; the sub-settings
-  /// valid; grad_norm > 0; finite sigma_init.
+  /// valid; grad_norm > 0; finite sigma_init; log_std_max not NaN.
   bool valid() const noexcept {
     return horizon >= 1 && minibatch_size >= 2 && mini_epochs >= 1 && gamma >= 0.0 &&
            gamma <= 1.0 && tau >= 0.0 && tau <= 1.0 && adam.valid() && schedule.valid() &&
-           loss.valid() && grad_norm > 0.0 && std::isfinite(sigma_init);
+           loss.valid() && grad_norm > 0.0 && std::isfinite(sigma_init) && !std::isnan(log_std_max);
   }
 };
 
@@ -169,6 +175,8 @@ class PpoTrainer {
     actor_.initialize(params_.data() + actor_offset_, init_rng);
     critic_.initialize(params_.data() + critic_offset_, init_rng);
     log_std().setConstant(static_cast<Scalar>(c.sigma_init));
+    log_std_max_ = c.log_std_max;
+    project_log_std();
     if (!adam_.init(std::size_t(params_.size()), c.adam)) return false;
     lr_ = c.adam.lr;
     obs_rms_.init(O_);
@@ -276,6 +284,18 @@ class PpoTrainer {
     lr_ = lr;
     adam_.set_lr(lr);
   }
+
+  /// Upper bound of the log-std from now on (between iterations; see PpoConfig::log_std_max):
+  /// the current log-std is projected onto it at once and after every later Adam step. The
+  /// Adam moments are kept (a projected gradient step). NaN is ignored. Not saved in
+  /// checkpoints: the caller's schedule sets it again after a resume.
+  void set_log_std_max(double m) noexcept {
+    if (std::isnan(m)) return;
+    log_std_max_ = m;
+    project_log_std();
+  }
+  /// The current upper bound of the log-std (+inf: none).
+  double log_std_max() const noexcept { return log_std_max_; }
 
   /// Deterministic action mu (before any clamp) for raw observations (O x n, n <= the max
   /// batch), with the current statistics (not updated): what the exported evaluator computes.
@@ -471,13 +491,21 @@ class PpoTrainer {
       b_sigma_.block(a, k0, 1, M).setConstant(exp(log_std()(a)));
     }
     adam_.step(params_.data(), grads_.data());
+    project_log_std();
     return l;
+  }
+
+  void project_log_std() noexcept {
+    if (!(log_std_max_ < std::numeric_limits<double>::infinity())) return;
+    const Scalar m = static_cast<Scalar>(log_std_max_);
+    for (int a = 0; a < A_; ++a) log_std()(a) = std::min(log_std()(a), m);
   }
 
   PpoConfig cfg_;
   int O_ = 0, A_ = 0, E_ = 0, T_ = 0, N_ = 0;
   BatchedMlp<Scalar> actor_, critic_;
   std::size_t actor_offset_ = 0, log_std_offset_ = 0, critic_offset_ = 0;
+  double log_std_max_ = std::numeric_limits<double>::infinity();
   Vector params_, grads_;
   Adam<Scalar> adam_;
   double lr_ = 0;

@@ -7,7 +7,8 @@
 //                last second below the task's thresholds (5 cm, 10 degrees by default);
 //   terminated   it ended early (end effector beyond 5.5 m, a non-finite state);
 //   final errors the mean position and orientation error over the last second (NaN when the
-//                episode terminated).
+//                episode terminated);
+//   mean reward  the training reward per step over the episode.
 // The task must not stagger its first episodes (ReachTaskParams::stagger_first_episodes), so
 // that each environment's first episode is a whole one.
 // TRAINING/EVALUATION SIDE: allocates (the per-episode records), never on the flight path.
@@ -37,6 +38,8 @@ struct ReachEpisodeRecord {
   Eigen::Vector3d error_W = Eigen::Vector3d::Zero();  ///< final-window mean of p_WG - p_WE
   double payload_kg = 0;                              ///< the episode's drawn payload (0: none)
   double link_length_scale = 1;                       ///< the episode's drawn arm-length factor
+  /// Mean reward per policy step over the whole episode (the training reward, reward.hpp).
+  double mean_reward = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The outcome of evaluate_reach: one record per episode (per environment).
@@ -68,6 +71,17 @@ struct ReachEvaluation {
     const double f = pos - double(lo);
     if (f == 0.0 || v[hi] == v[lo]) return v[lo];
     return v[lo] + f * (v[hi] - v[lo]);
+  }
+  /// Mean over the episodes of their mean reward per step (NaN without episodes).
+  double mean_reward() const noexcept {
+    double sum = 0.0;
+    int n = 0;
+    for (const ReachEpisodeRecord& r : records)
+      if (std::isfinite(r.mean_reward)) {
+        sum += r.mean_reward;
+        ++n;
+      }
+    return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
   }
   /// quantile() of the final position errors [m].
   double position_quantile(double q) const {
@@ -107,6 +121,7 @@ ReachEvaluation evaluate_reach(ReachTask<InnerLoop>& task, std::uint64_t seed, A
     rec.link_length_scale = double(smp.link_length_scale);
   }
   std::vector<std::uint8_t> done(std::size_t(E), 0);
+  std::vector<double> reward_sum(std::size_t(E), 0.0);
   int remaining = E;
   for (int k = 0; k < task.params().reward.max_episode_steps && remaining > 0; ++k) {
     act(static_cast<const BatchMatrix<Scalar>&>(obs), actions);
@@ -114,7 +129,9 @@ ReachEvaluation evaluate_reach(ReachTask<InnerLoop>& task, std::uint64_t seed, A
     obs = out.obs;
     for (int e = 0; e < E; ++e) {
       const ReachStepInfo<Scalar>& i = task.slot(e).info;
-      if (done[std::size_t(e)] != 0 || !i.episode_ended) continue;
+      if (done[std::size_t(e)] != 0) continue;
+      reward_sum[std::size_t(e)] += double(out.reward(e));
+      if (!i.episode_ended) continue;
       done[std::size_t(e)] = 1;
       --remaining;
       ++r.episodes;
@@ -127,6 +144,7 @@ ReachEvaluation evaluate_reach(ReachTask<InnerLoop>& task, std::uint64_t seed, A
       rec.position_m = i.final_position_m;
       rec.angle_rad = i.final_angle_rad;
       rec.error_W = i.final_error_W;
+      rec.mean_reward = reward_sum[std::size_t(e)] / double(std::max(1, i.steps_taken));
     }
   }
   long long ep, su;
