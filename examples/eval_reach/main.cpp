@@ -158,14 +158,17 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
   if (!o.csv.empty()) {
     std::ofstream f(o.csv);
     f << "inner_loop,episode,success,terminated,steps,position_m,angle_deg,ex_m,ey_m,ez_m,"
-         "payload_kg,link_length_scale\n";
+         "payload_kg,link_length_scale,goal_x_m,goal_y_m,goal_z_m,goal_roll_deg,goal_pitch_deg,"
+         "goal_yaw_deg\n";
     for (const LoopResult& r : results)
       for (std::size_t i = 0; i < r.eval.records.size(); ++i) {
         const auto& c = r.eval.records[i];
         f << r.inner_loop << ',' << i << ',' << int(c.success) << ',' << int(c.terminated) << ','
           << c.steps << ',' << c.position_m << ',' << kDeg * c.angle_rad << ',' << c.error_W.x()
           << ',' << c.error_W.y() << ',' << c.error_W.z() << ',' << c.payload_kg << ','
-          << c.link_length_scale << '\n';
+          << c.link_length_scale << ',' << c.goal_W.x() << ',' << c.goal_W.y() << ','
+          << c.goal_W.z() << ',' << kDeg * c.goal_rpy_rad.x() << ',' << kDeg * c.goal_rpy_rad.y()
+          << ',' << kDeg * c.goal_rpy_rad.z() << '\n';
       }
     if (!f) {
       std::fprintf(stderr, "eval_reach: cannot write %s\n", o.csv.c_str());

@@ -1,6 +1,7 @@
 # ctest case eval_reach:smoke: a shipped policy flown to 6 goals over two inner loops must exit 0
 # and write a JSON with one result per inner loop and its figures, and a CSV with one row per
-# episode; a file that is not a policy must be refused with a message and a non-zero status.
+# episode; the model-based reference flies the same way; a file that is not a policy must be
+# refused with a message and a non-zero status, and so must --model-based with --policy.
 #   cmake -DAPP=<eval_reach> -DPOLICY=<policy.amlp> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
@@ -10,7 +11,7 @@ smoke_run(NAME eval_reach COMMAND ${APP} --policy ${POLICY} --inner-loop tde,pid
 message(STATUS "${SMOKE_OUT}")
 file(READ ${OUT}/eval.json j)
 smoke_require_results("${j}" 2 inner_loop success_rate terminations episodes position_error_m
-                      orientation_error_deg)
+                      orientation_error_deg mean_reward_per_step)
 foreach(i 0 1)
   string(JSON ep GET "${j}" results ${i} episodes)
   if(NOT ep EQUAL 6)
@@ -22,6 +23,19 @@ foreach(i 0 1)
   endif()
 endforeach()
 smoke_require_lines(${OUT}/episodes.csv 13)  # a header and 2 x 6 episodes
+smoke_run(NAME eval_reach-model-based COMMAND ${APP} --model-based --inner-loop tde --goals 4
+          --threads 2 --json ${OUT}/model_based.json)
+file(READ ${OUT}/model_based.json j)
+smoke_require_results("${j}" 1 inner_loop success_rate episodes mean_reward_per_step)
+string(JSON who GET "${j}" policy)
+if(NOT who STREQUAL "model-based")
+  message(FATAL_ERROR "the model-based run reports policy '${who}'")
+endif()
+execute_process(COMMAND ${APP} --model-based --policy ${POLICY} --goals 2 RESULT_VARIABLE rc
+                OUTPUT_QUIET ERROR_QUIET)
+if(rc EQUAL 0)
+  message(FATAL_ERROR "--model-based with --policy was accepted")
+endif()
 execute_process(COMMAND ${APP} --policy ${OUT}/episodes.csv --goals 2 RESULT_VARIABLE rc
                 ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "eval_reach: ")

@@ -2,13 +2,16 @@
 # write the CSV log (a header and two rows), the JSON, the checkpoint, the generated header and
 # an AEROMLP file that policy_tools info accepts (its loader re-evaluates the trainer's golden
 # vectors), the evaluation log (a header and a row per iteration) and the best evaluated policy;
-# a third iteration resumed from the checkpoint appends its row to the log.
+# a third iteration resumed from the checkpoint appends its row to the log. The first run caps
+# the exploration (0.5 moving to 0.2) and swaps the position reward: the JSON's mean std must
+# respect the cap of its last iteration.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
                         --horizon 8 --minibatch 32 --iterations 2 --seed 3 --out ${OUT}
-                        --eval-every 1 --eval-envs 4 --json ${OUT}/result.json
+                        --eval-every 1 --eval-envs 4 --json ${OUT}/result.json --sigma-max 0.5
+                        --sigma-max-end 0.2 --sigma-anneal 2 --reward-pos 10,100,2,2
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
@@ -21,6 +24,17 @@ foreach(f train_log.csv policy.amlp policy.hpp checkpoint.bin result.json eval_l
   endif()
 endforeach()
 smoke_require_lines(${OUT}/train_log.csv 3)  # a header and 2 rows
+if(NOT out MATCHES "action std capped at 0.5, moving to 0.2 over 2 iterations" OR
+   NOT out MATCHES "position reward 10 exp\\(-100 d\\^2\\)")
+  message(FATAL_ERROR "train_ppo did not report the exploration cap or the position reward")
+endif()
+file(READ ${OUT}/result.json j)
+string(JSON cap GET "${j}" sigma_max_last)
+string(JSON sigma GET "${j}" sigma_mean)
+# the cap of the second (last) iteration: 0.5 (0.2 / 0.5)^(1/2) = 0.316
+if(cap LESS 0.3162 OR cap GREATER 0.3163 OR sigma GREATER 0.3163)
+  message(FATAL_ERROR "exploration cap ${cap}, mean std ${sigma}: expected 0.3162 and below")
+endif()
 smoke_require_lines(${OUT}/eval_log.csv 3)   # a header and an evaluation per iteration
 if(NOT out MATCHES "probe: .* expected")
   message(FATAL_ERROR "train_ppo printed no expected wall time")

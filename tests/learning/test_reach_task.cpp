@@ -411,6 +411,7 @@ TEST_CASE("reach evaluation: one record per episode, equal to a replica's window
   int successes = 0;
   for (int e = 0; e < envs; ++e) {
     Replica rep(p, seed, e);
+    const Eigen::Vector3d goal0 = rep.goal.p_WG;  // the episode's goal (a restart draws another)
     double dsum = 0, asum = 0, rsum = 0;
     int n = 0, steps = 0;
     bool terminated = false, truncated = false;
@@ -426,6 +427,7 @@ TEST_CASE("reach evaluation: one record per episode, equal to a replica's window
     const auto& rec = r.records[std::size_t(e)];
     CHECK(rec.terminated == terminated);
     CHECK(rec.mean_reward == Approx(rsum / steps).epsilon(1e-12));  // whole episode
+    CHECK((rec.goal_W - goal0).norm() == 0.0);
     if (!terminated) {
       CHECK(rec.steps == 500);
       // Same code, same order: the sums agree to rounding (the task sums in double as well).

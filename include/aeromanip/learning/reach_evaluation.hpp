@@ -38,6 +38,9 @@ struct ReachEpisodeRecord {
   Eigen::Vector3d error_W = Eigen::Vector3d::Zero();  ///< final-window mean of p_WG - p_WE
   double payload_kg = 0;                              ///< the episode's drawn payload (0: none)
   double link_length_scale = 1;                       ///< the episode's drawn arm-length factor
+  Eigen::Vector3d goal_W = Eigen::Vector3d::Zero();   ///< the episode's goal position in {W} [m]
+  /// The episode's goal (roll, pitch, yaw) [rad], R_WG = Rz(yaw) Ry(pitch) Rx(roll).
+  Eigen::Vector3d goal_rpy_rad = Eigen::Vector3d::Zero();
   /// Mean reward per policy step over the whole episode (the training reward, reward.hpp).
   double mean_reward = std::numeric_limits<double>::quiet_NaN();
 };
@@ -119,6 +122,8 @@ ReachEvaluation evaluate_reach(ReachTask<InnerLoop>& task, std::uint64_t seed, A
     ReachEpisodeRecord& rec = r.records[std::size_t(e)];
     rec.payload_kg = smp.payload_attached ? double(smp.payload_mass_kg) : 0.0;
     rec.link_length_scale = double(smp.link_length_scale);
+    rec.goal_W = task.slot(e).goal.p_WG.template cast<double>();
+    rec.goal_rpy_rad = task.slot(e).goal.rpy_rad.template cast<double>();
   }
   std::vector<std::uint8_t> done(std::size_t(E), 0);
   std::vector<double> reward_sum(std::size_t(E), 0.0);
