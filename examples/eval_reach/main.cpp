@@ -37,6 +37,7 @@ struct Options {
   bool no_randomization = false;
   double payload_kg = -1;
   bool model_based = false;
+  double goal_speed_max = 0;
 };
 
 struct LoopResult {
@@ -52,6 +53,7 @@ learning::ReachTaskParams<Scalar> task_params(const Options& o) {
   learning::ReachTaskParams<Scalar> tp;
   tp.threads = o.threads;
   tp.plant.randomization.enabled = !o.no_randomization;
+  tp.goal_speed_max_m_s = Scalar(o.goal_speed_max);
   if (o.payload_kg >= 0) {
     tp.plant.randomization.payload_at_reset = o.payload_kg > 0;
     if (o.payload_kg > 0)
@@ -182,6 +184,7 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
                      {"goals", o.goals},
                      {"seed", o.seed},
                      {"randomization", !o.no_randomization},
+                     {"goal_speed_max_m_s", o.goal_speed_max},
                      {"payload_kg", o.payload_kg >= 0 ? nlohmann::json(o.payload_kg)
                                                       : nlohmann::json("randomised")},
                      {"success_position_m", 0.05},
@@ -263,6 +266,9 @@ int main(int argc, char** argv) {
   app.add_option("--payload-kg", o.payload_kg,
                  "fixed payload mass for every episode (0: none; default: randomised)")
       ->check(CLI::Range(0.0, 2.0));
+  app.add_option("--goal-speed-max", o.goal_speed_max,
+                 "goals move horizontally at up to V m/s (0: static goals, the paper's task)")
+      ->check(CLI::Range(0.0, 5.0));
   CLI11_PARSE(app, argc, argv);
   if (o.model_based) return run_model_based(o);
   if (o.policy.empty()) {

@@ -1,6 +1,6 @@
 # ctest case eval_reach:smoke: a shipped policy flown to 6 goals over two inner loops must exit 0
 # and write a JSON with one result per inner loop and its figures, and a CSV with one row per
-# episode; the model-based reference flies the same way; a file that is not a policy must be
+# episode; the model-based reference flies the same way (on moving goals); a file that is not a policy must be
 # refused with a message and a non-zero status, and so must --model-based with --policy.
 #   cmake -DAPP=<eval_reach> -DPOLICY=<policy.amlp> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
@@ -24,12 +24,13 @@ foreach(i 0 1)
 endforeach()
 smoke_require_lines(${OUT}/episodes.csv 13)  # a header and 2 x 6 episodes
 smoke_run(NAME eval_reach-model-based COMMAND ${APP} --model-based --inner-loop tde --goals 4
-          --threads 2 --json ${OUT}/model_based.json)
+          --threads 2 --goal-speed-max 0.5 --json ${OUT}/model_based.json)
 file(READ ${OUT}/model_based.json j)
 smoke_require_results("${j}" 1 inner_loop success_rate episodes mean_reward_per_step)
 string(JSON who GET "${j}" policy)
-if(NOT who STREQUAL "model-based")
-  message(FATAL_ERROR "the model-based run reports policy '${who}'")
+string(JSON speed GET "${j}" goal_speed_max_m_s)
+if(NOT who STREQUAL "model-based" OR NOT speed EQUAL 0.5)
+  message(FATAL_ERROR "the model-based run reports policy '${who}', goal speed ${speed}")
 endif()
 execute_process(COMMAND ${APP} --model-based --policy ${POLICY} --goals 2 RESULT_VARIABLE rc
                 OUTPUT_QUIET ERROR_QUIET)

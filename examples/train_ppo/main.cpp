@@ -46,6 +46,7 @@ struct Options {
   double sigma_init = std::nan("");
   double sigma_max = std::nan(""), sigma_max_end = std::nan("");  // exploration cap schedule
   int sigma_anneal = 0;
+  double goal_speed_max = 0;       // moving goals in training (0: the paper's static goals)
   std::vector<double> reward_pos;  // r1, r2, r3, r4 of the position reward (default: the paper's)
   int iterations = 10;
   int threads = 1;
@@ -122,6 +123,10 @@ int train(const Options& o) {
   tp.threads = o.threads;
   tp.plant.randomization.enabled = !o.no_randomization;
   tp.stagger_first_episodes = true;  // spread the time limits over the episode (reach_task.hpp)
+  tp.goal_speed_max_m_s = Scalar(o.goal_speed_max);
+  if (o.goal_speed_max > 0)
+    std::printf("train_ppo: training goals move at up to %g m/s (not the paper's task)\n",
+                o.goal_speed_max);
   if (o.reward_pos.size() == 4) {
     tp.reward.pos = {Scalar(o.reward_pos[0]), Scalar(o.reward_pos[1]), Scalar(o.reward_pos[2]),
                      Scalar(o.reward_pos[3])};
@@ -262,6 +267,7 @@ int train(const Options& o) {
   if (o.eval_every > 0) {
     learning::ReachTaskParams<Scalar> ep = tp;
     ep.stagger_first_episodes = false;
+    ep.goal_speed_max_m_s = 0;  // the evaluation is the paper's task: static goals
     eval_task = std::make_unique<Task>(ep, o.eval_envs);
     const bool eval_append = !o.resume.empty() && std::filesystem::exists(eval_path);
     eval_csv = std::fopen(eval_path.c_str(), eval_append ? "a" : "w");
@@ -495,6 +501,10 @@ int main(int argc, char** argv) {
   app.add_option("--sigma-anneal", o.sigma_anneal,
                  "iterations over which the cap moves from --sigma-max to --sigma-max-end")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--goal-speed-max", o.goal_speed_max,
+                 "training goals move horizontally at up to V m/s (0: static, the paper's task; "
+                 "the periodic evaluation stays static)")
+      ->check(CLI::Range(0.0, 5.0));
   app.add_option("--reward-pos", o.reward_pos,
                  "r1,r2,r3,r4 of the position reward r1 exp(-r2 d^2) + r3 exp(-r4 d^2) instead of "
                  "the paper's 10,10,2,2 (an experiment: the shipped policies use the paper's)")

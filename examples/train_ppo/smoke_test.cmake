@@ -3,8 +3,8 @@
 # an AEROMLP file that policy_tools info accepts (its loader re-evaluates the trainer's golden
 # vectors), the evaluation log (a header and a row per iteration) and the best evaluated policy;
 # a third iteration resumed from the checkpoint appends its row to the log. The first run caps
-# the exploration (0.5 moving to 0.2) and swaps the position reward: the JSON's mean std must
-# respect the cap of its last iteration.
+# the exploration (0.5 moving to 0.2), swaps the position reward and moves the goals: the JSON's
+# mean std must respect the cap of its last iteration.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
@@ -12,6 +12,7 @@ execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden
                         --horizon 8 --minibatch 32 --iterations 2 --seed 3 --out ${OUT}
                         --eval-every 1 --eval-envs 4 --json ${OUT}/result.json --sigma-max 0.5
                         --sigma-max-end 0.2 --sigma-anneal 2 --reward-pos 10,100,2,2
+                        --goal-speed-max 0.5
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
@@ -25,8 +26,10 @@ foreach(f train_log.csv policy.amlp policy.hpp checkpoint.bin result.json eval_l
 endforeach()
 smoke_require_lines(${OUT}/train_log.csv 3)  # a header and 2 rows
 if(NOT out MATCHES "action std capped at 0.5, moving to 0.2 over 2 iterations" OR
-   NOT out MATCHES "position reward 10 exp\\(-100 d\\^2\\)")
-  message(FATAL_ERROR "train_ppo did not report the exploration cap or the position reward")
+   NOT out MATCHES "position reward 10 exp\\(-100 d\\^2\\)" OR
+   NOT out MATCHES "training goals move at up to 0.5 m/s")
+  message(FATAL_ERROR "train_ppo did not report the exploration cap, the position reward or "
+                      "the moving goals")
 endif()
 file(READ ${OUT}/result.json j)
 string(JSON cap GET "${j}" sigma_max_last)

@@ -459,3 +459,71 @@ TEST_CASE("reach evaluation: quantiles count a terminated episode as infinite er
   CHECK(learning::ReachEvaluation::quantile(v, 0.9) == inf);
   CHECK(std::isnan(learning::ReachEvaluation::quantile({}, 0.5)));
 }
+
+TEST_CASE("reach task: moving goals move at their drawn velocity, inside the box", "[reach]") {
+  learning::ReachTaskParams<double> p;
+  p.goal_speed_max_m_s = 1.0;
+  // A narrow box in x so that the goals reach its walls within the test.
+  p.goal.position_min_m.x() = -0.2;
+  p.goal.position_max_m.x() = 0.2;
+  const int envs = 6;
+  Task task(p, envs);
+  Mat obs;
+  task.reset(3, obs);
+  std::vector<Eigen::Vector3d> p0, v0, rpy0;
+  for (int e = 0; e < envs; ++e) {
+    const auto& s = task.slot(e);
+    p0.push_back(s.goal.p_WG);
+    v0.push_back(s.goal_velocity_W);
+    rpy0.push_back(s.goal.rpy_rad);
+    CHECK(s.goal_velocity_W.z() == 0.0);             // horizontal
+    CHECK(s.goal_velocity_W.norm() <= 1.0 + 1e-12);  // speed in [0, max]
+    CHECK(s.goal_velocity_W.norm() > 0.0);
+  }
+  auto out = make_step(envs);
+  const Mat hold = Mat::Zero(10, envs);
+  bool reflected = false;
+  std::vector<bool> hit(std::size_t(envs), false);
+  for (int t = 1; t <= 60; ++t) {
+    task.step(hold, out);
+    for (int e = 0; e < envs; ++e) {
+      const auto& s = task.slot(e);
+      if (s.info.episode_ended) continue;
+      // Inside the box, orientation and speed unchanged; while no wall was hit, at p0 + v0 t dt.
+      CHECK(s.goal.p_WG.x() >= -0.2 - 1e-12);
+      CHECK(s.goal.p_WG.x() <= 0.2 + 1e-12);
+      CHECK(s.goal.rpy_rad == rpy0[std::size_t(e)]);
+      CHECK(s.goal_velocity_W.norm() == Approx(v0[std::size_t(e)].norm()).epsilon(1e-12));
+      CHECK(s.goal.p_WG.z() == p0[std::size_t(e)].z());
+      CHECK((s.goal.T_WG.translation() - s.goal.p_WG).norm() == 0.0);
+      if (s.goal_velocity_W != v0[std::size_t(e)]) hit[std::size_t(e)] = true;  // a wall
+      if (hit[std::size_t(e)]) {  // (after two walls the velocity is v0 again)
+        reflected = true;
+      } else {
+        const Eigen::Vector3d expect = p0[std::size_t(e)] + v0[std::size_t(e)] * (t * 0.01);
+        CHECK((s.goal.p_WG - expect).norm() < 1e-12);
+      }
+    }
+    // The observation's goal-minus-base block sees the moved goal (the paper's packing, /10).
+    const auto& s0 = task.slot(0);
+    const Eigen::Vector3d seen = out.obs.col(0).segment<3>(0) * 10.0;
+    const Eigen::Vector3d base =
+        sim::measurement_from_readings(s0.env.readings()).policy_state().T_WB.translation();
+    CHECK((seen - (s0.goal.p_WG - base)).norm() < 1e-9);
+  }
+  CHECK(reflected);  // some goal reached a wall within 0.6 s
+
+  // goal_speed_max_m_s = 0 (the default): static goals and the same stream as before.
+  learning::ReachTaskParams<double> q;
+  Task still(q, 2);
+  Mat o2;
+  still.reset(3, o2);
+  const Eigen::Vector3d g0 = still.slot(0).goal.p_WG;
+  auto out2 = make_step(2);
+  for (int t = 0; t < 5; ++t) still.step(Mat::Zero(10, 2), out2);
+  CHECK(still.slot(0).goal.p_WG == g0);
+  CHECK(still.slot(0).goal_velocity_W == Eigen::Vector3d::Zero());
+  learning::ReachTaskParams<double> bad;
+  bad.goal_speed_max_m_s = -1.0;
+  CHECK(bad.validate() != nullptr);
+}

@@ -24,7 +24,8 @@
 //     a non-finite distance or a plant step that produced a non-finite state (kStateRejected)
 //     -> terminated; 500 policy steps -> truncated (and not terminated);
 //   an environment whose episode ended starts the next one; out.obs is then its first
-//   observation; otherwise FlightController::observe(measurement_from_readings(sensors), goal).
+//   observation; otherwise (after moving the goal, when goals move: goal_speed_max_m_s > 0, not
+//   the paper's task) FlightController::observe(measurement_from_readings(sensors), goal).
 // An observation the controller calls invalid (unusable measurement) is written as zeros.
 // Success bookkeeping: an episode that reaches the time limit is a success when the mean
 // end-effector position error over its last second of policy steps is below
@@ -36,6 +37,7 @@
 // TRAINING SIDE: init allocates; step() and reset() do not allocate, throw or read a clock.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -78,6 +80,11 @@ struct ReachTaskParams {
   /// their initial progress counters the same way). These shortened first episodes are not
   /// counted by take_episode_counts(). Off for evaluation.
   bool stagger_first_episodes = false;
+  /// Moving goals (not the paper's task, which has static goals; 0 keeps them static and the
+  /// task bit for bit as without this setting): each episode's goal then moves horizontally at a
+  /// constant speed drawn from U[0, goal_speed_max_m_s] in a uniformly drawn direction, its
+  /// orientation fixed, reflected at the walls of the goal box (GoalSamplingParams). [m/s], >= 0.
+  Scalar goal_speed_max_m_s = Scalar(0);
 
   /// nullptr when consistent, otherwise what is wrong.
   const char* validate() const {
@@ -91,6 +98,8 @@ struct ReachTaskParams {
     if (!reward.valid()) return "reach task: reward parameters invalid";
     if (!goal.valid()) return "reach task: goal sampling parameters invalid";
     if (threads < 1) return "reach task: threads must be >= 1";
+    if (!is_finite(goal_speed_max_m_s) || goal_speed_max_m_s < Scalar(0))
+      return "reach task: goal_speed_max_m_s must be finite and >= 0";
     if (!(success_position_m > Scalar(0)) || !(success_angle_rad > Scalar(0)) ||
         !(success_window_s > Scalar(0)))
       return "reach task: success thresholds must be positive";
@@ -150,8 +159,10 @@ class ReachTask {
     Controller fc;
     /// The reward history of the current episode.
     RewardTracker<Scalar, N> tracker;
-    /// The current episode's goal.
+    /// The current episode's goal (its position moves with goal_velocity_W).
     SampledGoal<Scalar> goal;
+    /// The goal's velocity in {W} [m/s] (zero unless ReachTaskParams::goal_speed_max_m_s > 0).
+    Vector3<Scalar> goal_velocity_W = Vector3<Scalar>::Zero();
     /// The environment's random generator (plant resets, goals).
     std::mt19937_64 rng;
     /// Policy steps of the current episode.
@@ -260,6 +271,14 @@ class ReachTask {
   void start_episode(Slot& s) noexcept {
     s.env.reset(s.rng());
     s.goal = sample_goal(p_.goal, s.rng);
+    s.goal_velocity_W.setZero();
+    if (p_.goal_speed_max_m_s > Scalar(0)) {  // drawn only then: static tasks keep their stream
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      const double speed = double(p_.goal_speed_max_m_s) * u(s.rng);
+      const double heading = 2.0 * 3.14159265358979323846 * u(s.rng);
+      s.goal_velocity_W = Vector3<Scalar>(Scalar(speed * std::cos(heading)),
+                                          Scalar(speed * std::sin(heading)), Scalar(0));
+    }
     s.fc.arm();
     s.tracker.reset();
     s.steps = 0;
@@ -267,6 +286,24 @@ class ReachTask {
     s.window_error.setZero();
     s.window_count = 0;
     s.partial = false;
+  }
+
+  // One policy period of goal motion, reflected at the goal box's x and y walls.
+  void move_goal(Slot& s) const noexcept {
+    const Scalar dt = Scalar(1) / p_.policy_rate_Hz;
+    for (int k = 0; k < 2; ++k) {
+      Scalar x = s.goal.p_WG(k) + s.goal_velocity_W(k) * dt;
+      const Scalar lo = p_.goal.position_min_m(k), hi = p_.goal.position_max_m(k);
+      if (x > hi) {
+        x = hi - (x - hi);
+        s.goal_velocity_W(k) = -s.goal_velocity_W(k);
+      } else if (x < lo) {
+        x = lo + (lo - x);
+        s.goal_velocity_W(k) = -s.goal_velocity_W(k);
+      }
+      s.goal.p_WG(k) = std::min(hi, std::max(lo, x));
+    }
+    s.goal.T_WG = goal_from_position_rpy(s.goal.p_WG, s.goal.rpy_rad);
   }
 
   template <typename Col>
@@ -322,7 +359,11 @@ class ReachTask {
     }
     info.episode_ended = terminated || truncated;
     info.partial_episode = s.partial;
-    if (info.episode_ended) start_episode(s);
+    if (info.episode_ended) {
+      start_episode(s);
+    } else if (p_.goal_speed_max_m_s > Scalar(0)) {
+      move_goal(s);
+    }
     s.info = info;
     observe(s, out.obs.col(e));
   }
