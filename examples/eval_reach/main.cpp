@@ -270,6 +270,15 @@ int main(int argc, char** argv) {
                  "goals move horizontally at up to V m/s (0: static goals, the paper's task)")
       ->check(CLI::Range(0.0, 5.0));
   CLI11_PARSE(app, argc, argv);
+  // CLI11's range checks let NaN through: refuse it here, then the task's own validation.
+  if (std::isnan(o.payload_kg) || std::isnan(o.goal_speed_max)) {
+    std::fprintf(stderr, "eval_reach: --payload-kg and --goal-speed-max must be numbers\n");
+    return 2;
+  }
+  if (const char* why = task_params<float>(o).validate()) {
+    std::fprintf(stderr, "eval_reach: %s\n", why);
+    return 2;
+  }
   if (o.model_based) return run_model_based(o);
   if (o.policy.empty()) {
     std::fprintf(stderr, "eval_reach: --policy FILE or --model-based is required\n");

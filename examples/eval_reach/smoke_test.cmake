@@ -1,7 +1,8 @@
 # ctest case eval_reach:smoke: a shipped policy flown to 6 goals over two inner loops must exit 0
 # and write a JSON with one result per inner loop and its figures, and a CSV with one row per
 # episode; the model-based reference flies the same way (on moving goals); a file that is not a policy must be
-# refused with a message and a non-zero status, and so must --model-based with --policy.
+# refused with a message and a non-zero status, and so must --model-based with --policy and a
+# NaN goal speed.
 #   cmake -DAPP=<eval_reach> -DPOLICY=<policy.amlp> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
@@ -36,6 +37,11 @@ execute_process(COMMAND ${APP} --model-based --policy ${POLICY} --goals 2 RESULT
                 OUTPUT_QUIET ERROR_QUIET)
 if(rc EQUAL 0)
   message(FATAL_ERROR "--model-based with --policy was accepted")
+endif()
+execute_process(COMMAND ${APP} --model-based --goals 2 --goal-speed-max nan RESULT_VARIABLE rc
+                OUTPUT_QUIET ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT err MATCHES "must be numbers")
+  message(FATAL_ERROR "a NaN goal speed was accepted: rc ${rc}, '${err}'")
 endif()
 execute_process(COMMAND ${APP} --policy ${OUT}/episodes.csv --goals 2 RESULT_VARIABLE rc
                 ERROR_VARIABLE err)

@@ -88,7 +88,6 @@ void apply_preset(Options& o, learning::PpoConfig& c, int& envs) {
   if (o.e_clip > 0) c.loss.e_clip = o.e_clip;
   if (o.entropy_coef >= 0) c.loss.entropy_coef = o.entropy_coef;
   if (std::isfinite(o.sigma_init)) c.sigma_init = o.sigma_init;
-  if (std::isfinite(o.sigma_max)) c.log_std_max = std::log(o.sigma_max);
   c.seed = o.seed;
 }
 
@@ -127,16 +126,16 @@ int train(const Options& o) {
   if (o.goal_speed_max > 0)
     std::printf("train_ppo: training goals move at up to %g m/s (not the paper's task)\n",
                 o.goal_speed_max);
-  if (o.reward_pos.size() == 4) {
+  if (o.reward_pos.size() == 4)
     tp.reward.pos = {Scalar(o.reward_pos[0]), Scalar(o.reward_pos[1]), Scalar(o.reward_pos[2]),
                      Scalar(o.reward_pos[3])};
-    std::printf("train_ppo: position reward %g exp(-%g d^2) + %g exp(-%g d^2) (not the paper's)\n",
-                o.reward_pos[0], o.reward_pos[1], o.reward_pos[2], o.reward_pos[3]);
-  }
   if (const char* why = tp.validate()) {
     std::fprintf(stderr, "train_ppo: %s\n", why);
     return 2;
   }
+  if (o.reward_pos.size() == 4)
+    std::printf("train_ppo: position reward %g exp(-%g d^2) + %g exp(-%g d^2) (not the paper's)\n",
+                o.reward_pos[0], o.reward_pos[1], o.reward_pos[2], o.reward_pos[3]);
   Task task(tp, envs);
   learning::PpoTrainer<Scalar> trainer;
   if (!trainer.init(cfg, task.observation_size(), task.action_size(), task.num_envs())) {
@@ -155,12 +154,11 @@ int train(const Options& o) {
     std::printf("train_ppo: resumed from %s at iteration %ld (%lld samples, lr %.3g)\n",
                 o.resume.c_str(), trainer.iteration(), trainer.samples(), trainer.learning_rate());
   }
-  if (std::isfinite(o.sigma_max)) {
-    std::printf("train_ppo: action std capped at %.4g%s", o.sigma_max,
-                std::isfinite(o.sigma_max_end) && o.sigma_anneal > 0 ? "" : "\n");
-    if (std::isfinite(o.sigma_max_end) && o.sigma_anneal > 0) {
-      std::printf(", moving to %.4g over %d iterations\n", o.sigma_max_end, o.sigma_anneal);
-    }
+  if (std::isfinite(o.sigma_max) && std::isfinite(o.sigma_max_end) && o.sigma_anneal > 0) {
+    std::printf("train_ppo: action std capped at %.4g, moving to %.4g over %d iterations\n",
+                o.sigma_max, o.sigma_max_end, o.sigma_anneal);
+  } else if (std::isfinite(o.sigma_max)) {
+    std::printf("train_ppo: action std capped at %.4g\n", o.sigma_max);
   }
 
   std::printf(
@@ -491,16 +489,21 @@ int main(int argc, char** argv) {
   app.add_option("--sigma-init", o.sigma_init,
                  "initial log standard deviation of the actions (default 0: std 1)")
       ->check(CLI::Range(-5.0, 1.0));
-  app.add_option("--sigma-max", o.sigma_max,
-                 "cap on every action standard deviation from the start of this run (none by "
-                 "default)")
-      ->check(CLI::Range(1e-3, 10.0));
-  app.add_option("--sigma-max-end", o.sigma_max_end,
-                 "cap reached after --sigma-anneal iterations (geometric from --sigma-max)")
-      ->check(CLI::Range(1e-3, 10.0));
+  auto* sigma_max_opt =
+      app.add_option("--sigma-max", o.sigma_max,
+                     "cap on every action standard deviation from the start of this run (none by "
+                     "default)")
+          ->check(CLI::Range(1e-3, 10.0));
+  auto* sigma_end_opt =
+      app.add_option("--sigma-max-end", o.sigma_max_end,
+                     "cap reached after --sigma-anneal iterations (geometric from --sigma-max)")
+          ->check(CLI::Range(1e-3, 10.0))
+          ->needs(sigma_max_opt);
   app.add_option("--sigma-anneal", o.sigma_anneal,
                  "iterations over which the cap moves from --sigma-max to --sigma-max-end")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(1, 100000000))
+      ->needs(sigma_end_opt);
+  sigma_end_opt->needs(app.get_option("--sigma-anneal"));
   app.add_option("--goal-speed-max", o.goal_speed_max,
                  "training goals move horizontally at up to V m/s (0: static, the paper's task; "
                  "the periodic evaluation stays static)")
@@ -533,6 +536,12 @@ int main(int argc, char** argv) {
   app.add_flag("--no-randomization", o.no_randomization,
                "nominal plant and initial state (no domain randomisation)");
   CLI11_PARSE(app, argc, argv);
+  // CLI11's range checks let NaN through: the exploration cap must be a number when given.
+  if ((sigma_max_opt->count() > 0 && !std::isfinite(o.sigma_max)) ||
+      (sigma_end_opt->count() > 0 && !std::isfinite(o.sigma_max_end))) {
+    std::fprintf(stderr, "train_ppo: --sigma-max and --sigma-max-end must be finite numbers\n");
+    return 2;
+  }
 
   std::error_code ec;
   std::filesystem::create_directories(o.keep_evaluated ? o.out + "/evaluated" : o.out, ec);

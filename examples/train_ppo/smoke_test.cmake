@@ -63,3 +63,12 @@ if(TOOL)
   endif()
   message(STATUS "${out}")
 endif()
+# A NaN exploration cap and an anneal without its end are refused before anything runs.
+foreach(bad "--sigma-max;nan" "--sigma-max;0.3;--sigma-anneal;2")
+  execute_process(COMMAND ${APP} --preset cpu --actor-hidden 8 --critic-hidden 8 --envs 4
+                          --horizon 4 --minibatch 16 --iterations 1 --out ${OUT}/bad ${bad}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
+  if(rc EQUAL 0)
+    message(FATAL_ERROR "train_ppo accepted ${bad}")
+  endif()
+endforeach()

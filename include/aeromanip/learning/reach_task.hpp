@@ -275,7 +275,7 @@ class ReachTask {
     if (p_.goal_speed_max_m_s > Scalar(0)) {  // drawn only then: static tasks keep their stream
       std::uniform_real_distribution<double> u(0.0, 1.0);
       const double speed = double(p_.goal_speed_max_m_s) * u(s.rng);
-      const double heading = 2.0 * 3.14159265358979323846 * u(s.rng);
+      const double heading = 2.0 * kPi<double> * u(s.rng);
       s.goal_velocity_W = Vector3<Scalar>(Scalar(speed * std::cos(heading)),
                                           Scalar(speed * std::sin(heading)), Scalar(0));
     }
@@ -303,7 +303,7 @@ class ReachTask {
       }
       s.goal.p_WG(k) = std::min(hi, std::max(lo, x));
     }
-    s.goal.T_WG = goal_from_position_rpy(s.goal.p_WG, s.goal.rpy_rad);
+    s.goal.T_WG.translation() = s.goal.p_WG;  // the orientation does not move
   }
 
   template <typename Col>
