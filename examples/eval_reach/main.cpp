@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "../cli_checks.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/indi.hpp"
 #include "aeromanip/control/pid.hpp"
@@ -265,16 +266,14 @@ int main(int argc, char** argv) {
                "nominal plant and initial state (no domain randomisation)");
   app.add_option("--payload-kg", o.payload_kg,
                  "fixed payload mass for every episode (0: none; default: randomised)")
-      ->check(CLI::Range(0.0, 2.0));
+      ->check(CLI::Range(0.0, 2.0))
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--goal-speed-max", o.goal_speed_max,
                  "goals move horizontally at up to V m/s (0: static goals, the paper's task)")
-      ->check(CLI::Range(0.0, 5.0));
+      ->check(CLI::Range(0.0, 5.0))
+      ->check(aeromanip_apps::kFiniteNumber);
   CLI11_PARSE(app, argc, argv);
-  // CLI11's range checks let NaN through: refuse it here, then the task's own validation.
-  if (std::isnan(o.payload_kg) || std::isnan(o.goal_speed_max)) {
-    std::fprintf(stderr, "eval_reach: --payload-kg and --goal-speed-max must be numbers\n");
-    return 2;
-  }
+  // The task's own validation (the options are range-checked and finite already).
   if (const char* why = task_params<float>(o).validate()) {
     std::fprintf(stderr, "eval_reach: %s\n", why);
     return 2;

@@ -40,7 +40,7 @@ if(rc EQUAL 0)
 endif()
 execute_process(COMMAND ${APP} --model-based --goals 2 --goal-speed-max nan RESULT_VARIABLE rc
                 OUTPUT_QUIET ERROR_VARIABLE err)
-if(rc EQUAL 0 OR NOT err MATCHES "must be numbers")
+if(rc EQUAL 0 OR NOT err MATCHES "expected a finite number")
   message(FATAL_ERROR "a NaN goal speed was accepted: rc ${rc}, '${err}'")
 endif()
 execute_process(COMMAND ${APP} --policy ${OUT}/episodes.csv --goals 2 RESULT_VARIABLE rc

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "../cli_checks.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/indi.hpp"
 #include "aeromanip/control/pid.hpp"
@@ -478,27 +479,39 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(2, 1 << 24));
   app.add_option("--epochs", o.epochs, "mini-epochs (default 4)")->check(CLI::PositiveNumber);
   app.add_option("--lr", o.lr, "initial learning rate (default 1e-4, adaptive)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber)
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--kl-threshold", o.kl_threshold, "adaptive-lr KL threshold (default 0.008)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--gamma", o.gamma, "discount (default 0.99)")->check(CLI::Range(0.0, 1.0));
-  app.add_option("--tau", o.tau, "GAE lambda (default 0.95)")->check(CLI::Range(0.0, 1.0));
-  app.add_option("--clip", o.e_clip, "PPO clip (default 0.1)")->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber)
+      ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--gamma", o.gamma, "discount (default 0.99)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--tau", o.tau, "GAE lambda (default 0.95)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--clip", o.e_clip, "PPO clip (default 0.1)")
+      ->check(CLI::PositiveNumber)
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--entropy-coef", o.entropy_coef, "entropy coefficient (default 0)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::NonNegativeNumber)
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--sigma-init", o.sigma_init,
                  "initial log standard deviation of the actions (default 0: std 1)")
-      ->check(CLI::Range(-5.0, 1.0));
+      ->check(CLI::Range(-5.0, 1.0))
+      ->check(aeromanip_apps::kFiniteNumber);
   auto* sigma_max_opt =
       app.add_option("--sigma-max", o.sigma_max,
                      "cap on every action standard deviation from the start of this run (none by "
                      "default)")
-          ->check(CLI::Range(1e-3, 10.0));
+          ->check(CLI::Range(1e-3, 10.0))
+          ->check(aeromanip_apps::kFiniteNumber);
   auto* sigma_end_opt =
       app.add_option("--sigma-max-end", o.sigma_max_end,
                      "cap reached after --sigma-anneal iterations (geometric from --sigma-max)")
           ->check(CLI::Range(1e-3, 10.0))
-          ->needs(sigma_max_opt);
+          ->needs(sigma_max_opt)
+          ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--sigma-anneal", o.sigma_anneal,
                  "iterations over which the cap moves from --sigma-max to --sigma-max-end")
       ->check(CLI::Range(1, 100000000))
@@ -507,12 +520,14 @@ int main(int argc, char** argv) {
   app.add_option("--goal-speed-max", o.goal_speed_max,
                  "training goals move horizontally at up to V m/s (0: static, the paper's task; "
                  "the periodic evaluation stays static)")
-      ->check(CLI::Range(0.0, 5.0));
+      ->check(CLI::Range(0.0, 5.0))
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--reward-pos", o.reward_pos,
                  "r1,r2,r3,r4 of the position reward r1 exp(-r2 d^2) + r3 exp(-r4 d^2) instead of "
                  "the paper's 10,10,2,2 (an experiment: the shipped policies use the paper's)")
       ->delimiter(',')
-      ->expected(4);
+      ->expected(4)
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--goldens", o.goldens, "golden vectors in the exported file")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
@@ -536,12 +551,6 @@ int main(int argc, char** argv) {
   app.add_flag("--no-randomization", o.no_randomization,
                "nominal plant and initial state (no domain randomisation)");
   CLI11_PARSE(app, argc, argv);
-  // CLI11's range checks let NaN through: the exploration cap must be a number when given.
-  if ((sigma_max_opt->count() > 0 && !std::isfinite(o.sigma_max)) ||
-      (sigma_end_opt->count() > 0 && !std::isfinite(o.sigma_max_end))) {
-    std::fprintf(stderr, "train_ppo: --sigma-max and --sigma-max-end must be finite numbers\n");
-    return 2;
-  }
 
   std::error_code ec;
   std::filesystem::create_directories(o.keep_evaluated ? o.out + "/evaluated" : o.out, ec);
