@@ -39,6 +39,7 @@ struct Options {
   double payload_kg = -1;
   bool model_based = false;
   double goal_speed_max = 0;
+  double goal_turn_rate_max = 0;
 };
 
 struct LoopResult {
@@ -55,6 +56,7 @@ learning::ReachTaskParams<Scalar> task_params(const Options& o) {
   tp.threads = o.threads;
   tp.plant.randomization.enabled = !o.no_randomization;
   tp.goal_speed_max_m_s = Scalar(o.goal_speed_max);
+  tp.goal_turn_rate_max_rad_s = Scalar(o.goal_turn_rate_max);
   if (o.payload_kg >= 0) {
     tp.plant.randomization.payload_at_reset = o.payload_kg > 0;
     if (o.payload_kg > 0)
@@ -186,6 +188,7 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
                      {"seed", o.seed},
                      {"randomization", !o.no_randomization},
                      {"goal_speed_max_m_s", o.goal_speed_max},
+                     {"goal_turn_rate_max_rad_s", o.goal_turn_rate_max},
                      {"payload_kg", o.payload_kg >= 0 ? nlohmann::json(o.payload_kg)
                                                       : nlohmann::json("randomised")},
                      {"success_position_m", 0.05},
@@ -272,6 +275,12 @@ int main(int argc, char** argv) {
                  "goals move horizontally at up to V m/s (0: static goals, the paper's task)")
       ->check(CLI::Range(0.0, 5.0))
       ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--goal-turn-rate-max", o.goal_turn_rate_max,
+                 "moving goals turn at a constant rate from U[-W, W] rad/s per episode (0: "
+                 "straight paths; needs --goal-speed-max)")
+      ->check(CLI::Range(0.0, 20.0))
+      ->check(aeromanip_apps::kFiniteNumber)
+      ->needs(app.get_option("--goal-speed-max"));
   CLI11_PARSE(app, argc, argv);
   // The task's own validation (the options are range-checked and finite already).
   if (const char* why = task_params<float>(o).validate()) {

@@ -25,13 +25,15 @@ foreach(i 0 1)
 endforeach()
 smoke_require_lines(${OUT}/episodes.csv 13)  # a header and 2 x 6 episodes
 smoke_run(NAME eval_reach-model-based COMMAND ${APP} --model-based --inner-loop tde --goals 4
-          --threads 2 --goal-speed-max 0.5 --json ${OUT}/model_based.json)
+          --threads 2 --goal-speed-max 0.5 --goal-turn-rate-max 2 --json ${OUT}/model_based.json)
 file(READ ${OUT}/model_based.json j)
 smoke_require_results("${j}" 1 inner_loop success_rate episodes mean_reward_per_step)
 string(JSON who GET "${j}" policy)
 string(JSON speed GET "${j}" goal_speed_max_m_s)
-if(NOT who STREQUAL "model-based" OR NOT speed EQUAL 0.5)
-  message(FATAL_ERROR "the model-based run reports policy '${who}', goal speed ${speed}")
+string(JSON turn GET "${j}" goal_turn_rate_max_rad_s)
+if(NOT who STREQUAL "model-based" OR NOT speed EQUAL 0.5 OR NOT turn EQUAL 2)
+  message(FATAL_ERROR "the model-based run reports policy '${who}', goal speed ${speed}, turn "
+                      "rate ${turn}")
 endif()
 execute_process(COMMAND ${APP} --model-based --policy ${POLICY} --goals 2 RESULT_VARIABLE rc
                 OUTPUT_QUIET ERROR_QUIET)
@@ -42,6 +44,11 @@ execute_process(COMMAND ${APP} --model-based --goals 2 --goal-speed-max nan RESU
                 OUTPUT_QUIET ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "expected a finite number")
   message(FATAL_ERROR "a NaN goal speed was accepted: rc ${rc}, '${err}'")
+endif()
+execute_process(COMMAND ${APP} --model-based --goals 2 --goal-turn-rate-max 1 RESULT_VARIABLE rc
+                OUTPUT_QUIET ERROR_QUIET)
+if(rc EQUAL 0)
+  message(FATAL_ERROR "a turn rate without a goal speed was accepted")
 endif()
 execute_process(COMMAND ${APP} --policy ${OUT}/episodes.csv --goals 2 RESULT_VARIABLE rc
                 ERROR_VARIABLE err)

@@ -48,6 +48,7 @@ struct Options {
   double sigma_max = std::nan(""), sigma_max_end = std::nan("");  // exploration cap schedule
   int sigma_anneal = 0;
   double goal_speed_max = 0;       // moving goals in training (0: the paper's static goals)
+  double goal_turn_rate_max = 0;   // turning moving goals (0: straight paths)
   std::vector<double> reward_pos;  // r1, r2, r3, r4 of the position reward (default: the paper's)
   int iterations = 10;
   int threads = 1;
@@ -124,9 +125,7 @@ int train(const Options& o) {
   tp.plant.randomization.enabled = !o.no_randomization;
   tp.stagger_first_episodes = true;  // spread the time limits over the episode (reach_task.hpp)
   tp.goal_speed_max_m_s = Scalar(o.goal_speed_max);
-  if (o.goal_speed_max > 0)
-    std::printf("train_ppo: training goals move at up to %g m/s (not the paper's task)\n",
-                o.goal_speed_max);
+  tp.goal_turn_rate_max_rad_s = Scalar(o.goal_turn_rate_max);
   if (o.reward_pos.size() == 4)
     tp.reward.pos = {Scalar(o.reward_pos[0]), Scalar(o.reward_pos[1]), Scalar(o.reward_pos[2]),
                      Scalar(o.reward_pos[3])};
@@ -134,6 +133,11 @@ int train(const Options& o) {
     std::fprintf(stderr, "train_ppo: %s\n", why);
     return 2;
   }
+  if (o.goal_speed_max > 0)
+    std::printf(
+        "train_ppo: training goals move at up to %g m/s, turning at up to %g rad/s (not the "
+        "paper's task)\n",
+        o.goal_speed_max, o.goal_turn_rate_max);
   if (o.reward_pos.size() == 4)
     std::printf("train_ppo: position reward %g exp(-%g d^2) + %g exp(-%g d^2) (not the paper's)\n",
                 o.reward_pos[0], o.reward_pos[1], o.reward_pos[2], o.reward_pos[3]);
@@ -267,6 +271,7 @@ int train(const Options& o) {
     learning::ReachTaskParams<Scalar> ep = tp;
     ep.stagger_first_episodes = false;
     ep.goal_speed_max_m_s = 0;  // the evaluation is the paper's task: static goals
+    ep.goal_turn_rate_max_rad_s = 0;
     eval_task = std::make_unique<Task>(ep, o.eval_envs);
     const bool eval_append = !o.resume.empty() && std::filesystem::exists(eval_path);
     eval_csv = std::fopen(eval_path.c_str(), eval_append ? "a" : "w");
@@ -398,6 +403,8 @@ int train(const Options& o) {
         {"mini_epochs", cfg.mini_epochs},
         {"seed", o.seed},
         {"threads", o.threads},
+        {"goal_speed_max_m_s", o.goal_speed_max},
+        {"goal_turn_rate_max_rad_s", o.goal_turn_rate_max},
         {"iterations", last.iteration},
         {"samples", last.samples},
         {"wall_s", wall},
@@ -522,6 +529,12 @@ int main(int argc, char** argv) {
                  "the periodic evaluation stays static)")
       ->check(CLI::Range(0.0, 5.0))
       ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--goal-turn-rate-max", o.goal_turn_rate_max,
+                 "moving training goals turn at a constant rate from U[-W, W] rad/s per episode "
+                 "(0: straight paths; needs --goal-speed-max)")
+      ->check(CLI::Range(0.0, 20.0))
+      ->check(aeromanip_apps::kFiniteNumber)
+      ->needs(app.get_option("--goal-speed-max"));
   app.add_option("--reward-pos", o.reward_pos,
                  "r1,r2,r3,r4 of the position reward r1 exp(-r2 d^2) + r3 exp(-r4 d^2) instead of "
                  "the paper's 10,10,2,2 (an experiment: the shipped policies use the paper's)")

@@ -12,7 +12,7 @@ execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden
                         --horizon 8 --minibatch 32 --iterations 2 --seed 3 --out ${OUT}
                         --eval-every 1 --eval-envs 4 --json ${OUT}/result.json --sigma-max 0.5
                         --sigma-max-end 0.2 --sigma-anneal 2 --reward-pos 10,100,2,2
-                        --goal-speed-max 0.5
+                        --goal-speed-max 0.5 --goal-turn-rate-max 2
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
@@ -27,13 +27,17 @@ endforeach()
 smoke_require_lines(${OUT}/train_log.csv 3)  # a header and 2 rows
 if(NOT out MATCHES "action std capped at 0.5, moving to 0.2 over 2 iterations" OR
    NOT out MATCHES "position reward 10 exp\\(-100 d\\^2\\)" OR
-   NOT out MATCHES "training goals move at up to 0.5 m/s")
+   NOT out MATCHES "training goals move at up to 0.5 m/s, turning at up to 2 rad/s")
   message(FATAL_ERROR "train_ppo did not report the exploration cap, the position reward or "
                       "the moving goals")
 endif()
 file(READ ${OUT}/result.json j)
 string(JSON cap GET "${j}" sigma_max_last)
 string(JSON sigma GET "${j}" sigma_mean)
+string(JSON turn GET "${j}" goal_turn_rate_max_rad_s)
+if(NOT turn EQUAL 2)
+  message(FATAL_ERROR "result.json reports a goal turn rate of ${turn}, expected 2")
+endif()
 # the cap of the second (last) iteration: 0.5 (0.2 / 0.5)^(1/2) = 0.316
 if(cap LESS 0.3162 OR cap GREATER 0.3163 OR sigma GREATER 0.3163)
   message(FATAL_ERROR "exploration cap ${cap}, mean std ${sigma}: expected 0.3162 and below")
@@ -63,8 +67,9 @@ if(TOOL)
   endif()
   message(STATUS "${out}")
 endif()
-# A NaN exploration cap and an anneal without its end are refused before anything runs.
-foreach(bad "--sigma-max;nan" "--sigma-max;0.3;--sigma-anneal;2")
+# A NaN exploration cap, an anneal without its end and a turn rate without a goal speed are
+# refused before anything runs.
+foreach(bad "--sigma-max;nan" "--sigma-max;0.3;--sigma-anneal;2" "--goal-turn-rate-max;1")
   execute_process(COMMAND ${APP} --preset cpu --actor-hidden 8 --critic-hidden 8 --envs 4
                           --horizon 4 --minibatch 16 --iterations 1 --out ${OUT}/bad ${bad}
                   RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)

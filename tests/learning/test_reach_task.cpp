@@ -527,3 +527,83 @@ TEST_CASE("reach task: moving goals move at their drawn velocity, inside the box
   bad.goal_speed_max_m_s = -1.0;
   CHECK(bad.validate() != nullptr);
 }
+
+TEST_CASE("reach task: turning goals turn at their drawn rate, their speed kept", "[reach]") {
+  learning::ReachTaskParams<double> p;
+  p.goal_speed_max_m_s = 1.0;
+  p.goal_turn_rate_max_rad_s = 3.0;
+  const int envs = 6;
+  Task task(p, envs);
+  Mat obs;
+  task.reset(5, obs);
+  bool some_turn = false;
+  for (int e = 0; e < envs; ++e) {
+    const double w = task.slot(e).goal_turn_rate_rad_s;
+    CHECK(std::abs(w) <= 3.0);
+    if (w != 0.0) some_turn = true;
+  }
+  CHECK(some_turn);
+  auto out = make_step(envs);
+  const Mat hold = Mat::Zero(10, envs);
+  const double dt = 0.01;
+  // Without a wall the goal runs on a circle: each step the velocity turns by w dt (its speed
+  // and height kept) and the goal moves by the turned velocity x dt.
+  std::vector<Eigen::Vector3d> p_prev, v_prev;
+  for (int e = 0; e < envs; ++e) {
+    p_prev.push_back(task.slot(e).goal.p_WG);
+    v_prev.push_back(task.slot(e).goal_velocity_W);
+  }
+  std::vector<bool> walled(std::size_t(envs), false);
+  int checked = 0;
+  for (int t = 1; t <= 50; ++t) {
+    task.step(hold, out);
+    for (int e = 0; e < envs; ++e) {
+      const auto& s = task.slot(e);
+      const std::size_t i = std::size_t(e);
+      if (s.info.episode_ended) walled[i] = true;  // a new episode: stop following this one
+      const double w = s.goal_turn_rate_rad_s;
+      const Eigen::Vector3d v_expect(
+          std::cos(w * dt) * v_prev[i].x() - std::sin(w * dt) * v_prev[i].y(),
+          std::sin(w * dt) * v_prev[i].x() + std::cos(w * dt) * v_prev[i].y(), 0.0);
+      const Eigen::Vector3d p_expect = p_prev[i] + v_expect * dt;
+      const bool inside =
+          (p_expect.head<2>().array() > p.goal.position_min_m.head<2>().array()).all() &&
+          (p_expect.head<2>().array() < p.goal.position_max_m.head<2>().array()).all();
+      if (!inside) walled[i] = true;  // reflected: the straight-line replica no longer applies
+      if (!walled[i]) {
+        CHECK((s.goal_velocity_W - v_expect).norm() < 1e-12);
+        CHECK((s.goal.p_WG - p_expect).norm() < 1e-12);
+        ++checked;
+      }
+      CHECK(s.goal_velocity_W.norm() == Approx(v_prev[i].norm()).epsilon(1e-12));
+      CHECK(s.goal_velocity_W.z() == 0.0);
+      p_prev[i] = s.goal.p_WG;
+      v_prev[i] = s.goal_velocity_W;
+    }
+  }
+  CHECK(checked > 100);
+
+  // Straight paths (the default rate 0) keep the speed-only stream: the same first goals and
+  // velocities as a task that never heard of turning.
+  learning::ReachTaskParams<double> straight;
+  straight.goal_speed_max_m_s = 1.0;
+  Task a(straight, 2);
+  Mat oa;
+  a.reset(5, oa);
+  CHECK(a.slot(1).goal_turn_rate_rad_s == 0.0);
+  Task b(p, 2);
+  Mat ob;
+  b.reset(5, ob);
+  CHECK(a.slot(0).goal_velocity_W == b.slot(0).goal_velocity_W);  // drawn before the rate
+  CHECK(a.slot(0).goal.p_WG == b.slot(0).goal.p_WG);
+
+  learning::ReachTaskParams<double> bad;
+  bad.goal_turn_rate_max_rad_s = 1.0;  // turning without a speed
+  CHECK(bad.validate() != nullptr);
+  bad.goal_speed_max_m_s = 1.0;
+  CHECK(bad.validate() == nullptr);
+  bad.goal_turn_rate_max_rad_s = std::numeric_limits<double>::quiet_NaN();
+  CHECK(bad.validate() != nullptr);
+  bad.goal_turn_rate_max_rad_s = -0.5;
+  CHECK(bad.validate() != nullptr);
+}

@@ -85,6 +85,12 @@ struct ReachTaskParams {
   /// constant speed drawn from U[0, goal_speed_max_m_s] in a uniformly drawn direction, its
   /// orientation fixed, reflected at the walls of the goal box (GoalSamplingParams). [m/s], >= 0.
   Scalar goal_speed_max_m_s = Scalar(0);
+  /// Turning moving goals (needs goal_speed_max_m_s > 0; 0 keeps the paths straight and the
+  /// task bit for bit as without this setting): each episode's goal velocity then turns at a
+  /// constant rate drawn from U[-goal_turn_rate_max_rad_s, +goal_turn_rate_max_rad_s] about the
+  /// vertical, its speed kept, so the goal runs on circles of radius speed / rate between wall
+  /// reflections. [rad/s], >= 0.
+  Scalar goal_turn_rate_max_rad_s = Scalar(0);
 
   /// nullptr when consistent, otherwise what is wrong.
   const char* validate() const {
@@ -100,6 +106,10 @@ struct ReachTaskParams {
     if (threads < 1) return "reach task: threads must be >= 1";
     if (!is_finite(goal_speed_max_m_s) || goal_speed_max_m_s < Scalar(0))
       return "reach task: goal_speed_max_m_s must be finite and >= 0";
+    if (!is_finite(goal_turn_rate_max_rad_s) || goal_turn_rate_max_rad_s < Scalar(0))
+      return "reach task: goal_turn_rate_max_rad_s must be finite and >= 0";
+    if (goal_turn_rate_max_rad_s > Scalar(0) && !(goal_speed_max_m_s > Scalar(0)))
+      return "reach task: goal_turn_rate_max_rad_s needs goal_speed_max_m_s > 0";
     if (!(success_position_m > Scalar(0)) || !(success_angle_rad > Scalar(0)) ||
         !(success_window_s > Scalar(0)))
       return "reach task: success thresholds must be positive";
@@ -163,6 +173,9 @@ class ReachTask {
     SampledGoal<Scalar> goal;
     /// The goal's velocity in {W} [m/s] (zero unless ReachTaskParams::goal_speed_max_m_s > 0).
     Vector3<Scalar> goal_velocity_W = Vector3<Scalar>::Zero();
+    /// The rate at which goal_velocity_W turns about the vertical [rad/s] (zero unless
+    /// ReachTaskParams::goal_turn_rate_max_rad_s > 0).
+    Scalar goal_turn_rate_rad_s = Scalar(0);
     /// The environment's random generator (plant resets, goals).
     std::mt19937_64 rng;
     /// Policy steps of the current episode.
@@ -272,12 +285,17 @@ class ReachTask {
     s.env.reset(s.rng());
     s.goal = sample_goal(p_.goal, s.rng);
     s.goal_velocity_W.setZero();
+    s.goal_turn_rate_rad_s = Scalar(0);
     if (p_.goal_speed_max_m_s > Scalar(0)) {  // drawn only then: static tasks keep their stream
       std::uniform_real_distribution<double> u(0.0, 1.0);
       const double speed = double(p_.goal_speed_max_m_s) * u(s.rng);
       const double heading = 2.0 * kPi<double> * u(s.rng);
       s.goal_velocity_W = Vector3<Scalar>(Scalar(speed * std::cos(heading)),
                                           Scalar(speed * std::sin(heading)), Scalar(0));
+      if (p_.goal_turn_rate_max_rad_s > Scalar(0)) {  // drawn only then, after the velocity
+        s.goal_turn_rate_rad_s =
+            Scalar(double(p_.goal_turn_rate_max_rad_s) * (2.0 * u(s.rng) - 1.0));
+      }
     }
     s.fc.arm();
     s.tracker.reset();
@@ -288,9 +306,19 @@ class ReachTask {
     s.partial = false;
   }
 
-  // One policy period of goal motion, reflected at the goal box's x and y walls.
+  // One policy period of goal motion: the velocity first turns by rate x dt (an exact rotation,
+  // the speed kept), then the goal moves by velocity x dt, reflected at the goal box's x and y
+  // walls.
   void move_goal(Slot& s) const noexcept {
     const Scalar dt = Scalar(1) / p_.policy_rate_Hz;
+    if (s.goal_turn_rate_rad_s != Scalar(0)) {
+      using std::cos;
+      using std::sin;
+      const Scalar c = cos(s.goal_turn_rate_rad_s * dt), sn = sin(s.goal_turn_rate_rad_s * dt);
+      const Scalar vx = s.goal_velocity_W.x(), vy = s.goal_velocity_W.y();
+      s.goal_velocity_W.x() = c * vx - sn * vy;
+      s.goal_velocity_W.y() = sn * vx + c * vy;
+    }
     for (int k = 0; k < 2; ++k) {
       Scalar x = s.goal.p_WG(k) + s.goal_velocity_W(k) * dt;
       const Scalar lo = p_.goal.position_min_m(k), hi = p_.goal.position_max_m(k);
