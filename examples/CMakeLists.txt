@@ -27,6 +27,17 @@ if(AEROMANIP_BUILD_TESTS)
       set_tests_properties(apps:help:${app} PROPERTIES LABELS "apps")
     endif()
   endforeach()
+  # A NaN number option is refused with a message (CLI11's range checks alone let it through).
+  set(nan_flight_demo "--payload;nan")
+  set(nan_fault_campaign "--duration;nan")
+  foreach(app flight_demo fault_campaign)
+    if(TARGET ${app})
+      add_test(NAME apps:nan:${app}
+               COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:${app}> "-DARGS=${nan_${app}}" -P
+                       ${CMAKE_CURRENT_SOURCE_DIR}/nan_option_test.cmake)
+      set_tests_properties(apps:nan:${app} PROPERTIES LABELS "apps")
+    endif()
+  endforeach()
   # The README's demo flies to the end (non-finite commands make it exit non-zero).
   if(TARGET flight_demo)
     add_test(NAME apps:flight_demo COMMAND flight_demo --json ${CMAKE_CURRENT_BINARY_DIR}/flight_demo.json)

@@ -20,6 +20,7 @@
 #include <utility>
 #include <vector>
 
+#include "../cli_checks.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/indi.hpp"
 #include "aeromanip/control/pid.hpp"
@@ -211,9 +212,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--duration", o.flight.duration_s, "flight duration [s]")
       ->check(CLI::Range(2.0, 60.0))
+      ->check(aeromanip_apps::kFiniteNumber)
       ->capture_default_str();
   app.add_option("--inject-at", o.flight.inject_s, "fault injection time [s]")
       ->check(CLI::Range(1.5, 59.0))
+      ->check(aeromanip_apps::kFiniteNumber)
       ->capture_default_str();
   app.add_flag("--model-based", o.model_based,
                "fly the hand-written model-based outer loop instead of the policies (a reference "
@@ -221,7 +224,8 @@ int main(int argc, char** argv) {
   app.add_option("--assert-thrust-max", o.thrust_limit_N,
                  "assert the rotor thrust commands against this maximum [N] instead of the "
                  "platform's (to see the assertion fire)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber)
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--json", o.json, "write the results as JSON to FILE");
   app.add_option("--csv", o.csv, "write one row per flight to FILE");
   CLI11_PARSE(app, argc, argv);

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "../cli_checks.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/indi.hpp"
 #include "aeromanip/control/pid.hpp"
@@ -199,7 +200,8 @@ int main(int argc, char** argv) {
   bool randomize = false, use_float = false, ideal = false;
   std::string json_path, trace_prefix;
   app.add_option("--payload", payload_kg, "payload grasped in flight [kg]")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(CLI::Range(0.0, 1.0))
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--seed", seed, "plant/sensor seed");
   app.add_flag("--randomize", randomize, "domain-randomised plant (link scale, motor lag, joints)");
   app.add_flag("--float", use_float, "run controller and plant in float");

@@ -34,6 +34,13 @@ if(AEROMANIP_BUILD_TESTS)
       message(STATUS "policy_tools: python3-onnx not found, the independent ONNX check is skipped")
     endif()
   endif()
+  if(policy_tools_onnx)  # a NaN in an action range is refused at parse time
+    add_test(NAME apps:nan:policy_tools
+             COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:policy_tools>
+                     "-DARGS=import-onnx;model.onnx;out.amlp;--action-low;0,nan" -P
+                     ${PROJECT_SOURCE_DIR}/examples/nan_option_test.cmake)
+    set_tests_properties(apps:nan:policy_tools PROPERTIES LABELS "apps")
+  endif()
   add_test(NAME policy_tools:cli
            COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:policy_tools>
                    -DDATA=${PROJECT_SOURCE_DIR}/tests/data/policy -DOUT=${CMAKE_CURRENT_BINARY_DIR}

@@ -20,6 +20,7 @@
 
 #include "aeromanip/policy/mlp_format.hpp"
 #ifdef AEROMANIP_HAVE_ONNX
+#include "../cli_checks.hpp"
 #include "onnx_export.hpp"
 #include "onnx_import.hpp"
 #endif
@@ -311,9 +312,11 @@ int main(int argc, char** argv) {
   im_cmd->add_option("--goldens", im.n_golden, "number of golden vectors taken from it")
       ->capture_default_str();
   im_cmd->add_option("--action-low", im.low, "action range, low end (comma-separated)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(aeromanip_apps::kFiniteNumber);
   im_cmd->add_option("--action-high", im.high, "action range, high end (comma-separated)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(aeromanip_apps::kFiniteNumber);
   std::string eo_in, eo_out, eo_csv;
   CLI::App* eo_cmd = app.add_subcommand(
       "export-onnx", "write an AEROMLP policy (normaliser included) as an ONNX model");
