@@ -52,6 +52,8 @@ struct Cell {
   std::size_t condition = 0, loop = 0;
   std::vector<TrialResult> trials;
   double mean_rmse = kNaN, std_rmse = kNaN, success_rate = 0, grasp_rate = 0;
+  /// Means over the flown trials of the along-track / cross-track RMSE and the mean lag.
+  double mean_along = kNaN, mean_cross = kNaN, mean_lag = kNaN;
   int terminated = 0, flown = 0;
 };
 
@@ -162,7 +164,7 @@ bool run_all(const Scenario& sc, const Lemniscate& path, const std::vector<Actor
 }
 
 void summarise(Cell& c) {
-  double sum = 0, sq = 0;
+  double sum = 0, sq = 0, along = 0, cross = 0, lag = 0;
   int n = 0, succ = 0, grasped = 0;
   for (const TrialResult& r : c.trials) {
     if (r.success) ++succ;
@@ -172,10 +174,16 @@ void summarise(Cell& c) {
       continue;
     }
     sum += r.rmse_m;
+    along += r.along_track_rmse_m;
+    cross += r.cross_track_rmse_m;
+    lag += r.lag_mean_m;
     ++n;
   }
   c.flown = n;
   c.mean_rmse = n > 0 ? sum / n : kNaN;
+  c.mean_along = n > 0 ? along / n : kNaN;
+  c.mean_cross = n > 0 ? cross / n : kNaN;
+  c.mean_lag = n > 0 ? lag / n : kNaN;
   for (const TrialResult& r : c.trials)
     if (!r.terminated) sq += (r.rmse_m - c.mean_rmse) * (r.rmse_m - c.mean_rmse);
   c.std_rmse = n > 1 ? std::sqrt(sq / (n - 1)) : kNaN;  // sample std: needs two
@@ -500,7 +508,8 @@ int run(const Options& o) {
       }
     std::ofstream f(out / "trials.csv");
     f << "payload_kg,speed_m_s,inner_loop,trial,seed,success,terminated,rmse_m,max_error_m,"
-         "grasped,grasp_time_s,grasp_error_m,drop_error_m,termination\n";
+         "grasped,grasp_time_s,grasp_error_m,drop_error_m,along_track_rmse_m,cross_track_rmse_m,"
+         "lag_mean_m,termination\n";
     std::vector<std::uint64_t> seeds(static_cast<std::size_t>(sc.trials));
     aeromanip::sim::Rng seeder(sc.seed);
     for (auto& s : seeds) s = seeder.next_u64();
@@ -510,7 +519,8 @@ int run(const Options& o) {
         f << sc.conditions[c.condition].payload_kg << ',' << sc.conditions[c.condition].speed_m_s
           << ',' << sc.inner_loops[c.loop] << ',' << t << ',' << seeds[t] << ',' << r.success << ','
           << r.terminated << ',' << r.rmse_m << ',' << r.max_error_m << ',' << r.grasped << ','
-          << r.grasp_time_s << ',' << r.grasp_error_m << ',' << r.drop_error_m << ",\""
+          << r.grasp_time_s << ',' << r.grasp_error_m << ',' << r.drop_error_m << ','
+          << r.along_track_rmse_m << ',' << r.cross_track_rmse_m << ',' << r.lag_mean_m << ",\""
           << r.termination << "\"\n";
       }
     write_plots(sc, path, cells, sc.conditions.size() - 1, out, !o.no_plots);
@@ -526,6 +536,9 @@ int run(const Options& o) {
                          {"rmse_std_m", num(c.std_rmse)},
                          {"success_rate", c.success_rate},
                          {"grasp_rate", c.grasp_rate},
+                         {"along_track_rmse_m", num(c.mean_along)},
+                         {"cross_track_rmse_m", num(c.mean_cross)},
+                         {"lag_mean_m", num(c.mean_lag)},
                          {"trials", c.trials.size()},
                          {"terminated", c.terminated},
                          {"plant", sc.plant}});

@@ -50,6 +50,12 @@ struct TrialResult {
   bool terminated = false;
   std::string termination;                                   ///< why ("" when it flew to the end)
   double rmse_m = std::numeric_limits<double>::quiet_NaN();  ///< over the moving part
+  /// The RMSE split along the path (rmse^2 = along^2 + cross^2): the error's component along the
+  /// path's tangent at the goal (positive: the goal ahead of the gripper, i.e. lag) and the rest.
+  double along_track_rmse_m = std::numeric_limits<double>::quiet_NaN();
+  double cross_track_rmse_m = std::numeric_limits<double>::quiet_NaN();  ///< normal to the path
+  /// Mean of the along-track component over the moving part: how far the gripper trails.
+  double lag_mean_m = std::numeric_limits<double>::quiet_NaN();
   double max_error_m = std::numeric_limits<double>::quiet_NaN();
   bool grasped = false;
   double grasp_time_s = std::numeric_limits<double>::quiet_NaN();
@@ -237,7 +243,7 @@ TrialResult fly_trial(const TrialSetup& setup,
 
   GraspState grasp = GraspState::kBefore;
   bool wind_on = false;
-  double sum_sq = 0, max_err = 0;
+  double sum_sq = 0, max_err = 0, sum_along = 0, sum_along_sq = 0;
   long long n_moving = 0;
   if (setup.record_trace) res.trace.reserve(std::size_t(ticks / decimation + 2));
   for (long long k = 0; k < ticks; ++k) {
@@ -279,6 +285,9 @@ TrialResult fly_trial(const TrialSetup& setup,
     }
 
     if (moving) {
+      const double along = (T_WG.translation().cast<double>() - p_E).dot(path.tangent(s));
+      sum_along += along;
+      sum_along_sq += along * along;
       sum_sq += err * err;
       max_err = std::max(max_err, err);
       ++n_moving;
@@ -318,6 +327,9 @@ TrialResult fly_trial(const TrialSetup& setup,
   }
   if (!res.terminated && n_moving > 0) {
     res.rmse_m = std::sqrt(sum_sq / double(n_moving));
+    res.along_track_rmse_m = std::sqrt(sum_along_sq / double(n_moving));
+    res.cross_track_rmse_m = std::sqrt(std::max(0.0, sum_sq - sum_along_sq) / double(n_moving));
+    res.lag_mean_m = sum_along / double(n_moving);
     res.max_error_m = max_err;
   }
   res.success =

@@ -21,6 +21,21 @@ foreach(i RANGE ${last})
   if(rate LESS 0 OR rate GREATER 1)
     message(FATAL_ERROR "results[${i}].success_rate = ${rate} outside [0, 1]")
   endif()
+  # The RMSE's split along the path: per trial |lag| <= along-track RMSE <= RMSE and cross-track
+  # RMSE <= RMSE, so the cell means obey the same order; every policy trails a goal that moves
+  # at 0.5 m/s or more by decimetres, so a flown cell's mean lag is positive (a tangent of the
+  # wrong sign or a swapped split fails here).
+  string(JSON rmse GET "${j}" results ${i} rmse_m)
+  if(NOT rmse STREQUAL "" AND NOT rmse STREQUAL "null")  # null: no trial flew the path
+    string(JSON along GET "${j}" results ${i} along_track_rmse_m)
+    string(JSON cross GET "${j}" results ${i} cross_track_rmse_m)
+    string(JSON lag GET "${j}" results ${i} lag_mean_m)
+    string(JSON loop GET "${j}" results ${i} inner_loop)
+    if(along GREATER rmse OR cross GREATER rmse OR lag GREATER along OR NOT lag GREATER 0.05)
+      message(FATAL_ERROR "results[${i}] (${loop}): rmse ${rmse}, along ${along}, cross ${cross}, "
+                          "lag ${lag}")
+    endif()
+  endif()
 endforeach()
 # The results do not depend on the thread count (nor on which worker flew which trial before).
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 3 --threads 1 --json ${OUT}/t1.json
