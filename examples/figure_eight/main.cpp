@@ -24,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "../cli_checks.hpp"
 #include "aeromanip/policy/mlp_format.hpp"
 #include "aeromanip/sim/random.hpp"
 #include "path.hpp"
@@ -38,8 +39,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 struct Options {
   std::string scenario_path;
-  std::string plant;  ///< "" = the file's
-  int trials = 0;     ///< 0 = the file's
+  std::string plant;      ///< "" = the file's
+  int trials = 0;         ///< 0 = the file's
+  double preview_s = -1;  ///< < 0 = the file's
   int threads = 2;
   std::string json, out;
   bool no_plots = false;
@@ -337,6 +339,12 @@ int run(const Options& o) {
   Scenario sc = sr.scenario;
   if (!o.plant.empty()) sc.plant = o.plant;
   if (o.trials > 0) sc.trials = o.trials;
+  if (o.preview_s >= 0) sc.trajectory.preview_s = o.preview_s;
+  if (sc.trajectory.preview_s > 0)
+    std::printf(
+        "figure_eight: the controller is given the goal %.2f s ahead on the path (a "
+        "preview, not the paper's experiment); errors are against the true goal\n",
+        sc.trajectory.preview_s);
   for (const std::string& ov : o.policy_overrides) {
     const std::size_t eq = ov.find('=');
     const std::string name = eq == std::string::npos ? std::string() : ov.substr(0, eq);
@@ -555,6 +563,7 @@ int run(const Options& o) {
                      {"trials", sc.trials},
                      {"seed", sc.seed},
                      {"lap_length_m", path.lap_length_m()},
+                     {"preview_s", sc.trajectory.preview_s},
                      {"success",
                       {{"max_error_m", sc.max_error_m},
                        {"grasp_tolerance_m", sc.payload.tolerance_m},
@@ -586,6 +595,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"ours", "mujoco"}));
   app.add_option("--trials", o.trials, "override the scenario's trials per condition")
       ->check(CLI::Range(1, 10000));
+  app.add_option("--preview", o.preview_s,
+                 "override the scenario's trajectory.preview_s: hand the controller the goal S "
+                 "seconds ahead on the path (errors stay against the true goal)")
+      ->check(CLI::Range(0.0, 5.0))
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--threads", o.threads, "worker threads (results do not depend on it)")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();

@@ -179,9 +179,9 @@ bool read_trajectory(Reader& r, const json& root, TrajectorySpec& t) {
   const std::string p = "trajectory";
   const json* v = r.member(root, "", "trajectory", true);
   if (v == nullptr) return false;
-  if (!r.object(
-          *v, p,
-          {"shape", "centre_m", "half_width_m", "half_height_m", "plane", "heading_deg", "laps"}))
+  if (!r.object(*v, p,
+                {"shape", "centre_m", "half_width_m", "half_height_m", "plane", "heading_deg",
+                 "laps", "preview_s"}))
     return false;
   int shape = 0, plane = 0;
   long long laps = 1;
@@ -192,6 +192,7 @@ bool read_trajectory(Reader& r, const json& root, TrajectorySpec& t) {
   r.choice(*v, p, "plane", false, {"horizontal", "vertical"}, plane);
   r.number(*v, p, "heading_deg", -360.0, 360.0, false, t.heading_deg);
   r.integer(*v, p, "laps", 1, 100, false, laps);
+  r.number(*v, p, "preview_s", 0.0, 5.0, false, t.preview_s);
   if (r.failed) return false;
   t.shape = shape == 0 ? Shape::kGerono : Shape::kBernoulli;
   t.plane = plane == 0 ? Plane::kHorizontal : Plane::kVertical;

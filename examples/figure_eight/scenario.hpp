@@ -34,6 +34,10 @@ struct TrajectorySpec {
   Plane plane = Plane::kHorizontal;
   double heading_deg = 0;  ///< rotation of the long axis about world z
   int laps = 1;
+  /// The controller is handed the goal preview_s ahead on the path (the pose at arc length
+  /// v (t + preview_s), a lead taken from the planned path); errors, grasp and success are
+  /// measured against the true goal at v t. 0: the goal itself, the paper's experiment. [s]
+  double preview_s = 0;
 };
 
 /// The goal orientation along the path.

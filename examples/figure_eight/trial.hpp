@@ -251,6 +251,12 @@ TrialResult fly_trial(const TrialSetup& setup,
     const bool moving = k >= settle_ticks;
     const double s = moving ? std::min(v * (t - sc.settle_s), length) : 0.0;
     const SE3<float> T_WG = goal_pose(sc, path, s);
+    // What the controller is given: the same goal, or the one preview_s ahead on the path.
+    const double preview = sc.trajectory.preview_s;
+    const SE3<float> T_WG_cmd =
+        preview > 0.0
+            ? goal_pose(sc, path, std::min(std::max(v * (t - sc.settle_s + preview), 0.0), length))
+            : T_WG;
     const Eigen::Vector3d p_E = plant.ee_position();
     const double err = (p_E - T_WG.translation().cast<double>()).norm();
 
@@ -308,7 +314,7 @@ TrialResult fly_trial(const TrialSetup& setup,
 
     delayed.push_back(plant.measurement());
     while (static_cast<long long>(delayed.size()) > delay_ticks + 1) delayed.pop_front();
-    const auto& out = fc.step(delayed.front(), T_WG);
+    const auto& out = fc.step(delayed.front(), T_WG_cmd);
     if (!out.rotor_thrust_N.allFinite() || !out.joint_torque_Nm.allFinite()) {
       res.termination = "non-finite command";
       res.terminated = true;

@@ -37,6 +37,32 @@ foreach(i RANGE ${last})
     endif()
   endif()
 endforeach()
+# A preview of the path (the controller given the goal 0.4 s ahead) cuts every flown cell's mean
+# lag against the true goal (the errors stay measured against the goal itself).
+execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --preview 0.4
+                        --json ${OUT}/preview.json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE pout ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT pout MATCHES "given the goal 0.40 s ahead")
+  message(FATAL_ERROR "figure_eight --preview 0.4 exited with ${rc}\n${pout}${err}")
+endif()
+file(READ ${OUT}/preview.json jp)
+string(JSON pv GET "${jp}" preview_s)
+string(JSON p0 GET "${j}" preview_s)
+if(NOT pv EQUAL 0.4 OR NOT p0 EQUAL 0)
+  message(FATAL_ERROR "preview_s reported as ${pv} (with --preview 0.4) and ${p0} (without)")
+endif()
+foreach(i RANGE ${last})
+  string(JSON rmse GET "${j}" results ${i} rmse_m)
+  string(JSON rmse_p GET "${jp}" results ${i} rmse_m)
+  if(NOT rmse STREQUAL "" AND NOT rmse STREQUAL "null" AND NOT rmse_p STREQUAL ""
+     AND NOT rmse_p STREQUAL "null")
+    string(JSON lag GET "${j}" results ${i} lag_mean_m)
+    string(JSON lag_p GET "${jp}" results ${i} lag_mean_m)
+    if(NOT lag_p LESS lag)
+      message(FATAL_ERROR "results[${i}]: mean lag ${lag_p} with the preview, ${lag} without")
+    endif()
+  endif()
+endforeach()
 # The results do not depend on the thread count (nor on which worker flew which trial before).
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 3 --threads 1 --json ${OUT}/t1.json
                 RESULT_VARIABLE rc1 OUTPUT_QUIET ERROR_QUIET)

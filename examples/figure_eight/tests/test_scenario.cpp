@@ -86,6 +86,7 @@ TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight
   CHECK(s.settle_s == 3.0);
   CHECK(s.trajectory.plane == Plane::kHorizontal);
   CHECK(s.trajectory.laps == 1);
+  CHECK(s.trajectory.preview_s == 0.0);  // the paper's experiment: the goal itself
   CHECK(s.orientation.mode == OrientationMode::kFixed);
   CHECK(s.payload.tolerance_m == 0.15);
   CHECK(s.max_error_m == 0.5);
@@ -122,6 +123,19 @@ TEST_CASE("Broken scenarios are refused with the field named", "[apps][figure_ei
         "half_width_m": "1", "half_height_m": 0.5})"));
     CHECK(e.field == "trajectory.half_width_m");
     CHECK(e.expected.find("a number in [") == 0);
+  }
+  SECTION("a path preview outside [0, 5] s, or not a number") {
+    for (const char* bad : {"-0.1", "5.5", "\"0.4\""}) {
+      const ScenarioError e = rejected(minimal(std::string(R"({"shape": "gerono",
+          "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5, "preview_s": )") +
+                                               bad + "}"));
+      CHECK(e.field == "trajectory.preview_s");
+    }
+    const ScenarioResult ok = parse_scenario(minimal(R"({"shape": "gerono",
+        "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5, "preview_s": 0.4})"),
+                                             "x/s.json");
+    REQUIRE(ok.ok);
+    CHECK(ok.scenario.trajectory.preview_s == 0.4);
   }
   SECTION("vector of the wrong length, and a bad element") {
     CHECK(rejected(minimal(R"({"shape": "gerono", "centre_m": [0, 1.5],
