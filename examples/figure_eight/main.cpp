@@ -358,6 +358,13 @@ int run(const Options& o) {
     }
     sc.policy_paths[std::size_t(it - sc.inner_loops.begin())] = ov.substr(eq + 1);
     sc.policy_fields[std::size_t(it - sc.inner_loops.begin())] = "--policy " + name;
+    // tde-literal flies the tde policy unless it names its own: it follows a tde override too.
+    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
+      if (name == "tde" && sc.inner_loops[l] == "tde-literal" &&
+          sc.policy_fields[l] == "policies.tde") {
+        sc.policy_paths[l] = ov.substr(eq + 1);
+        sc.policy_fields[l] = "--policy tde";
+      }
   }
 #ifndef AEROMANIP_WITH_MUJOCO
   if (sc.plant == "mujoco") {

@@ -39,13 +39,27 @@ foreach(i RANGE ${last})
 endforeach()
 # A preview of the path (the controller given the goal 0.4 s ahead) cuts every flown cell's mean
 # lag against the true goal (the errors stay measured against the goal itself).
+# The same run overrides the tde policy: tde-literal, which names none of its own in quick.json,
+# follows it (the cells of those two then fly another shipped policy; its lag without a preview
+# is of the same order, so the comparison below still holds).
+get_filename_component(policies ${SCENARIO} DIRECTORY)
+get_filename_component(policies ${policies}/../../policies/reach_tde_moving.amlp ABSOLUTE)
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --preview 0.4
-                        --json ${OUT}/preview.json
+                        --json ${OUT}/preview.json --policy tde=${policies}
                 RESULT_VARIABLE rc OUTPUT_VARIABLE pout ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT pout MATCHES "given the goal 0.40 s ahead")
   message(FATAL_ERROR "figure_eight --preview 0.4 exited with ${rc}\n${pout}${err}")
 endif()
 file(READ ${OUT}/preview.json jp)
+string(JSON nl LENGTH "${jp}" summary)
+math(EXPR nl "${nl} - 1")
+foreach(i RANGE ${nl})
+  string(JSON who GET "${jp}" summary ${i} inner_loop)
+  string(JSON file GET "${jp}" summary ${i} policy)
+  if((who STREQUAL "tde" OR who STREQUAL "tde-literal") AND NOT file STREQUAL policies)
+    message(FATAL_ERROR "${who} flew ${file}, not the --policy tde override ${policies}")
+  endif()
+endforeach()
 string(JSON pv GET "${jp}" preview_s)
 string(JSON p0 GET "${j}" preview_s)
 if(NOT pv EQUAL 0.4 OR NOT p0 EQUAL 0)
