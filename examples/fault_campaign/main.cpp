@@ -38,9 +38,9 @@ using namespace aeromanip;
 using namespace fault_campaign;
 
 struct Options {
-  std::string policy, policy_tde = "examples/policies/reach_tde.amlp",
-                      policy_pid = "examples/policies/reach_pid.amlp",
-                      policy_indi = "examples/policies/reach_indi.amlp";
+  std::string policy, policy_tde = "examples/policies/reach_tde_turning.amlp",
+                      policy_pid = "examples/policies/reach_pid_turning.amlp",
+                      policy_indi = "examples/policies/reach_indi_turning.amlp";
   std::vector<std::string> inner_loops{"tde", "pid", "indi"};
   std::vector<std::string> faults;
   int seeds = 20;

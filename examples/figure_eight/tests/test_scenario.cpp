@@ -62,8 +62,8 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   CHECK(s.policy_fields[0] == "policies.pid");
   // Relative policy paths are resolved against the scenario's folder.
   CHECK(s.policy_paths[2].find("scenarios/../") == std::string::npos);
-  CHECK(s.policy_paths[2].find("examples/policies/reach_tde.amlp") != std::string::npos);
-  CHECK(s.policy_paths[0].find("examples/policies/reach_pid.amlp") != std::string::npos);
+  CHECK(s.policy_paths[2].find("examples/policies/reach_tde_turning.amlp") != std::string::npos);
+  CHECK(s.policy_paths[0].find("examples/policies/reach_pid_turning.amlp") != std::string::npos);
   CHECK(s.trajectory.shape == Shape::kGerono);
   CHECK(s.trajectory.half_width_m == 1.0);
   CHECK(s.payload.pick_up_fraction == 0.25);
