@@ -37,25 +37,31 @@ foreach(i RANGE ${last})
     endif()
   endif()
 endforeach()
-# A preview of the path (the controller given the goal 0.4 s ahead) cuts every flown cell's mean
-# lag against the true goal (the errors stay measured against the goal itself).
-# The same run overrides the tde policy: tde-literal, which names none of its own in quick.json,
-# follows it (the cells of those two then fly another shipped policy; its lag without a preview
-# is of the same order, so the comparison below still holds).
-get_filename_component(policies ${SCENARIO} DIRECTORY)
-get_filename_component(policies ${policies}/../../policies/reach_tde_moving.amlp ABSOLUTE)
+# A preview of the path (the controller given the goal 0.4 s ahead) cuts the mean
+# lag of every cell that tracks the path (the errors stay measured against the true goal).
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --preview 0.4
-                        --json ${OUT}/preview.json --policy tde=${policies}
+                        --json ${OUT}/preview.json
                 RESULT_VARIABLE rc OUTPUT_VARIABLE pout ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT pout MATCHES "given the goal 0.40 s ahead")
   message(FATAL_ERROR "figure_eight --preview 0.4 exited with ${rc}\n${pout}${err}")
 endif()
 file(READ ${OUT}/preview.json jp)
-string(JSON nl LENGTH "${jp}" summary)
+# --policy tde overrides the tde policy, and tde-literal, which names none of its own in
+# quick.json, follows it.
+get_filename_component(policies ${SCENARIO} DIRECTORY)
+get_filename_component(policies ${policies}/../../policies/reach_tde_moving.amlp ABSOLUTE)
+execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --json ${OUT}/override.json
+                        --policy tde=${policies}
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "figure_eight --policy tde=... exited with ${rc}\n${err}")
+endif()
+file(READ ${OUT}/override.json jo)
+string(JSON nl LENGTH "${jo}" summary)
 math(EXPR nl "${nl} - 1")
 foreach(i RANGE ${nl})
-  string(JSON who GET "${jp}" summary ${i} inner_loop)
-  string(JSON file GET "${jp}" summary ${i} policy)
+  string(JSON who GET "${jo}" summary ${i} inner_loop)
+  string(JSON file GET "${jo}" summary ${i} policy)
   if((who STREQUAL "tde" OR who STREQUAL "tde-literal") AND NOT file STREQUAL policies)
     message(FATAL_ERROR "${who} flew ${file}, not the --policy tde override ${policies}")
   endif()
@@ -68,8 +74,11 @@ endif()
 foreach(i RANGE ${last})
   string(JSON rmse GET "${j}" results ${i} rmse_m)
   string(JSON rmse_p GET "${jp}" results ${i} rmse_m)
-  if(NOT rmse STREQUAL "" AND NOT rmse STREQUAL "null" AND NOT rmse_p STREQUAL ""
-     AND NOT rmse_p STREQUAL "null")
+  string(JSON who GET "${j}" results ${i} inner_loop)
+  # tde-literal diverges (docs/figure_eight.md): its flights do not track, so its lag is no
+  # measure of tracking; the loops that fly the path must trail less with the preview.
+  if(NOT who STREQUAL "tde-literal" AND NOT rmse STREQUAL "" AND NOT rmse STREQUAL "null"
+     AND NOT rmse_p STREQUAL "" AND NOT rmse_p STREQUAL "null")
     string(JSON lag GET "${j}" results ${i} lag_mean_m)
     string(JSON lag_p GET "${jp}" results ${i} lag_mean_m)
     if(NOT lag_p LESS lag)
