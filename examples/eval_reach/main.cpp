@@ -271,16 +271,7 @@ int main(int argc, char** argv) {
                  "fixed payload mass for every episode (0: none; default: randomised)")
       ->check(CLI::Range(0.0, 2.0))
       ->check(aeromanip_apps::kFiniteNumber);
-  app.add_option("--goal-speed-max", o.goal_speed_max,
-                 "goals move horizontally at up to V m/s (0: static goals, the paper's task)")
-      ->check(CLI::Range(0.0, 5.0))
-      ->check(aeromanip_apps::kFiniteNumber);
-  app.add_option("--goal-turn-rate-max", o.goal_turn_rate_max,
-                 "moving goals turn at a constant rate from U[-W, W] rad/s per episode (0: "
-                 "straight paths; needs --goal-speed-max)")
-      ->check(CLI::Range(0.0, 20.0))
-      ->check(aeromanip_apps::kFiniteNumber)
-      ->needs(app.get_option("--goal-speed-max"));
+  aeromanip_apps::add_moving_goal_options(app, o.goal_speed_max, o.goal_turn_rate_max);
   CLI11_PARSE(app, argc, argv);
   // The task's own validation (the options are range-checked and finite already).
   if (const char* why = task_params<float>(o).validate()) {

@@ -524,17 +524,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100000000))
       ->needs(sigma_end_opt);
   sigma_end_opt->needs(app.get_option("--sigma-anneal"));
-  app.add_option("--goal-speed-max", o.goal_speed_max,
-                 "training goals move horizontally at up to V m/s (0: static, the paper's task; "
-                 "the periodic evaluation stays static)")
-      ->check(CLI::Range(0.0, 5.0))
-      ->check(aeromanip_apps::kFiniteNumber);
-  app.add_option("--goal-turn-rate-max", o.goal_turn_rate_max,
-                 "moving training goals turn at a constant rate from U[-W, W] rad/s per episode "
-                 "(0: straight paths; needs --goal-speed-max)")
-      ->check(CLI::Range(0.0, 20.0))
-      ->check(aeromanip_apps::kFiniteNumber)
-      ->needs(app.get_option("--goal-speed-max"));
+  aeromanip_apps::add_moving_goal_options(app, o.goal_speed_max, o.goal_turn_rate_max,
+                                          "; the periodic evaluation stays static");
   app.add_option("--reward-pos", o.reward_pos,
                  "r1,r2,r3,r4 of the position reward r1 exp(-r2 d^2) + r3 exp(-r4 d^2) instead of "
                  "the paper's 10,10,2,2 (an experiment: the shipped policies use the paper's)")
