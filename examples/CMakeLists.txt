@@ -30,7 +30,8 @@ if(AEROMANIP_BUILD_TESTS)
   # A NaN number option is refused with a message (CLI11's range checks alone let it through).
   set(nan_flight_demo "--payload;nan")
   set(nan_fault_campaign "--duration;nan")
-  foreach(app flight_demo fault_campaign)
+  set(nan_figure_eight "--scenario;unused.json;--preview;nan")
+  foreach(app flight_demo fault_campaign figure_eight)
     if(TARGET ${app})
       add_test(NAME apps:nan:${app}
                COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:${app}> "-DARGS=${nan_${app}}" -P
