@@ -25,7 +25,8 @@
 //     -> terminated; 500 policy steps -> truncated (and not terminated);
 //   an environment whose episode ended starts the next one; out.obs is then its first
 //   observation; otherwise (after moving the goal, when goals move: goal_speed_max_m_s > 0, not
-//   the paper's task) FlightController::observe(measurement_from_readings(sensors), goal).
+//   the paper's task) FlightController::policy_observation(measurement_from_readings(sensors),
+//   goal) (FlightController::observe unless the goal trim is enabled).
 // An observation the controller calls invalid (unusable measurement) is written as zeros.
 // Success bookkeeping: an episode that reaches the time limit is a success when the mean
 // end-effector position error over its last second of policy steps is below
@@ -91,6 +92,18 @@ struct ReachTaskParams {
   /// vertical, its speed kept, so the goal runs on circles of radius speed / rate between wall
   /// reflections. [rad/s], >= 0.
   Scalar goal_turn_rate_max_rad_s = Scalar(0);
+  /// The flight controllers' goal trim (pipeline/goal_trim.hpp; disabled by default: the
+  /// paper's controller). Enabled, each environment's policy is given its trimmed goal, while
+  /// reward, termination and success stay against the true goal.
+  GoalTrimParams<Scalar> goal_trim;
+  /// The flight controllers' heading frame (pipeline/heading_frame.hpp; disabled by default:
+  /// the paper's world-frame observation and action).
+  HeadingFrameParams<Scalar> heading_frame;
+  /// The controllers' kinematics know each episode's drawn arm (a calibrated arm: the
+  /// observation's end effector is then the true gripper, up to the sensors). false (default):
+  /// they use the nominal arm while the plant's links are scaled by the randomisation, so the
+  /// policy cannot see up to (s - 1) |p_BE| of its error.
+  bool controller_knows_arm = false;
 
   /// nullptr when consistent, otherwise what is wrong.
   const char* validate() const {
@@ -110,6 +123,8 @@ struct ReachTaskParams {
       return "reach task: goal_turn_rate_max_rad_s must be finite and >= 0";
     if (goal_turn_rate_max_rad_s > Scalar(0) && !(goal_speed_max_m_s > Scalar(0)))
       return "reach task: goal_turn_rate_max_rad_s needs goal_speed_max_m_s > 0";
+    if (const char* m = goal_trim.validate()) return m;
+    if (const char* m = heading_frame.validate()) return m;
     if (!(success_position_m > Scalar(0)) || !(success_angle_rad > Scalar(0)) ||
         !(success_window_s > Scalar(0)))
       return "reach task: success thresholds must be positive";
@@ -196,8 +211,7 @@ class ReachTask {
   /// `params.validate()` must be nullptr (asserted): check it first.
   ReachTask(const ReachTaskParams<Scalar>& params, int num_envs)
       : p_(params),
-        cp_(Controller::default_params(params.plant.platform, params.policy_rate_Hz,
-                                       params.inner_rate_Hz)),
+        cp_(make_controller_params(params)),
         pool_(new sim::BatchStepper(params.threads)) {
     AEROMANIP_ASSERT(params.validate() == nullptr);
     AEROMANIP_ASSERT(cp_.validate() == nullptr);
@@ -273,7 +287,8 @@ class ReachTask {
 
   /// The parameters given at construction.
   const ReachTaskParams<Scalar>& params() const noexcept { return p_; }
-  /// The flight controllers' parameters (default_params of the platform at the task's rates).
+  /// The flight controllers' parameters (default_params of the platform at the task's rates,
+  /// with the task's goal trim and heading frame).
   const typename Controller::Params& controller_params() const noexcept { return cp_; }
   /// One environment (tests, logging).
   const Slot& slot(int e) const noexcept { return *slots_[std::size_t(e)]; }
@@ -281,8 +296,21 @@ class ReachTask {
   Slot& slot(int e) noexcept { return *slots_[std::size_t(e)]; }
 
  private:
+  static typename Controller::Params make_controller_params(const ReachTaskParams<Scalar>& params) {
+    typename Controller::Params cp = Controller::default_params(
+        params.plant.platform, params.policy_rate_Hz, params.inner_rate_Hz);
+    cp.goal_trim = params.goal_trim;
+    cp.heading_frame = params.heading_frame;
+    return cp;
+  }
+
   void start_episode(Slot& s) noexcept {
     s.env.reset(s.rng());
+    if (p_.controller_knows_arm) {
+      const bool ok = s.fc.set_kinematic_arm(s.env.plant().platform().arm);
+      AEROMANIP_ASSERT(ok);
+      (void)ok;
+    }
     s.goal = sample_goal(p_.goal, s.rng);
     s.goal_velocity_W.setZero();
     s.goal_turn_rate_rad_s = Scalar(0);
@@ -334,10 +362,12 @@ class ReachTask {
     s.goal.T_WG.translation() = s.goal.p_WG;  // the orientation does not move
   }
 
+  // The observation the policy is given for its next action (one per policy step: it advances
+  // the controller's goal trim when that is enabled).
   template <typename Col>
-  void observe(const Slot& s, Col&& col) const noexcept {
+  void observe(Slot& s, Col&& col) const noexcept {
     const Observation<Scalar, N> o =
-        s.fc.observe(sim::measurement_from_readings(s.env.readings()), s.goal.T_WG);
+        s.fc.policy_observation(sim::measurement_from_readings(s.env.readings()), s.goal.T_WG);
     if (o.valid) {
       col = o.o;
     } else {

@@ -23,8 +23,18 @@
 //                                        supplied from outside (a trainer evaluating a batched
 //                                        actor); `raw` is read on policy ticks only
 //   policy_due()                         whether the next step is a policy tick
-//   observe(measurement, goal)           the observation the policy sees (the same function)
-// step(m, g) is literally: if due, raw = policy(observe(m, g)); step_with_action(m, raw).
+//   observe(measurement, goal)           the paper's observation for this goal (no state changed)
+//   policy_observation(measurement, goal) the observation the policy is given on a policy tick:
+//                                        observe() of the goal shifted by the goal trim
+//                                        (pipeline/goal_trim.hpp), whose integrator it advances
+//                                        by one policy period, in the heading frame when that is
+//                                        enabled (pipeline/heading_frame.hpp: the policy's
+//                                        actions are then turned back); with both off (the
+//                                        default) it is observe() - call it once per policy tick
+//   set_kinematic_arm(arm)               the arm model of the observation's kinematics (a
+//                                        calibrated arm); the platform's nominal one by default
+// step(m, g) is literally: if due, raw = policy(policy_observation(m, g));
+// step_with_action(m, raw).
 //
 // Safety (docs/pipeline.md): nothing non-finite ever reaches an output.
 //  - non-finite or rejected policy output: the last valid action is held (kPolicyRejected); before
@@ -56,7 +66,10 @@
 #include "aeromanip/geometry/euler.hpp"
 #include "aeromanip/geometry/se3.hpp"
 #include "aeromanip/geometry/so3.hpp"
+#include "aeromanip/kinematics/forward_kinematics.hpp"
 #include "aeromanip/kinematics/platform.hpp"
+#include "aeromanip/pipeline/goal_trim.hpp"
+#include "aeromanip/pipeline/heading_frame.hpp"
 #include "aeromanip/pipeline/measurement.hpp"
 #include "aeromanip/pipeline/px4_setpoints.hpp"
 #include "aeromanip/policy/action.hpp"
@@ -185,6 +198,13 @@ struct FlightControllerParams {
   /// letting it assume its own saturated command: differs when the mixer gives up yaw or
   /// roll/pitch (docs/pipeline.md).
   bool feed_back_achieved_torque = true;
+  /// Integral action around the policy (pipeline/goal_trim.hpp): disabled by default, the
+  /// paper's controller. When enabled, the policy is given the goal shifted by the integrated
+  /// error of its own observation.
+  GoalTrimParams<Scalar> goal_trim;
+  /// The policy's view turned about the vertical to a fixed goal heading
+  /// (pipeline/heading_frame.hpp): disabled by default, the paper's world frame.
+  HeadingFrameParams<Scalar> heading_frame;
 
   /// Inner ticks per policy tick (inner_rate_Hz / policy_rate_Hz rounded).
   int policy_divisor() const noexcept {
@@ -204,6 +224,8 @@ struct FlightControllerParams {
     if (const char* m = mellinger.validate()) return m;
     if (const char* m = validate_inner()) return m;
     if (const char* m = allocation.validate()) return m;
+    if (const char* m = goal_trim.validate()) return m;
+    if (const char* m = heading_frame.validate()) return m;
     if (!is_finite(inner_rate_Hz) || !(inner_rate_Hz > Scalar(0)))
       return "flight controller: inner_rate_Hz must be positive";
     if (!is_finite(policy_rate_Hz) || !(policy_rate_Hz > Scalar(0)) ||
@@ -289,8 +311,10 @@ class FlightController {
 
   /// Everything one tick produced, for logging (readable without copying).
   struct Telemetry {
-    std::uint64_t tick = 0;                    ///< steps since arming
-    Observation<Scalar, N> observation;        ///< of the last policy tick
+    std::uint64_t tick = 0;              ///< steps since arming
+    Observation<Scalar, N> observation;  ///< of the last policy tick
+    /// The goal the policy was given on the last policy tick, in {W} (the trimmed one; step()).
+    SE3<Scalar> policy_goal;
     RawAction raw_action = RawAction::Zero();  ///< last raw action received
     DecodedAction<Scalar, N> action;           ///< the action being tracked
     ThrustDecomposition<Scalar> thrust;        ///< Mellinger, of the last policy tick
@@ -322,7 +346,8 @@ class FlightController {
         inner_(params.inner),
         alloc_(params.allocation),
         policy_(&policy),
-        px4_(alloc_.effectiveness(), params.allocation.thrust_max_N) {
+        px4_(alloc_.effectiveness(), params.allocation.thrust_max_N),
+        trim_(params.goal_trim) {
     init();
   }
 
@@ -332,7 +357,8 @@ class FlightController {
         inner_(params.inner),
         alloc_(params.allocation),
         policy_(nullptr),
-        px4_(alloc_.effectiveness(), params.allocation.thrust_max_N) {
+        px4_(alloc_.effectiveness(), params.allocation.thrust_max_N),
+        trim_(params.goal_trim) {
     init();
   }
 
@@ -356,8 +382,48 @@ class FlightController {
   /// unusable).
   Observation<Scalar, N> observe(const Measurement& m, const SE3<Scalar>& T_WG) const noexcept {
     if (!m.usable()) return Observation<Scalar, N>{};
-    return build_observation(p_.platform.arm, m.policy_state(), T_WG);
+    return build_observation(kin_arm_, m.policy_state(), T_WG);
   }
+
+  /// The observation the policy is given on a policy tick (see the header comment): observe()
+  /// of the goal shifted by the goal trim (after one period of its integrator), in the heading
+  /// frame when that is enabled; with both disabled, exactly observe(). Call once per policy
+  /// tick (step() does): with the heading frame on, the next policy tick's action is turned
+  /// back by the turn of this call.
+  Observation<Scalar, N> policy_observation(const Measurement& m,
+                                            const SE3<Scalar>& T_WG) noexcept {
+    if (!p_.goal_trim.enabled && !p_.heading_frame.enabled) return observe(m, T_WG);
+    if (!m.usable() || !T_WG.is_finite()) return Observation<Scalar, N>{};
+    PolicyState<Scalar, N> s = m.policy_state();
+    if (!s.is_finite()) return Observation<Scalar, N>{};
+    const ArmFrames<Scalar, N> f = forward_kinematics(kin_arm_, s.T_WB, s.theta_rad);
+    if (!f.valid) return Observation<Scalar, N>{};
+    const SE3<Scalar> goal = trim_.update(f.T_WE, T_WG, dt_policy_);  // T_WG when disabled
+    if (!p_.heading_frame.enabled) return build_observation(s, f.T_WE, goal);
+    bool ok = false;
+    const HeadingTurn<Scalar> t =
+        HeadingTurn<Scalar>::to_heading(goal.rotation(), p_.heading_frame.goal_heading_rad, &ok);
+    if (ok) turn_ = t;  // a goal without a heading (x axis vertical) keeps the last turn
+    s.T_WB = turn_.apply(s.T_WB);
+    s.v_WB = turn_.apply(s.v_WB);
+    return build_observation(s, turn_.apply(f.T_WE), turn_.apply(goal));
+  }
+
+  /// Replace the arm model of the observation's forward kinematics (a calibrated arm: e.g. the
+  /// measured link lengths of this airframe); params().platform.arm by default. The inner loop
+  /// keeps its own parameters. Kept across arm() / disarm(). Returns false (and changes
+  /// nothing) for an invalid model or one whose joint limits the action ranges exceed.
+  bool set_kinematic_arm(const ArmModel<Scalar, N>& arm) noexcept {
+    if (!arm.valid() || !p_.action.valid_for(arm)) return false;
+    kin_arm_ = arm;
+    return true;
+  }
+  /// The arm model of the observation's forward kinematics.
+  const ArmModel<Scalar, N>& kinematic_arm() const noexcept { return kin_arm_; }
+  /// The goal trim (its offsets; zero unless params().goal_trim.enabled).
+  const GoalTrim<Scalar>& goal_trim() const noexcept { return trim_; }
+  /// The turn of the heading frame in use (identity unless params().heading_frame.enabled).
+  const HeadingTurn<Scalar>& heading_turn() const noexcept { return turn_; }
 
   /// The deployed loop: call once per inner-loop period.
   const Output& step(const Measurement& m, const SE3<Scalar>& T_WG) noexcept {
@@ -366,7 +432,8 @@ class FlightController {
     bool bad_goal = false;
     RawAction raw = RawAction::Constant(std::numeric_limits<Scalar>::quiet_NaN());
     if (policy_due()) {
-      tel_.observation = observe(m, T_WG);
+      tel_.observation = policy_observation(m, T_WG);
+      tel_.policy_goal = trim_.shifted(T_WG);
       bad_goal = !T_WG.is_finite();
       if (tel_.observation.valid) {
         const auto out = policy_->update(tel_.observation.o);
@@ -400,6 +467,7 @@ class FlightController {
       tel_.raw_action = raw;
       if (usable && raw.allFinite()) {
         tel_.action = decode_action(p_.action, raw);
+        if (p_.heading_frame.enabled) turn_back(tel_.action);
         have_action_ = true;
         o.status.set(FlightFlag::kPolicyEvaluated);
         if (tel_.action.clipped) o.status.set(FlightFlag::kActionClipped);
@@ -482,6 +550,8 @@ class FlightController {
     AEROMANIP_ASSERT(alloc_.valid());
     divisor_ = p_.policy_divisor() < 1 ? 1 : p_.policy_divisor();
     dt_ = p_.dt_s();
+    dt_policy_ = dt_ * Scalar(divisor_);
+    kin_arm_ = p_.platform.arm;
     armed_ = false;
     restart();
   }
@@ -504,8 +574,19 @@ class FlightController {
     applied_.set_time_constants(Vector3<Scalar>::Constant(p_.platform.rotor.tau_up_s));
     applied_.reset();
     applied_joint_.setZero();
+    trim_.reset();
+    turn_ = HeadingTurn<Scalar>();
     tel_ = Telemetry{};
     out_ = Output{};
+  }
+
+  /// The action of the heading frame back in {W}: a_d = Rz(d)^T a_d', psi_d = psi_d' - d.
+  void turn_back(DecodedAction<Scalar, N>& a) const noexcept {
+    using L = ActionLayout<N>;
+    a.a_d_W_m_s2 = turn_.inverse(a.a_d_W_m_s2);
+    a.psi_d_rad = wrap_angle(a.psi_d_rad - turn_.angle_rad);
+    a.physical.template segment<3>(L::kAccel) = a.a_d_W_m_s2;
+    a.physical(L::kYaw) = a.psi_d_rad;
   }
 
   /// "Hover here": zero acceleration and rates, measured yaw and joints (inside the ranges).
@@ -550,8 +631,12 @@ class FlightController {
   QuadXAllocator<Scalar> alloc_;
   OuterPolicy* policy_;
   Px4SetpointScaling<Scalar> px4_;
-  int divisor_ = 3;  ///< inner ticks per policy tick
+  GoalTrim<Scalar> trim_;
+  HeadingTurn<Scalar> turn_;     ///< of the last policy_observation() (heading frame)
+  ArmModel<Scalar, N> kin_arm_;  ///< the observation's kinematic model (set_kinematic_arm)
+  int divisor_ = 3;              ///< inner ticks per policy tick
   Scalar dt_ = Scalar(1) / Scalar(300);
+  Scalar dt_policy_ = Scalar(1) / Scalar(100);  ///< policy period: divisor_ x dt_
   bool armed_ = false;
   int phase_ = 0;  ///< inner ticks since the last policy tick, in [0, divisor_)
   int bad_ticks_ = 0;

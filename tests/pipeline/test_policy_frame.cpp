@@ -1,0 +1,359 @@
+// What the policy is given beyond the paper's controller: the goal trim (integral action on the
+// policy's own error), the heading frame (the world turned about the vertical) and a calibrated
+// kinematic arm. Each is off by default; these tests check them against closed forms and
+// against independent replicas, and that they change nothing while off.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "aeromanip/control/delay_estimator_controller.hpp"
+#include "aeromanip/geometry/so3.hpp"
+#include "aeromanip/pipeline/flight_controller.hpp"
+#include "aeromanip/pipeline/goal_trim.hpp"
+#include "aeromanip/pipeline/heading_frame.hpp"
+#include "support/alloc_counter.hpp"
+
+namespace {
+
+using namespace aeromanip;
+using aeromanip_test::tol;
+
+// A fixed smooth map from the observation to a normalised action (a random linear layer and
+// tanh): the action depends on every observation element, so equal actions mean equal inputs.
+template <typename S>
+struct LinearTanhPolicy {
+  struct Output {
+    Eigen::Matrix<S, 10, 1> action;
+    bool valid;
+  };
+  Eigen::Matrix<S, 10, 33> W;
+  Eigen::Matrix<S, 33, 1> last = Eigen::Matrix<S, 33, 1>::Zero();
+  LinearTanhPolicy() {
+    std::mt19937_64 g(11);
+    std::normal_distribution<double> n(0.0, 0.3);
+    for (int r = 0; r < 10; ++r)
+      for (int c = 0; c < 33; ++c) W(r, c) = S(n(g));
+  }
+  Output update(const Eigen::Matrix<S, 33, 1>& o) noexcept {
+    last = o;
+    Eigen::Matrix<S, 10, 1> a = W * o;
+    for (int i = 0; i < 10; ++i) a(i) = std::tanh(a(i));
+    return {a, o.allFinite()};
+  }
+  void reset() noexcept {}
+};
+
+template <typename S>
+FlightMeasurement<S, 3> measurement(S t) {
+  FlightMeasurement<S, 3> m;
+  m.p_WB = Vector3<S>(S(0.4) + S(0.1) * std::sin(t), S(-0.3), S(1.5));
+  m.v_WB = Vector3<S>(S(0.2), S(-0.1) * std::cos(t), S(0.05));
+  m.q_WB = Quaternion<S>(Eigen::AngleAxis<S>(S(0.7) + S(0.05) * t, Vector3<S>::UnitZ()) *
+                         Eigen::AngleAxis<S>(S(0.1), Vector3<S>::UnitX()));
+  m.omega_B = Vector3<S>(S(0.1), S(-0.2), S(0.3) * std::sin(t));
+  m.theta_rad = Eigen::Matrix<S, 3, 1>(S(0.6), S(-0.5), S(0.2));
+  m.theta_dot_rad_s = Eigen::Matrix<S, 3, 1>(S(0.1), S(0), S(-0.1));
+  return m;
+}
+
+// The measurement of the same flight in a world turned by Rz(a).
+template <typename S>
+FlightMeasurement<S, 3> turned(const FlightMeasurement<S, 3>& m, S a) {
+  const HeadingTurn<S> t = HeadingTurn<S>::by(a);
+  FlightMeasurement<S, 3> r = m;
+  r.p_WB = t.apply(m.p_WB);
+  r.v_WB = t.apply(m.v_WB);
+  r.q_WB = Quaternion<S>(t.apply(Matrix3<S>(m.q_WB.toRotationMatrix())));
+  return r;
+}
+
+template <typename S>
+SE3<S> goal(S t) {
+  return goal_from_position_rpy(Vector3<S>(S(0.9), S(0.2) * std::cos(t), S(1.2)),
+                                Vector3<S>(S(0.3), S(-0.2), S(2.5)));
+}
+
+template <typename S>
+S heading_of(const Matrix3<S>& R) {
+  return std::atan2(R(1, 0), R(0, 0));
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("goal trim: the closed form of a constant offset, anti-windup, bad input",
+                   "[pipeline][goal_trim]", float, double) {
+  using S = TestType;
+  GoalTrimParams<S> p;
+  p.enabled = true;
+  p.position_gain_per_s = S(1.5);
+  p.attitude_gain_per_s = S(0.8);
+  const S dt = S(0.01);
+  const SE3<S> G = goal<S>(S(0));
+  const Vector3<S> b(S(0.03), S(-0.05), S(0.02));  // where the "policy" misses in position
+  const Vector3<S> c(S(0.05), S(0.02), S(-0.04));  // and in orientation ({G})
+
+  SECTION("disabled: the goal is handed over unchanged and nothing is integrated") {
+    GoalTrim<S> off;
+    const SE3<S> E(G.rotation(), Vector3<S>(G.translation() - b));
+    for (int k = 0; k < 10; ++k) {
+      const SE3<S> out = off.update(E, G, dt);
+      REQUIRE(out.translation() == G.translation());
+      REQUIRE(out.rotation() == G.rotation());
+    }
+    REQUIRE(off.position_offset_W().isZero());
+    REQUIRE(!off.active());
+  }
+  SECTION("a policy that settles at a constant offset: e_n = b (1 - k dt)^n, exactly") {
+    GoalTrim<S> trim(p);
+    SE3<S> given = G;  // what the policy was given last
+    for (int n = 1; n <= 400; ++n) {
+      // The policy puts the end effector at its goal minus b, turned by -c.
+      const SE3<S> E(Matrix3<S>(given.rotation() * so3_exp(Vector3<S>(-c))),
+                     Vector3<S>(given.translation() - b));
+      given = trim.update(E, G, dt);
+      REQUIRE(trim.active());
+      const Vector3<S> e_p = G.translation() - (given.translation() - b);
+      // The position error obeys the linear recursion exactly (round-off only).
+      const S expected = S(std::pow(1.0 - 1.5 * 0.01, double(n)));
+      REQUIRE((e_p - b * expected).norm() <= S(50) * std::numeric_limits<S>::epsilon());
+    }
+    // After 4 s the orientation error has shrunk like exp(-k_R t) (first-order accurate in c).
+    const SE3<S> E(Matrix3<S>(given.rotation() * so3_exp(Vector3<S>(-c))),
+                   Vector3<S>(given.translation() - b));
+    const S e_R = so3_log(Matrix3<S>(E.rotation().transpose() * G.rotation())).norm();
+    REQUIRE(e_R < S(1.3) * std::exp(S(-0.8) * S(4)) * c.norm());
+    REQUIRE(trim.position_offset_W().isApprox(b * S(1 - std::pow(1.0 - 0.015, 400.0)), S(1e-4)));
+  }
+  SECTION("anti-windup: nothing is integrated far from the goal, and the shift is bounded") {
+    GoalTrim<S> trim(p);
+    const SE3<S> far(G.rotation(), Vector3<S>(G.translation() - Vector3<S>(S(0.3), 0, 0)));
+    for (int k = 0; k < 100; ++k) trim.update(far, G, dt);
+    REQUIRE(!trim.active());
+    REQUIRE(trim.position_offset_W().isZero());
+    const SE3<S> turned_away(Matrix3<S>(G.rotation() * so3_exp(Vector3<S>(S(0.6), 0, 0))),
+                             G.translation());
+    trim.update(turned_away, G, dt);  // 0.6 rad > active_angle_rad (30 degrees)
+    REQUIRE(!trim.active());
+    // An offset the policy never removes: the trim stops at max_offset_m.
+    const SE3<S> near(G.rotation(), Vector3<S>(G.translation() - Vector3<S>(0, S(0.19), 0)));
+    for (int k = 0; k < 5000; ++k) trim.update(near, G, dt);
+    REQUIRE(trim.position_offset_W().norm() == Approx(double(p.max_offset_m)).epsilon(1e-5));
+    REQUIRE(trim.position_offset_W().normalized().isApprox(Vector3<S>(0, 1, 0), S(1e-5)));
+  }
+  SECTION("non-finite input: nothing integrated, the goal returned as given") {
+    GoalTrim<S> trim(p);
+    const SE3<S> E(G.rotation(), Vector3<S>(G.translation() - b));
+    trim.update(E, G, dt);
+    const Vector3<S> z = trim.position_offset_W();
+    SE3<S> bad = E;
+    bad.translation()(1) = std::numeric_limits<S>::quiet_NaN();
+    const SE3<S> out = trim.update(bad, G, dt);
+    REQUIRE(out.translation() == G.translation());
+    REQUIRE(trim.position_offset_W() == z);
+    REQUIRE(trim.update(E, G, std::numeric_limits<S>::quiet_NaN()).translation() ==
+            G.translation());
+    REQUIRE(trim.position_offset_W() == z);
+  }
+  SECTION("configuration errors") {
+    GoalTrimParams<S> q = p;
+    q.position_gain_per_s = S(-1);
+    REQUIRE(q.validate() != nullptr);
+    q = p;
+    q.attitude_gain_per_s = std::numeric_limits<S>::quiet_NaN();
+    REQUIRE(q.validate() != nullptr);
+    q = p;
+    q.max_rotation_rad = S(3.2);
+    REQUIRE(q.validate() != nullptr);
+    q = p;
+    q.active_distance_m = std::numeric_limits<S>::infinity();
+    REQUIRE(q.validate() != nullptr);
+    REQUIRE(p.validate() == nullptr);
+  }
+}
+
+TEMPLATE_TEST_CASE("heading frame: the turn to a heading and its inverse", "[pipeline][heading]",
+                   float, double) {
+  using S = TestType;
+  std::mt19937_64 g(3);
+  std::uniform_real_distribution<double> u(-3.14, 3.14), v(-0.5, 0.5);
+  for (int k = 0; k < 50; ++k) {
+    const SE3<S> G = goal_from_position_rpy(Vector3<S>(S(v(g)), S(v(g)), S(1)),
+                                            Vector3<S>(S(v(g)), S(v(g)), S(u(g))));
+    const S h = S(u(g));
+    bool ok = false;
+    const HeadingTurn<S> t = HeadingTurn<S>::to_heading(G.rotation(), h, &ok);
+    REQUIRE(ok);
+    REQUIRE(std::abs(wrap_angle(heading_of(t.apply(G.rotation())) - h)) < S(10) * tol<S>());
+    // A rotation about z: inverse(apply(x)) = x, z untouched, norms kept.
+    const Vector3<S> x(S(v(g)), S(v(g)), S(v(g)));
+    REQUIRE((t.inverse(t.apply(x)) - x).norm() < tol<S>());
+    REQUIRE(t.apply(x).z() == x.z());
+    REQUIRE(std::abs(t.apply(x).norm() - x.norm()) < tol<S>());
+  }
+  // A goal whose x axis is vertical has no heading: refused, identity returned.
+  bool ok = true;
+  const Matrix3<S> up = so3_exp(Vector3<S>(0, S(-kPi<double> / 2), 0));
+  const HeadingTurn<S> t = HeadingTurn<S>::to_heading(up, S(1), &ok);
+  REQUIRE(!ok);
+  REQUIRE(t.angle_rad == S(0));
+  HeadingFrameParams<S> hp;
+  hp.goal_heading_rad = S(4);
+  REQUIRE(hp.validate() != nullptr);
+  hp.goal_heading_rad = std::numeric_limits<S>::quiet_NaN();
+  REQUIRE(hp.validate() != nullptr);
+  hp.goal_heading_rad = S(-3);
+  REQUIRE(hp.validate() == nullptr);
+}
+
+TEMPLATE_TEST_CASE("heading frame: a flight and the same flight in a turned world fly alike",
+                   "[pipeline][heading]", float, double) {
+  using S = TestType;
+  using Inner = DelayEstimatorController<S, 3>;
+  using FC = FlightController<Inner, LinearTanhPolicy<S>>;
+  auto params = FC::default_params(default_platform<S>());
+  params.heading_frame.enabled = true;
+  params.heading_frame.goal_heading_rad = S(2.2);
+  params.goal_trim.enabled = true;            // the trim is in {W} and must turn with the world too
+  params.goal_trim.active_distance_m = S(5);  // integrating at every tick of this flight
+  params.goal_trim.active_angle_rad = S(3);
+  LinearTanhPolicy<S> pa, pb;
+  FC a(params, pa), b(params, pb);
+  a.arm();
+  b.arm();
+  const S alpha = S(-1.9);
+  const HeadingTurn<S> t = HeadingTurn<S>::by(alpha);
+  // Float: the turn rounds each input to ~1e-7 relative and the policy's weights amplify it a
+  // little; tol() (1.2e-4 float, 2.2e-13 double) bounds that with margin.
+  const S eps = tol<S>() * S(10);
+  for (int k = 0; k < 60; ++k) {
+    const S time = S(k) / S(300);
+    const auto m = measurement<S>(time);
+    const SE3<S> G = goal<S>(time);
+    const auto& oa = a.step(m, G);
+    const auto& ob = b.step(turned(m, alpha), t.apply(G));
+    if (k % 3 == 0) REQUIRE((pa.last - pb.last).cwiseAbs().maxCoeff() < eps);  // same input
+    // The vehicle does the same thing in its own frame: rotor thrusts, joint torques.
+    REQUIRE((oa.rotor_thrust_N - ob.rotor_thrust_N).cwiseAbs().maxCoeff() < eps * S(10));
+    REQUIRE((oa.joint_torque_Nm - ob.joint_torque_Nm).cwiseAbs().maxCoeff() < eps * S(10));
+    // The world-frame commands differ by the turn.
+    const auto& da = a.telemetry().action;
+    const auto& db = b.telemetry().action;
+    REQUIRE((t.apply(da.a_d_W_m_s2) - db.a_d_W_m_s2).norm() < eps * S(10));
+    REQUIRE(std::abs(wrap_angle(da.psi_d_rad + alpha - db.psi_d_rad)) < eps * S(10));
+    REQUIRE(
+        (t.apply(a.goal_trim().position_offset_W()) - b.goal_trim().position_offset_W()).norm() <
+        eps);
+  }
+}
+
+TEMPLATE_TEST_CASE("heading frame: the observation is the world-frame one of the turned flight",
+                   "[pipeline][heading]", float, double) {
+  using S = TestType;
+  using FC = FlightController<DelayEstimatorController<S, 3>, ExternalPolicy<S, 3>>;
+  auto params = FC::default_params(default_platform<S>());
+  params.heading_frame.enabled = true;
+  params.heading_frame.goal_heading_rad = S(-0.4);
+  FC fc(params);
+  fc.arm();
+  const auto m = measurement<S>(S(0.3));
+  const SE3<S> G = goal<S>(S(0.3));
+  const auto o = fc.policy_observation(m, G);
+  REQUIRE(o.valid);
+  // Independent replica: turn the measurement and the goal by hand, take the paper's observation.
+  const S d = S(-0.4) - heading_of(G.rotation());
+  const HeadingTurn<S> t = HeadingTurn<S>::by(d);
+  const auto ref = fc.observe(turned(m, d), t.apply(G));
+  REQUIRE(ref.valid);
+  REQUIRE((o.o - ref.o).cwiseAbs().maxCoeff() < tol<S>());
+  REQUIRE(std::abs(wrap_angle(fc.heading_turn().angle_rad - d)) < tol<S>());
+  // The action is turned back: a_d = Rz(d)^T a_d', psi_d = psi_d' - d.
+  typename FC::RawAction raw;
+  raw << S(0.4), S(-0.2), S(0.1), S(0), S(0), S(0), S(0.25), S(0.1), S(-0.1), S(0);
+  fc.step_with_action(m, raw);
+  const auto plain = decode_action(params.action, raw);
+  REQUIRE((fc.telemetry().action.a_d_W_m_s2 - t.inverse(plain.a_d_W_m_s2)).norm() < tol<S>());
+  REQUIRE(std::abs(wrap_angle(fc.telemetry().action.psi_d_rad - (plain.psi_d_rad - d))) < tol<S>());
+  REQUIRE(fc.telemetry().action.theta_d_rad == plain.theta_d_rad);
+}
+
+TEMPLATE_TEST_CASE("policy frame options off: policy_observation is observe, bit for bit",
+                   "[pipeline]", float, double) {
+  using S = TestType;
+  using FC = FlightController<DelayEstimatorController<S, 3>, ExternalPolicy<S, 3>>;
+  const auto params = FC::default_params(default_platform<S>());
+  REQUIRE(!params.goal_trim.enabled);
+  REQUIRE(!params.heading_frame.enabled);
+  FC fc(params);
+  fc.arm();
+  for (int k = 0; k < 5; ++k) {
+    const auto m = measurement<S>(S(k));
+    const auto a = fc.policy_observation(m, goal<S>(S(k)));
+    const auto b = fc.observe(m, goal<S>(S(k)));
+    REQUIRE(a.valid);
+    REQUIRE(a.o == b.o);
+  }
+}
+
+TEMPLATE_TEST_CASE("goal trim in the controller: the policy is given the shifted goal",
+                   "[pipeline][goal_trim]", float, double) {
+  using S = TestType;
+  using FC = FlightController<DelayEstimatorController<S, 3>, LinearTanhPolicy<S>>;
+  auto params = FC::default_params(default_platform<S>());
+  params.goal_trim.enabled = true;
+  LinearTanhPolicy<S> pol;
+  FC fc(params, pol);
+  fc.arm();
+  const auto m = measurement<S>(S(0));
+  // A goal 5 cm from the end effector of the controller's kinematics: inside the active region.
+  const PolicyState<S, 3> s = m.policy_state();
+  const SE3<S> T_WE = forward_kinematics(params.platform.arm, s.T_WB, s.theta_rad).T_WE;
+  const SE3<S> G(T_WE.rotation(), Vector3<S>(T_WE.translation() + Vector3<S>(S(0.05), 0, 0)));
+  GoalTrim<S> replica(params.goal_trim);
+  aeromanip_test::AllocationGuard guard;
+  for (int k = 0; k < 30; ++k) {
+    const bool due = fc.policy_due();
+    fc.step(m, G);
+    if (!due) continue;
+    const SE3<S> shifted = replica.update(T_WE, G, S(0.01));
+    REQUIRE((fc.telemetry().policy_goal.translation() - shifted.translation()).norm() < tol<S>());
+    REQUIRE((pol.last - fc.observe(m, shifted).o).cwiseAbs().maxCoeff() < tol<S>());
+  }
+  if (aeromanip_test::allocation_counting_enabled()) REQUIRE(guard.count() == 0);
+  REQUIRE(fc.goal_trim().position_offset_W().x() > S(0.004));  // 10 periods x 0.05 m x 0.01
+  // arm() starts the trim from zero.
+  fc.arm();
+  REQUIRE(fc.goal_trim().position_offset_W().isZero());
+  // A bad goal setting is caught at configuration time.
+  auto bad = params;
+  bad.goal_trim.position_gain_per_s = S(-1);
+  REQUIRE(bad.validate() != nullptr);
+  bad = params;
+  bad.heading_frame.goal_heading_rad = S(7);
+  REQUIRE(bad.validate() != nullptr);
+}
+
+TEMPLATE_TEST_CASE("calibrated arm: the observation's end effector follows the given model",
+                   "[pipeline]", float, double) {
+  using S = TestType;
+  using FC = FlightController<DelayEstimatorController<S, 3>, ExternalPolicy<S, 3>>;
+  const auto params = FC::default_params(default_platform<S>());
+  FC fc(params);
+  fc.arm();
+  const auto m = measurement<S>(S(0.1));
+  const SE3<S> G = goal<S>(S(0.1));
+  const ArmModel<S, 3> longer = params.platform.arm.scaled(S(1.15));
+  REQUIRE(fc.set_kinematic_arm(longer));
+  fc.arm();  // kept across arming
+  const auto o = fc.observe(m, G);
+  const PolicyState<S, 3> s = m.policy_state();
+  const auto ref = build_observation(s, forward_kinematics(longer, s.T_WB, s.theta_rad).T_WE, G);
+  REQUIRE(o.o == ref.o);
+  const auto nominal = build_observation(params.platform.arm, s, G);
+  REQUIRE((o.o - nominal.o).cwiseAbs().maxCoeff() > S(1e-3));  // the gripper block moved
+  // An invalid model is refused and changes nothing.
+  ArmModel<S, 3> broken = longer;
+  broken.joints[0].axis = Vector3<S>(S(2), 0, 0);
+  REQUIRE(!fc.set_kinematic_arm(broken));
+  REQUIRE(fc.observe(m, G).o == ref.o);
+}
