@@ -71,17 +71,23 @@ struct Replica {
   RewardTerms<double> last;  ///< the terms of the last step (kept across a restart)
 
   Replica(const learning::ReachTaskParams<double>& params, std::uint64_t seed, int index)
-      : p(params),
-        env(params.plant, params.sensors),
-        fc(FlightController<Inner, ConstantPolicy>::default_params(params.plant.platform), policy) {
+      : p(params), env(params.plant, params.sensors), fc(controller_params(params), policy) {
     sim::Rng seeder(seed);
     std::uint64_t s = 0;
     for (int i = 0; i <= index; ++i) s = seeder.next_u64();
     rng.seed(s);
     start();
   }
+  static FlightController<Inner, ConstantPolicy>::Params controller_params(
+      const learning::ReachTaskParams<double>& params) {
+    auto c = FlightController<Inner, ConstantPolicy>::default_params(params.plant.platform);
+    c.goal_trim = params.goal_trim;
+    c.heading_frame = params.heading_frame;
+    return c;
+  }
   void start() {
     env.reset(rng());
+    if (p.controller_knows_arm) REQUIRE(fc.set_kinematic_arm(env.plant().platform().arm));
     goal = sample_goal(p.goal, rng);
     fc.arm();
     history = RewardHistory<double, 3>();
@@ -199,6 +205,54 @@ TEST_CASE("reach task: observations, rewards and flags equal the deployed loop's
       REQUIRE(task.slot(e).info.terms.total == r);
     }
   }
+}
+
+TEST_CASE("reach task: with goal trim, heading frame and calibrated arm, the deployed loop's",
+          "[reach]") {
+  learning::ReachTaskParams<double> p;
+  p.goal_trim.enabled = true;
+  p.goal_trim.active_distance_m = 10.0;  // integrating throughout these short flights
+  p.goal_trim.active_angle_rad = 3.0;
+  p.heading_frame.enabled = true;
+  p.heading_frame.goal_heading_rad = 2.5;
+  p.controller_knows_arm = true;
+  const int envs = 3;
+  const std::uint64_t seed = 23;
+  Task task(p, envs);
+  REQUIRE(task.controller_params().goal_trim.enabled);
+  REQUIRE(task.controller_params().heading_frame.goal_heading_rad == 2.5);
+  Mat obs;
+  task.reset(seed, obs);
+  std::vector<std::unique_ptr<Replica>> reps;
+  for (int e = 0; e < envs; ++e) reps.emplace_back(new Replica(p, seed, e));
+  for (int e = 0; e < envs; ++e) {
+    // Each controller's kinematics are the episode's drawn arm, not the nominal one.
+    const auto& arm = task.slot(e).fc.kinematic_arm();
+    const auto& drawn = task.slot(e).env.plant().platform().arm;
+    REQUIRE(arm.joints[1].T_parent_joint.translation() ==
+            drawn.joints[1].T_parent_joint.translation());
+    REQUIRE(task.slot(e).env.plant().sample().link_length_scale != 1.0);
+  }
+  sim::Rng rng(7);
+  auto s = make_step(envs);
+  int trimmed = 0;
+  for (int t = 0; t < 60; ++t) {
+    const Mat act = 0.3 * random_actions(rng, envs);
+    const Mat given = obs;  // what the policy was given for this action
+    task.step(act, s);
+    obs = s.obs;
+    for (int e = 0; e < envs; ++e) {
+      bool term = false, trunc = false;
+      const double r = reps[std::size_t(e)]->step(act.col(e), term, trunc);
+      // step() built the same observation at its policy tick (trim and turn included).
+      REQUIRE(given.col(e) == reps[std::size_t(e)]->fc.telemetry().observation.o);
+      REQUIRE(s.reward(e) == r);
+      REQUIRE(bool(s.terminated(e)) == term);
+      REQUIRE(bool(s.truncated(e)) == trunc);
+      if (task.slot(e).fc.goal_trim().position_offset_W().norm() > 0) ++trimmed;
+    }
+  }
+  REQUIRE(trimmed > 0);  // the trim did act
 }
 
 TEST_CASE("reach task: 500 policy steps truncate (not terminate) and restart", "[reach]") {
