@@ -197,6 +197,11 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
                      {"randomization", !o.no_randomization},
                      {"goal_speed_max_m_s", o.goal_speed_max},
                      {"goal_turn_rate_max_rad_s", o.goal_turn_rate_max},
+                     {"goal_trim", o.trim.enabled},
+                     {"goal_trim_gains", o.trim.gains},
+                     {"heading_frame_deg",
+                      o.heading_frame ? nlohmann::json(o.heading_deg) : nlohmann::json(nullptr)},
+                     {"calibrated_arm", o.calibrated_arm},
                      {"payload_kg", o.payload_kg >= 0 ? nlohmann::json(o.payload_kg)
                                                       : nlohmann::json("randomised")},
                      {"success_position_m", 0.05},

@@ -2,7 +2,8 @@
 # and write a JSON with one result per inner loop and its figures, and a CSV with one row per
 # episode; the model-based reference flies the same way (on moving goals); a file that is not a policy must be
 # refused with a message and a non-zero status, and so must --model-based with --policy and a
-# NaN goal speed.
+# NaN goal speed; the heading frame, goal trim and calibrated arm are reported in the JSON, and
+# a heading outside [-180, 180], trim settings without --goal-trim and a NaN gain are refused.
 #   cmake -DAPP=<eval_reach> -DPOLICY=<policy.amlp> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
@@ -35,6 +36,26 @@ if(NOT who STREQUAL "model-based" OR NOT speed EQUAL 0.5 OR NOT turn EQUAL 2)
   message(FATAL_ERROR "the model-based run reports policy '${who}', goal speed ${speed}, turn "
                       "rate ${turn}")
 endif()
+# The controller beyond the paper's: heading frame, goal trim, calibrated arm, reported.
+smoke_run(NAME eval_reach-frame COMMAND ${APP} --policy ${POLICY} --inner-loop tde --goals 4
+          --threads 2 --heading-frame 150 --goal-trim --goal-trim-gains 0.5,0.5 --calibrated-arm
+          --json ${OUT}/frame.json)
+file(READ ${OUT}/frame.json j)
+smoke_require_results("${j}" 1 inner_loop success_rate episodes)
+string(JSON h GET "${j}" heading_frame_deg)
+string(JSON trim GET "${j}" goal_trim)
+string(JSON kp GET "${j}" goal_trim_gains 0)
+string(JSON arm GET "${j}" calibrated_arm)
+if(NOT h EQUAL 150 OR NOT trim STREQUAL "ON" OR NOT kp EQUAL 0.5 OR NOT arm STREQUAL "ON")
+  message(FATAL_ERROR "the frame run reports heading ${h}, trim ${trim} (kp ${kp}), arm ${arm}")
+endif()
+foreach(bad "--heading-frame;200" "--goal-trim-gains;1,1" "--goal-trim;--goal-trim-gains;nan,1")
+  execute_process(COMMAND ${APP} --policy ${POLICY} --goals 2 ${bad} RESULT_VARIABLE rc
+                  OUTPUT_QUIET ERROR_VARIABLE err)
+  if(rc EQUAL 0)
+    message(FATAL_ERROR "'${bad}' was accepted")
+  endif()
+endforeach()
 execute_process(COMMAND ${APP} --model-based --policy ${POLICY} --goals 2 RESULT_VARIABLE rc
                 OUTPUT_QUIET ERROR_QUIET)
 if(rc EQUAL 0)

@@ -46,8 +46,35 @@ struct Options {
   std::string json, out;
   bool no_plots = false;
   std::string rows = "conditions";  ///< table rows: "conditions" (the paper's) or "inner-loops"
-  std::vector<std::string> policy_overrides;  ///< NAME=FILE
+  std::vector<std::string> policy_overrides;   ///< NAME=FILE
+  bool goal_trim = false;                      ///< --goal-trim: on with the scenario's gains
+  std::vector<std::string> heading_overrides;  ///< NAME=DEG
+  bool calibrated_arm = false;
 };
+
+/// The controller parameters of inner loop `name` (tde-literal: the paper's raw estimator) with
+/// the scenario's controller settings for it (ControllerSpec).
+template <class Inner>
+typename aeromanip::FlightController<Inner, Actor>::Params loop_params(const Scenario& sc,
+                                                                       const std::string& name) {
+  auto p = controller_params<Inner>(name == "tde-literal");
+  const ControllerSpec& c = sc.controller;
+  constexpr double kRad = kPi / 180.0;
+  p.goal_trim.enabled = c.goal_trim;
+  p.goal_trim.position_gain_per_s = float(c.trim_gains[0]);
+  p.goal_trim.attitude_gain_per_s = float(c.trim_gains[1]);
+  p.goal_trim.active_distance_m = float(c.trim_active[0]);
+  p.goal_trim.active_angle_rad = float(c.trim_active[1] * kRad);
+  p.goal_trim.max_offset_m = float(c.trim_max[0]);
+  p.goal_trim.max_rotation_rad = float(c.trim_max[1] * kRad);
+  const auto it = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), name);
+  if (it != sc.inner_loops.end()) {
+    const double h = c.heading_frame_deg[std::size_t(it - sc.inner_loops.begin())];
+    p.heading_frame.enabled = std::isfinite(h);
+    if (p.heading_frame.enabled) p.heading_frame.goal_heading_rad = float(h * kRad);
+  }
+  return p;
+}
 
 /// One (condition, inner loop) cell.
 struct Cell {
@@ -105,10 +132,10 @@ bool run_all(const Scenario& sc, const Lemniscate& path, const std::vector<Actor
     cells[c].trials.assign(seeds.size(), TrialResult{});
     for (std::size_t t = 0; t < seeds.size(); ++t) jobs.push_back({c, t});
   }
-  const auto p_tde = controller_params<aeromanip::DelayEstimatorController<float, 3>>(false);
-  const auto p_lit = controller_params<aeromanip::DelayEstimatorController<float, 3>>(true);
-  const auto p_pid = controller_params<aeromanip::CascadedPidController<float, 3>>(false);
-  const auto p_indi = controller_params<aeromanip::IndiController<float, 3>>(false);
+  const auto p_tde = loop_params<aeromanip::DelayEstimatorController<float, 3>>(sc, "tde");
+  const auto p_lit = loop_params<aeromanip::DelayEstimatorController<float, 3>>(sc, "tde-literal");
+  const auto p_pid = loop_params<aeromanip::CascadedPidController<float, 3>>(sc, "pid");
+  const auto p_indi = loop_params<aeromanip::IndiController<float, 3>>(sc, "indi");
   for (const char* m : {p_tde.validate(), p_lit.validate(), p_pid.validate(), p_indi.validate()})
     if (m != nullptr) {
       error = m;
@@ -340,6 +367,40 @@ int run(const Options& o) {
   if (!o.plant.empty()) sc.plant = o.plant;
   if (o.trials > 0) sc.trials = o.trials;
   if (o.preview_s >= 0) sc.trajectory.preview_s = o.preview_s;
+  if (o.goal_trim) sc.controller.goal_trim = true;
+  if (o.calibrated_arm) sc.controller.calibrated_arm = true;
+  for (const std::string& ov : o.heading_overrides) {
+    const std::size_t eq = ov.find('=');
+    const std::string name = eq == std::string::npos ? std::string() : ov.substr(0, eq);
+    const auto it = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), name);
+    double deg = kNaN;
+    bool ok = it != sc.inner_loops.end() && eq + 1 < ov.size();
+    if (ok) {
+      char* end = nullptr;
+      const std::string v = ov.substr(eq + 1);
+      deg = std::strtod(v.c_str(), &end);
+      ok = end != nullptr && *end == '\0' && std::isfinite(deg) && std::abs(deg) <= 180.0;
+    }
+    if (!ok) {
+      std::fprintf(stderr,
+                   "figure_eight: --heading-frame %s: expected NAME=DEG with NAME one of the "
+                   "scenario's inner loops and DEG a number in [-180, 180]\n",
+                   ov.c_str());
+      return 2;
+    }
+    sc.controller.heading_frame_deg[std::size_t(it - sc.inner_loops.begin())] = deg;
+  }
+  {
+    std::string frames;
+    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
+      if (std::isfinite(sc.controller.heading_frame_deg[l]))
+        frames += " " + sc.inner_loops[l] + " " + fixed(sc.controller.heading_frame_deg[l], 0);
+    if (sc.controller.goal_trim || sc.controller.calibrated_arm || !frames.empty())
+      std::printf("figure_eight: controllers beyond the paper's:%s%s%s%s\n",
+                  sc.controller.goal_trim ? " goal trim;" : "",
+                  frames.empty() ? "" : " heading frame [deg]", frames.c_str(),
+                  sc.controller.calibrated_arm ? "; calibrated arm" : "");
+  }
   if (sc.trajectory.preview_s > 0)
     std::printf(
         "figure_eight: the controller is given the goal %.2f s ahead on the path (a "
@@ -561,6 +622,7 @@ int run(const Options& o) {
     for (std::size_t l = 0; l < L; ++l)
       summary.push_back({{"inner_loop", sc.inner_loops[l]},
                          {"policy", sc.policy_paths[l]},
+                         {"heading_frame_deg", num(sc.controller.heading_frame_deg[l])},
                          {"mean_rmse_m", num(loop_mean[l])},
                          {"rmse_std_m", num(loop_std[l])},
                          {"rmse_reduction_vs_pid", num(reduction[l])}});
@@ -571,6 +633,12 @@ int run(const Options& o) {
                      {"seed", sc.seed},
                      {"lap_length_m", path.lap_length_m()},
                      {"preview_s", sc.trajectory.preview_s},
+                     {"controller",
+                      {{"goal_trim", sc.controller.goal_trim},
+                       {"goal_trim_gains", sc.controller.trim_gains},
+                       {"goal_trim_active", sc.controller.trim_active},
+                       {"goal_trim_max", sc.controller.trim_max},
+                       {"calibrated_arm", sc.controller.calibrated_arm}}},
                      {"success",
                       {{"max_error_m", sc.max_error_m},
                        {"grasp_tolerance_m", sc.payload.tolerance_m},
@@ -613,6 +681,15 @@ int main(int argc, char** argv) {
   app.add_option("--policy", o.policy_overrides,
                  "override a policy file: NAME=FILE (NAME an inner loop of the scenario); "
                  "repeatable");
+  app.add_flag("--goal-trim", o.goal_trim,
+               "override the scenario's controller.goal_trim: on (integral action around the "
+               "policy; not the paper's controller)");
+  app.add_option("--heading-frame", o.heading_overrides,
+                 "override controller.heading_frame_deg: NAME=DEG (the policy of inner loop NAME "
+                 "sees every goal at heading DEG; not the paper's frame); repeatable");
+  app.add_flag("--calibrated-arm", o.calibrated_arm,
+               "override controller.calibrated_arm: on (the controllers' kinematics know each "
+               "trial's randomised arm)");
   app.add_option("--json", o.json, "write the table as JSON to FILE");
   app.add_option("--out", o.out,
                  "write per-trial CSV time series (DIR/trials/), trials.csv and gnuplot plots "

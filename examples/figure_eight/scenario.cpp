@@ -315,6 +315,62 @@ bool read_loops_and_policies(Reader& r, const json& root, Scenario& s) {
   return true;
 }
 
+// "controller" (optional; after the inner loops, whose names heading_frame_deg uses).
+bool read_controller(Reader& r, const json& root, Scenario& s) {
+  ControllerSpec& c = s.controller;
+  c.heading_frame_deg.assign(s.inner_loops.size(), std::nan(""));
+  const json* v = r.member(root, "", "controller", false);
+  if (v == nullptr || v->is_null()) return !r.failed;
+  const std::string p = "controller";
+  if (!r.object(*v, p, {"goal_trim", "heading_frame_deg", "calibrated_arm"})) return false;
+  const auto pair = [&r](const json& o, const std::string& path, const char* key, double hi,
+                         std::array<double, 2>& out) {
+    const json* e = r.member(o, path, key, false);
+    if (e == nullptr) return !r.failed;
+    const std::string field = join_path(path, key);
+    if (!e->is_array() || e->size() != 2)
+      return r.fail(field, "an array of 2 numbers, each in [0, " + format_number(hi) + "]");
+    for (std::size_t k = 0; k < 2; ++k)
+      if (!r.number_value((*e)[k], field + "[" + std::to_string(k) + "]", 0.0, hi, out[k]))
+        return false;
+    return true;
+  };
+  if (const json* t = r.member(*v, p, "goal_trim", false)) {
+    const std::string pt = p + ".goal_trim";
+    if (t->is_boolean()) {
+      c.goal_trim = t->get<bool>();
+    } else if (t->is_object()) {
+      if (!r.object(*t, pt, {"gains", "active", "max"})) return false;
+      c.goal_trim = pair(*t, pt, "gains", 50.0, c.trim_gains) &&
+                    pair(*t, pt, "active", 179.0, c.trim_active) &&
+                    pair(*t, pt, "max", 179.0, c.trim_max);
+    } else if (!t->is_null()) {
+      return r.fail(pt,
+                    "true, false, null or an object {\"gains\": [kp, kr], \"active\": [m, deg], "
+                    "\"max\": [m, deg]}");
+    }
+  }
+  if (r.failed) return false;
+  if (const json* h = r.member(*v, p, "heading_frame_deg", false)) {
+    const std::string ph = p + ".heading_frame_deg";
+    if (!h->is_null()) {
+      if (!r.object(*h, ph, {"pid", "indi", "tde", "tde-literal"})) return false;
+      for (std::size_t l = 0; l < s.inner_loops.size(); ++l) {
+        const char* key = s.inner_loops[l].c_str();
+        if (s.inner_loops[l] == "tde-literal" && h->find("tde-literal") == h->end()) key = "tde";
+        if (h->find(key) == h->end()) continue;
+        if (!r.number(*h, ph, key, -180.0, 180.0, true, c.heading_frame_deg[l], "an angle [deg]"))
+          return false;
+      }
+    }
+  }
+  if (const json* a = r.member(*v, p, "calibrated_arm", false)) {
+    if (!a->is_boolean()) return r.fail(p + ".calibrated_arm", "true or false");
+    c.calibrated_arm = a->get<bool>();
+  }
+  return !r.failed;
+}
+
 bool read_conditions(Reader& r, const json& root, std::vector<Condition>& out) {
   const json* c = r.member(root, "", "conditions", true);
   if (c == nullptr) return false;
@@ -354,7 +410,7 @@ ScenarioResult parse_scenario(const std::string& text, const std::string& source
     if (!r.object(
             root, "",
             {"name", "plant", "seed", "trials", "settle_s", "trajectory", "orientation", "payload",
-             "disturbances", "success", "inner_loops", "policies", "conditions"})) {
+             "disturbances", "success", "inner_loops", "policies", "controller", "conditions"})) {
       res.error = r.error;
       return res;
     }
@@ -380,6 +436,7 @@ ScenarioResult parse_scenario(const std::string& text, const std::string& source
         r.number(*su, "success", "max_error_m", 0.001, 100.0, true, s.max_error_m);
     }
     if (!r.failed) read_loops_and_policies(r, root, s);
+    if (!r.failed) read_controller(r, root, s);
     if (!r.failed) read_conditions(r, root, s.conditions);
     if (r.failed) {
       res.error = r.error;

@@ -68,6 +68,20 @@ struct DisturbanceSpec {
   double latency_ms = 0;  ///< extra delay of the whole measurement, on top of the sensor model
 };
 
+/// What the controllers are given beyond the paper's (docs/figure_eight.md, "controller"): all
+/// off by default, the paper's controller.
+struct ControllerSpec {
+  bool goal_trim = false;                          ///< pipeline/goal_trim.hpp
+  std::array<double, 2> trim_gains{{1.0, 1.0}};    ///< k_p, k_R [1/s]
+  std::array<double, 2> trim_active{{0.2, 30.0}};  ///< [m], [deg]
+  std::array<double, 2> trim_max{{0.15, 20.0}};    ///< [m], [deg]
+  /// The heading frame's goal heading per inner loop (pipeline/heading_frame.hpp), in
+  /// inner_loops order [deg]; NaN: off (the world frame). tde-literal takes tde's unless it
+  /// names its own.
+  std::vector<double> heading_frame_deg;
+  bool calibrated_arm = false;  ///< the kinematics know each trial's randomised arm
+};
+
 /// One payload x speed cell of the table.
 struct Condition {
   double payload_kg = 0.2;
@@ -98,6 +112,7 @@ struct Scenario {
   std::vector<std::string> policy_paths;
   /// The field each policy path came from ("policies.tde", ...), for messages.
   std::vector<std::string> policy_fields;
+  ControllerSpec controller;
   std::vector<Condition> conditions;
 };
 

@@ -132,6 +132,8 @@ class OursPlant {
     return env_.plant().end_effector_pose().translation().cast<double>();
   }
   double base_height() const { return double(env_.plant().state().p_WB.z()); }
+  /// The trial's (randomised) arm.
+  aeromanip::ArmModel<float, 3> arm() const { return env_.plant().platform().arm; }
   void grasp(double kg) { env_.plant().grasp(float(kg)); }
   void release() { env_.plant().release(); }
   void set_wind(const Eigen::Vector3d& f) {
@@ -177,6 +179,8 @@ class MujocoPlantAdapter {
     return forward_kinematics(ref_.model().arm, T_WB, state_.q).T_WE.translation();
   }
   double base_height() const { return state_.p_WB.z(); }
+  /// The trial's (randomised) arm, in the controller's float.
+  aeromanip::ArmModel<float, 3> arm() const { return ref_.model().arm.template cast<float>(); }
   void grasp(double kg) {
     mj_->grasp(aeromanip::sim::sphere_payload<double>(kg, params_.payload_radius_m,
                                                       params_.payload_offset_E));
@@ -223,6 +227,11 @@ TrialResult fly_trial(const TrialSetup& setup,
     return res;
   }
   Controller fc(params, actor);
+  if (sc.controller.calibrated_arm && !fc.set_kinematic_arm(plant.arm())) {
+    res.terminated = true;
+    res.termination = "the plant's arm is not a valid kinematic model for the controller";
+    return res;
+  }
   fc.arm();
 
   const double dt = 1.0 / kInnerRateHz;

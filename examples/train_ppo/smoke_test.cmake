@@ -3,8 +3,9 @@
 # an AEROMLP file that policy_tools info accepts (its loader re-evaluates the trainer's golden
 # vectors), the evaluation log (a header and a row per iteration) and the best evaluated policy;
 # a third iteration resumed from the checkpoint appends its row to the log. The first run caps
-# the exploration (0.5 moving to 0.2), swaps the position reward and moves the goals: the JSON's
-# mean std must respect the cap of its last iteration.
+# the exploration (0.5 moving to 0.2), swaps the position reward, moves the goals and flies the
+# heading frame, the goal trim and the calibrated arm: the JSON's mean std must respect the cap
+# of its last iteration, and the settings must be reported.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
@@ -12,7 +13,8 @@ execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden
                         --horizon 8 --minibatch 32 --iterations 2 --seed 3 --out ${OUT}
                         --eval-every 1 --eval-envs 4 --json ${OUT}/result.json --sigma-max 0.5
                         --sigma-max-end 0.2 --sigma-anneal 2 --reward-pos 10,100,2,2
-                        --goal-speed-max 0.5 --goal-turn-rate-max 2
+                        --goal-speed-max 0.5 --goal-turn-rate-max 2 --heading-frame -30
+                        --goal-trim --calibrated-arm
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
@@ -27,16 +29,21 @@ endforeach()
 smoke_require_lines(${OUT}/train_log.csv 3)  # a header and 2 rows
 if(NOT out MATCHES "action std capped at 0.5, moving to 0.2 over 2 iterations" OR
    NOT out MATCHES "position reward 10 exp\\(-100 d\\^2\\)" OR
-   NOT out MATCHES "training goals move at up to 0.5 m/s, turning at up to 2 rad/s")
-  message(FATAL_ERROR "train_ppo did not report the exploration cap, the position reward or "
-                      "the moving goals")
+   NOT out MATCHES "training goals move at up to 0.5 m/s, turning at up to 2 rad/s" OR
+   NOT out MATCHES "heading frame, goal heading -30 deg" OR NOT out MATCHES "goal trim on" OR
+   NOT out MATCHES "kinematics know each episode's arm")
+  message(FATAL_ERROR "train_ppo did not report the exploration cap, the position reward, "
+                      "the moving goals or the controller settings")
 endif()
 file(READ ${OUT}/result.json j)
 string(JSON cap GET "${j}" sigma_max_last)
 string(JSON sigma GET "${j}" sigma_mean)
 string(JSON turn GET "${j}" goal_turn_rate_max_rad_s)
-if(NOT turn EQUAL 2)
-  message(FATAL_ERROR "result.json reports a goal turn rate of ${turn}, expected 2")
+string(JSON heading GET "${j}" heading_frame_deg)
+string(JSON trim GET "${j}" goal_trim)
+if(NOT turn EQUAL 2 OR NOT heading EQUAL -30 OR NOT trim STREQUAL "ON")
+  message(FATAL_ERROR "result.json reports a goal turn rate of ${turn} (expected 2), heading "
+                      "${heading} (-30), goal trim ${trim} (ON)")
 endif()
 # the cap of the second (last) iteration: 0.5 (0.2 / 0.5)^(1/2) = 0.316
 if(cap LESS 0.3162 OR cap GREATER 0.3163 OR sigma GREATER 0.3163)

@@ -92,6 +92,65 @@ TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight
   CHECK(s.max_error_m == 0.5);
   CHECK(s.policy_paths[0] == "x/a.amlp");
   CHECK(s.policy_paths[1] == "/abs/b.amlp");
+  // No controller section: the paper's controller (no trim, world frame, nominal arm).
+  CHECK_FALSE(s.controller.goal_trim);
+  CHECK_FALSE(s.controller.calibrated_arm);
+  REQUIRE(s.controller.heading_frame_deg.size() == 2);
+  CHECK(std::isnan(s.controller.heading_frame_deg[0]));
+  CHECK(std::isnan(s.controller.heading_frame_deg[1]));
+}
+
+TEST_CASE("The controller section: goal trim, heading frame per inner loop, calibrated arm",
+          "[apps][figure_eight]") {
+  const std::string base = R"({"trajectory": {"shape": "gerono", "centre_m": [0, 0, 1.5],
+    "half_width_m": 1.0, "half_height_m": 0.5}, "payload": {"pick_up_fraction": 0.25,
+    "drop_off_fraction": 0.75}, "inner_loops": ["tde", "pid", "tde-literal"],
+    "policies": {"tde": "a.amlp", "pid": "b.amlp"},
+    "conditions": [{"payload_kg": 0.2, "speed_m_s": 0.5}], "controller": )";
+  SECTION("all of it") {
+    const ScenarioResult r = parse_scenario(base + R"({"goal_trim": {"gains": [0.5, 0.7],
+        "active": [0.3, 25], "max": [0.1, 15]}, "heading_frame_deg": {"tde": 150, "pid": -180},
+        "calibrated_arm": true}})",
+                                            "x/s.json");
+    INFO(r.error.message());
+    REQUIRE(r.ok);
+    const ControllerSpec& c = r.scenario.controller;
+    CHECK(c.goal_trim);
+    CHECK(c.trim_gains[0] == 0.5);
+    CHECK(c.trim_gains[1] == 0.7);
+    CHECK(c.trim_active[0] == 0.3);
+    CHECK(c.trim_max[1] == 15.0);
+    CHECK(c.calibrated_arm);
+    REQUIRE(c.heading_frame_deg.size() == 3);
+    CHECK(c.heading_frame_deg[0] == 150.0);
+    CHECK(c.heading_frame_deg[1] == -180.0);
+    CHECK(c.heading_frame_deg[2] == 150.0);  // tde-literal follows tde, like its policy
+  }
+  SECTION("true switches the trim on with its defaults, null and false keep it off") {
+    const ScenarioResult on = parse_scenario(base + R"({"goal_trim": true}})", "x/s.json");
+    REQUIRE(on.ok);
+    CHECK(on.scenario.controller.goal_trim);
+    CHECK(on.scenario.controller.trim_gains[0] == 1.0);
+    CHECK(std::isnan(on.scenario.controller.heading_frame_deg[0]));
+    for (const char* off : {R"({"goal_trim": false}})", R"({"goal_trim": null}})", "null}"}) {
+      const ScenarioResult r = parse_scenario(base + off, "x/s.json");
+      REQUIRE(r.ok);
+      CHECK_FALSE(r.scenario.controller.goal_trim);
+    }
+  }
+  SECTION("refused with the field named") {
+    CHECK(rejected(base + R"({"heading_frame_deg": {"tde": 200}}})").field ==
+          "controller.heading_frame_deg.tde");
+    CHECK(rejected(base + R"({"heading_frame_deg": {"tdx": 10}}})").field ==
+          "controller.heading_frame_deg.tdx");
+    CHECK(rejected(base + R"({"goal_trim": {"gains": [1]}}})").field ==
+          "controller.goal_trim.gains");
+    CHECK(rejected(base + R"({"goal_trim": {"gains": [1, -1]}}})").field ==
+          "controller.goal_trim.gains[1]");
+    CHECK(rejected(base + R"({"goal_trim": 1}})").field == "controller.goal_trim");
+    CHECK(rejected(base + R"({"calibrated_arm": "yes"}})").field == "controller.calibrated_arm");
+    CHECK(rejected(base + R"({"trim": true}})").field == "controller.trim");
+  }
 }
 
 TEST_CASE("Broken scenarios are refused with the field named", "[apps][figure_eight]") {
