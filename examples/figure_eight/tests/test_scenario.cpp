@@ -74,6 +74,25 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   REQUIRE(q.ok);
   CHECK(q.scenario.disturbances.gust.enabled);
   CHECK(q.scenario.disturbances.gust.force_W_N.x() == 3.0);
+  CHECK_FALSE(s.controller.goal_trim);  // the paper's controller
+
+  // The heading-frame variant: the same conditions, its policies and their controller.
+  const ScenarioResult h = load_scenario(kDir + "/paper_heading.json");
+  INFO(h.error.message());
+  REQUIRE(h.ok);
+  REQUIRE(h.scenario.conditions.size() == 4);
+  CHECK(h.scenario.seed == s.seed);
+  CHECK(h.scenario.policy_paths[2].find("examples/policies/reach_tde_heading.amlp") !=
+        std::string::npos);
+  const ControllerSpec& c = h.scenario.controller;
+  CHECK(c.goal_trim);
+  CHECK(c.trim_gains[0] == 0.5);
+  CHECK(c.calibrated_arm);
+  REQUIRE(c.heading_frame_deg.size() == 4);
+  CHECK(c.heading_frame_deg[0] == -180.0);  // pid
+  CHECK(c.heading_frame_deg[1] == -150.0);  // indi
+  CHECK(c.heading_frame_deg[2] == 150.0);   // tde
+  CHECK(c.heading_frame_deg[3] == 150.0);   // tde-literal follows tde
 }
 
 TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight]") {
