@@ -1,7 +1,8 @@
 #pragma once
 // One flight of the fault campaign (docs/faults.md): the reach task's randomised plant, sensors
 // and goal distribution (learning::ReachTaskParams defaults, float as in training), the composed
-// flight controller FlightController<InnerLoop, CampaignPolicy> with its default parameters,
+// flight controller FlightController<InnerLoop, CampaignPolicy> with its default parameters (and
+// the task's goal trim, heading frame and calibrated arm when those are on, as the reach task),
 // wired as the reach task wires it:
 //   every 300 Hz tick k:
 //     m = measurement_from_readings(sensors)  -> FaultInjector::measurement(k, m)
@@ -123,9 +124,12 @@ FlightResult fly(const FlightConfig& cfg, FaultKind fault, CampaignPolicy& polic
   const SampledGoal<Scalar> goal = sample_goal(tp.goal, rng);
   FaultInjector faults(fault, cfg.faults, inject, rate, tp.sensors, rng());
 
-  const typename Controller::Params cp =
+  typename Controller::Params cp =
       Controller::default_params(tp.plant.platform, tp.policy_rate_Hz, tp.inner_rate_Hz);
+  cp.goal_trim = tp.goal_trim;  // the controller beyond the paper's, as the reach task has it
+  cp.heading_frame = tp.heading_frame;
   Controller fc(cp, policy);
+  if (tp.controller_knows_arm) fc.set_kinematic_arm(env.plant().platform().arm);
   fc.arm();
   const ActuatorLimits limits =
       cfg.limits ? *cfg.limits : ActuatorLimits::of(env.plant().platform());
