@@ -38,71 +38,83 @@ inline void add_moving_goal_options(CLI::App& app, double& speed_max, double& tu
       ->needs(speed);
 }
 
-/// The goal-trim options (pipeline/goal_trim.hpp), the same in every app that has them.
-/// Degrees on the command line, radians in GoalTrimParams.
-struct GoalTrimOptions {
-  bool enabled = false;                   ///< --goal-trim
-  std::vector<double> gains{1.0, 1.0};    ///< k_p, k_R [1/s]
-  std::vector<double> active{0.2, 30.0};  ///< distance [m], angle [deg]
-  std::vector<double> max{0.15, 20.0};    ///< offset [m], rotation [deg]
+/// The controller settings beyond the paper's (docs/pipeline.md): goal trim
+/// (pipeline/goal_trim.hpp), heading frame (pipeline/heading_frame.hpp) and calibrated arm, the
+/// same options in every app that has them. Degrees on the command line, radians in the
+/// parameters.
+struct ControllerOptions {
+  bool goal_trim = false;                      ///< --goal-trim
+  std::vector<double> trim_gains{1.0, 1.0};    ///< k_p, k_R [1/s]
+  std::vector<double> trim_active{0.2, 30.0};  ///< distance [m], angle [deg]
+  std::vector<double> trim_max{0.15, 20.0};    ///< offset [m], rotation [deg]
+  bool heading_frame = false;                  ///< --heading-frame given
+  double heading_deg = 0;                      ///< its goal heading [deg]
+  bool calibrated_arm = false;                 ///< --calibrated-arm
 
-  /// Copies the options into a GoalTrimParams<Scalar>.
-  template <class Params>
-  void apply(Params& p) const {
-    using S = decltype(p.position_gain_per_s);
+  /// Copies the options into a learning::ReachTaskParams<Scalar> (goal_trim, heading_frame,
+  /// controller_knows_arm).
+  template <class TaskParams>
+  void apply(TaskParams& tp) const {
+    using S = decltype(tp.goal_trim.position_gain_per_s);
     constexpr double kRad = 3.14159265358979323846 / 180.0;
-    p.enabled = enabled;
-    p.position_gain_per_s = S(gains[0]);
-    p.attitude_gain_per_s = S(gains[1]);
-    p.active_distance_m = S(active[0]);
-    p.active_angle_rad = S(active[1] * kRad);
-    p.max_offset_m = S(max[0]);
-    p.max_rotation_rad = S(max[1] * kRad);
+    tp.goal_trim.enabled = goal_trim;
+    tp.goal_trim.position_gain_per_s = S(trim_gains[0]);
+    tp.goal_trim.attitude_gain_per_s = S(trim_gains[1]);
+    tp.goal_trim.active_distance_m = S(trim_active[0]);
+    tp.goal_trim.active_angle_rad = S(trim_active[1] * kRad);
+    tp.goal_trim.max_offset_m = S(trim_max[0]);
+    tp.goal_trim.max_rotation_rad = S(trim_max[1] * kRad);
+    tp.heading_frame.enabled = heading_frame;
+    tp.heading_frame.goal_heading_rad = S(heading_deg * kRad);
+    tp.controller_knows_arm = calibrated_arm;
+  }
+  /// The settings for a JSON report: name, value pairs (nullptr for a heading that is off).
+  template <class Json>
+  void report(Json& j) const {
+    j["goal_trim"] = goal_trim;
+    j["goal_trim_gains"] = trim_gains;
+    j["heading_frame_deg"] = heading_frame ? Json(heading_deg) : Json(nullptr);
+    j["calibrated_arm"] = calibrated_arm;
   }
 };
 
-/// --heading-frame DEG (pipeline/heading_frame.hpp): sets `enabled` and the heading [deg].
-inline void add_heading_frame_option(CLI::App& app, bool& enabled, double& heading_deg) {
+/// --goal-trim [--goal-trim-gains, --goal-trim-active, --goal-trim-max], --heading-frame DEG and
+/// --calibrated-arm; `each` names what the settings apply to in the help ("episode", "flight").
+inline void add_controller_options(CLI::App& app, ControllerOptions& c,
+                                   const std::string& each = "episode") {
+  CLI::Option* on = app.add_flag("--goal-trim", c.goal_trim,
+                                 "integral action around the policy: hand it the goal shifted by "
+                                 "its integrated error (not the paper's controller)");
+  const auto pair = [&app, on](const char* name, std::vector<double>& v, double hi,
+                               const std::string& help) {
+    app.add_option(name, v, help)
+        ->expected(2)
+        ->delimiter(',')
+        ->check(CLI::Range(0.0, hi))
+        ->check(kFiniteNumber)
+        ->capture_default_str()
+        ->needs(on);
+  };
+  pair("--goal-trim-gains", c.trim_gains, 50.0,
+       "goal trim: position and attitude gains KP,KR [1/s]");
+  pair("--goal-trim-active", c.trim_active, 179.0,
+       "goal trim: integrate only within D m and DEG degrees of the goal: D,DEG");
+  pair("--goal-trim-max", c.trim_max, 179.0,
+       "goal trim: bounds of the shift, M m and DEG degrees: M,DEG");
   app.add_option_function<double>(
          "--heading-frame",
-         [&enabled, &heading_deg](const double& d) {
-           enabled = true;
-           heading_deg = d;
+         [&c](const double& d) {
+           c.heading_frame = true;
+           c.heading_deg = d;
          },
          "the policy sees the world turned about the vertical so that every goal has the "
          "heading DEG degrees (not the paper's frame)")
       ->check(CLI::Range(-180.0, 180.0))
       ->check(kFiniteNumber);
-}
-
-/// --goal-trim and its settings (each needs --goal-trim).
-inline void add_goal_trim_options(CLI::App& app, GoalTrimOptions& t) {
-  CLI::Option* on = app.add_flag("--goal-trim", t.enabled,
-                                 "integral action around the policy: hand it the goal shifted by "
-                                 "its integrated error (not the paper's controller)");
-  app.add_option("--goal-trim-gains", t.gains, "goal trim: position and attitude gains KP,KR [1/s]")
-      ->expected(2)
-      ->delimiter(',')
-      ->check(CLI::Range(0.0, 50.0))
-      ->check(kFiniteNumber)
-      ->capture_default_str()
-      ->needs(on);
-  app.add_option("--goal-trim-active", t.active,
-                 "goal trim: integrate only within D m and DEG degrees of the goal: D,DEG")
-      ->expected(2)
-      ->delimiter(',')
-      ->check(CLI::Range(0.0, 179.0))
-      ->check(kFiniteNumber)
-      ->capture_default_str()
-      ->needs(on);
-  app.add_option("--goal-trim-max", t.max,
-                 "goal trim: bounds of the shift, M m and DEG degrees: M,DEG")
-      ->expected(2)
-      ->delimiter(',')
-      ->check(CLI::Range(0.0, 179.0))
-      ->check(kFiniteNumber)
-      ->capture_default_str()
-      ->needs(on);
+  app.add_flag("--calibrated-arm", c.calibrated_arm,
+               "the controllers' kinematics know each " + each +
+                   "'s randomised link lengths (default: the nominal arm, so up to 6 cm of the "
+                   "gripper's error is invisible to them)");
 }
 
 }  // namespace aeromanip_apps

@@ -40,10 +40,7 @@ struct Options {
   bool model_based = false;
   double goal_speed_max = 0;
   double goal_turn_rate_max = 0;
-  aeromanip_apps::GoalTrimOptions trim;
-  bool heading_frame = false;
-  double heading_deg = 0;
-  bool calibrated_arm = false;
+  aeromanip_apps::ControllerOptions controller;  // beyond the paper's (off by default)
 };
 
 struct LoopResult {
@@ -61,10 +58,7 @@ learning::ReachTaskParams<Scalar> task_params(const Options& o) {
   tp.plant.randomization.enabled = !o.no_randomization;
   tp.goal_speed_max_m_s = Scalar(o.goal_speed_max);
   tp.goal_turn_rate_max_rad_s = Scalar(o.goal_turn_rate_max);
-  o.trim.apply(tp.goal_trim);
-  tp.controller_knows_arm = o.calibrated_arm;
-  tp.heading_frame.enabled = o.heading_frame;
-  tp.heading_frame.goal_heading_rad = Scalar(o.heading_deg / kDeg);
+  o.controller.apply(tp);
   if (o.payload_kg >= 0) {
     tp.plant.randomization.payload_at_reset = o.payload_kg > 0;
     if (o.payload_kg > 0)
@@ -197,16 +191,12 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
                      {"randomization", !o.no_randomization},
                      {"goal_speed_max_m_s", o.goal_speed_max},
                      {"goal_turn_rate_max_rad_s", o.goal_turn_rate_max},
-                     {"goal_trim", o.trim.enabled},
-                     {"goal_trim_gains", o.trim.gains},
-                     {"heading_frame_deg",
-                      o.heading_frame ? nlohmann::json(o.heading_deg) : nlohmann::json(nullptr)},
-                     {"calibrated_arm", o.calibrated_arm},
                      {"payload_kg", o.payload_kg >= 0 ? nlohmann::json(o.payload_kg)
                                                       : nlohmann::json("randomised")},
                      {"success_position_m", 0.05},
                      {"success_angle_deg", 10.0},
                      {"results", jl}};
+    o.controller.report(j);
     std::ofstream f(o.json);
     f << j.dump(2) << "\n";
     if (!f) {
@@ -285,11 +275,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 2.0))
       ->check(aeromanip_apps::kFiniteNumber);
   aeromanip_apps::add_moving_goal_options(app, o.goal_speed_max, o.goal_turn_rate_max);
-  aeromanip_apps::add_goal_trim_options(app, o.trim);
-  aeromanip_apps::add_heading_frame_option(app, o.heading_frame, o.heading_deg);
-  app.add_flag("--calibrated-arm", o.calibrated_arm,
-               "the controller's kinematics know each episode's randomised link lengths (default: "
-               "the nominal arm, so up to 6 cm of the error is invisible to it)");
+  aeromanip_apps::add_controller_options(app, o.controller);
   CLI11_PARSE(app, argc, argv);
   // The task's own validation (the options are range-checked and finite already).
   if (const char* why = task_params<float>(o).validate()) {

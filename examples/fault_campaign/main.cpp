@@ -50,10 +50,7 @@ struct Options {
   bool model_based = false;
   double thrust_limit_N = 0;
   FlightConfig flight;
-  aeromanip_apps::GoalTrimOptions trim;
-  bool heading_frame = false;
-  double heading_deg = 0;
-  bool calibrated_arm = false;
+  aeromanip_apps::ControllerOptions controller;  // beyond the paper's (off by default)
 };
 
 /// One worker's instance of a policy (the network is copied per worker: update() is not
@@ -232,16 +229,9 @@ int main(int argc, char** argv) {
       ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--json", o.json, "write the results as JSON to FILE");
   app.add_option("--csv", o.csv, "write one row per flight to FILE");
-  aeromanip_apps::add_goal_trim_options(app, o.trim);
-  aeromanip_apps::add_heading_frame_option(app, o.heading_frame, o.heading_deg);
-  app.add_flag("--calibrated-arm", o.calibrated_arm,
-               "the controllers' kinematics know each flight's randomised arm");
+  aeromanip_apps::add_controller_options(app, o.controller, "flight");
   CLI11_PARSE(app, argc, argv);
-  o.trim.apply(o.flight.task.goal_trim);
-  o.flight.task.heading_frame.enabled = o.heading_frame;
-  o.flight.task.heading_frame.goal_heading_rad =
-      float(o.heading_deg * 3.14159265358979323846 / 180.0);
-  o.flight.task.controller_knows_arm = o.calibrated_arm;
+  o.controller.apply(o.flight.task);
   if (o.thrust_limit_N > 0) {
     ActuatorLimits l = ActuatorLimits::of(o.flight.task.plant.platform);
     l.thrust_max_N = o.thrust_limit_N;
@@ -442,17 +432,13 @@ int main(int argc, char** argv) {
                      {"seed", o.seed},
                      {"duration_s", o.flight.duration_s},
                      {"inject_s", o.flight.inject_s},
-                     {"goal_trim", o.trim.enabled},
-                     {"goal_trim_gains", o.trim.gains},
-                     {"heading_frame_deg",
-                      o.heading_frame ? nlohmann::json(o.heading_deg) : nlohmann::json(nullptr)},
-                     {"calibrated_arm", o.calibrated_arm},
                      {"recovery_band_factor", o.flight.band_factor},
                      {"recovery_band_floor_m", o.flight.band_floor_m},
                      {"recovery_hold_s", o.flight.recovery_hold_s},
                      {"faults", jf},
                      {"results", jr},
                      {"wall_s", wall_s}};
+    o.controller.report(j);
     std::ofstream f(o.json);
     f << j.dump(2) << "\n";
     if (!f) {

@@ -47,12 +47,9 @@ struct Options {
   double sigma_init = std::nan("");
   double sigma_max = std::nan(""), sigma_max_end = std::nan("");  // exploration cap schedule
   int sigma_anneal = 0;
-  double goal_speed_max = 0;             // moving goals in training (0: the paper's static goals)
-  double goal_turn_rate_max = 0;         // turning moving goals (0: straight paths)
-  aeromanip_apps::GoalTrimOptions trim;  // the controllers' goal trim (off: the paper's)
-  bool heading_frame = false;            // the policy's heading frame (off: the world frame)
-  double heading_deg = 0;
-  bool calibrated_arm = false;     // the controllers' kinematics know the drawn arm
+  double goal_speed_max = 0;      // moving goals in training (0: the paper's static goals)
+  double goal_turn_rate_max = 0;  // turning moving goals (0: straight paths)
+  aeromanip_apps::ControllerOptions controller;  // beyond the paper's (off by default)
   std::vector<double> reward_pos;  // r1, r2, r3, r4 of the position reward (default: the paper's)
   int iterations = 10;
   int threads = 1;
@@ -130,10 +127,7 @@ int train(const Options& o) {
   tp.stagger_first_episodes = true;  // spread the time limits over the episode (reach_task.hpp)
   tp.goal_speed_max_m_s = Scalar(o.goal_speed_max);
   tp.goal_turn_rate_max_rad_s = Scalar(o.goal_turn_rate_max);
-  o.trim.apply(tp.goal_trim);
-  tp.heading_frame.enabled = o.heading_frame;
-  tp.heading_frame.goal_heading_rad = Scalar(o.heading_deg * 3.14159265358979323846 / 180.0);
-  tp.controller_knows_arm = o.calibrated_arm;
+  o.controller.apply(tp);
   if (o.reward_pos.size() == 4)
     tp.reward.pos = {Scalar(o.reward_pos[0]), Scalar(o.reward_pos[1]), Scalar(o.reward_pos[2]),
                      Scalar(o.reward_pos[3])};
@@ -146,15 +140,15 @@ int train(const Options& o) {
         "train_ppo: training goals move at up to %g m/s, turning at up to %g rad/s (not the "
         "paper's task)\n",
         o.goal_speed_max, o.goal_turn_rate_max);
-  if (o.heading_frame)
+  if (o.controller.heading_frame)
     std::printf(
         "train_ppo: the policy sees the heading frame, goal heading %g deg (not the "
         "paper's world frame)\n",
-        o.heading_deg);
-  if (o.trim.enabled)
+        o.controller.heading_deg);
+  if (o.controller.goal_trim)
     std::printf("train_ppo: goal trim on, gains %g,%g 1/s (not the paper's controller)\n",
-                o.trim.gains[0], o.trim.gains[1]);
-  if (o.calibrated_arm)
+                o.controller.trim_gains[0], o.controller.trim_gains[1]);
+  if (o.controller.calibrated_arm)
     std::printf("train_ppo: the controllers' kinematics know each episode's arm\n");
   if (o.reward_pos.size() == 4)
     std::printf("train_ppo: position reward %g exp(-%g d^2) + %g exp(-%g d^2) (not the paper's)\n",
@@ -423,9 +417,6 @@ int train(const Options& o) {
         {"threads", o.threads},
         {"goal_speed_max_m_s", o.goal_speed_max},
         {"goal_turn_rate_max_rad_s", o.goal_turn_rate_max},
-        {"goal_trim", o.trim.enabled},
-        {"heading_frame_deg", o.heading_frame ? nlohmann::json(o.heading_deg) : nlohmann::json()},
-        {"calibrated_arm", o.calibrated_arm},
         {"iterations", last.iteration},
         {"samples", last.samples},
         {"wall_s", wall},
@@ -460,6 +451,7 @@ int train(const Options& o) {
         {"header", hpp},
         {"plotted", plotted},
         {"log", csv_path}};
+    o.controller.report(j);
     std::ofstream f(o.json);
     f << j.dump(2) << "\n";
     if (!f) {
@@ -547,11 +539,7 @@ int main(int argc, char** argv) {
   sigma_end_opt->needs(app.get_option("--sigma-anneal"));
   aeromanip_apps::add_moving_goal_options(app, o.goal_speed_max, o.goal_turn_rate_max,
                                           "; the periodic evaluation stays static");
-  aeromanip_apps::add_goal_trim_options(app, o.trim);
-  aeromanip_apps::add_heading_frame_option(app, o.heading_frame, o.heading_deg);
-  app.add_flag("--calibrated-arm", o.calibrated_arm,
-               "the controllers' kinematics know each episode's randomised link lengths (default: "
-               "the nominal arm)");
+  aeromanip_apps::add_controller_options(app, o.controller);
   app.add_option("--reward-pos", o.reward_pos,
                  "r1,r2,r3,r4 of the position reward r1 exp(-r2 d^2) + r3 exp(-r4 d^2) instead of "
                  "the paper's 10,10,2,2 (an experiment: the shipped policies use the paper's)")
