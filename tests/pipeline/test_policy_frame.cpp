@@ -321,7 +321,13 @@ TEMPLATE_TEST_CASE("goal trim in the controller: the policy is given the shifted
   }
   if (aeromanip_test::allocation_counting_enabled()) REQUIRE(guard.count() == 0);
   REQUIRE(fc.goal_trim().position_offset_W().x() > S(0.004));  // 10 periods x 0.05 m x 0.01
-  // arm() starts the trim from zero.
+  // reset_goal_trim() and arm() start the trim from zero.
+  fc.reset_goal_trim();
+  REQUIRE(fc.goal_trim().position_offset_W().isZero());
+  fc.step(m, G);
+  fc.step(m, G);
+  fc.step(m, G);
+  REQUIRE(fc.goal_trim().position_offset_W().x() > S(0));
   fc.arm();
   REQUIRE(fc.goal_trim().position_offset_W().isZero());
   // A bad goal setting is caught at configuration time.

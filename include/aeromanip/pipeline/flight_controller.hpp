@@ -422,6 +422,10 @@ class FlightController {
   const ArmModel<Scalar, N>& kinematic_arm() const noexcept { return kin_arm_; }
   /// The goal trim (its offsets; zero unless params().goal_trim.enabled).
   const GoalTrim<Scalar>& goal_trim() const noexcept { return trim_; }
+  /// Zero the goal trim (arm() does too). The trim is held, not forgotten, while the error is
+  /// outside its active region, so a flight stack that jumps to a new, unrelated goal calls this
+  /// with the jump; a goal that moves continuously keeps it.
+  void reset_goal_trim() noexcept { trim_.reset(); }
   /// The turn of the heading frame in use (identity unless params().heading_frame.enabled).
   const HeadingTurn<Scalar>& heading_turn() const noexcept { return turn_; }
 
