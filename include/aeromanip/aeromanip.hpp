@@ -1,6 +1,6 @@
 #pragma once
 // Umbrella header: everything on a flight stack's control path (geometry, kinematics, filters,
-// control, policy evaluation). Two parts are deliberately left out:
+// control, policy evaluation, the composed flight controller). Two parts are deliberately left out:
 //  - aeromanip/policy/mlp_format.hpp, the weight-file loader (init time only; it uses <fstream>,
 //    std::string and std::vector, which firmware without a file system does not want);
 //  - aeromanip/sim/, the plant: a flight stack never links the simulation.
@@ -26,6 +26,11 @@
 #include "aeromanip/kinematics/forward_kinematics.hpp"
 #include "aeromanip/kinematics/inertia.hpp"
 #include "aeromanip/kinematics/platform.hpp"
+#include "aeromanip/pipeline/flight_controller.hpp"
+#include "aeromanip/pipeline/goal_trim.hpp"
+#include "aeromanip/pipeline/heading_frame.hpp"
+#include "aeromanip/pipeline/measurement.hpp"
+#include "aeromanip/pipeline/px4_setpoints.hpp"
 #include "aeromanip/policy/action.hpp"
 #include "aeromanip/policy/mlp.hpp"
 #include "aeromanip/policy/observation.hpp"
