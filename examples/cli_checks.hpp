@@ -38,6 +38,22 @@ inline void add_moving_goal_options(CLI::App& app, double& speed_max, double& tu
       ->needs(speed);
 }
 
+/// Fills a GoalTrimParams<Scalar> from settings in command-line / scenario units: gains k_p, k_R
+/// [1/s], active region [m, deg], bounds [m, deg] (each an indexable pair).
+template <class TrimParams, class Pair>
+void set_goal_trim(TrimParams& p, bool enabled, const Pair& gains, const Pair& active,
+                   const Pair& max) {
+  using S = decltype(p.position_gain_per_s);
+  constexpr double kRad = 3.14159265358979323846 / 180.0;
+  p.enabled = enabled;
+  p.position_gain_per_s = S(gains[0]);
+  p.attitude_gain_per_s = S(gains[1]);
+  p.active_distance_m = S(active[0]);
+  p.active_angle_rad = S(active[1] * kRad);
+  p.max_offset_m = S(max[0]);
+  p.max_rotation_rad = S(max[1] * kRad);
+}
+
 /// The controller settings beyond the paper's (docs/pipeline.md): goal trim
 /// (pipeline/goal_trim.hpp), heading frame (pipeline/heading_frame.hpp) and calibrated arm, the
 /// same options in every app that has them. Degrees on the command line, radians in the
@@ -57,13 +73,7 @@ struct ControllerOptions {
   void apply(TaskParams& tp) const {
     using S = decltype(tp.goal_trim.position_gain_per_s);
     constexpr double kRad = 3.14159265358979323846 / 180.0;
-    tp.goal_trim.enabled = goal_trim;
-    tp.goal_trim.position_gain_per_s = S(trim_gains[0]);
-    tp.goal_trim.attitude_gain_per_s = S(trim_gains[1]);
-    tp.goal_trim.active_distance_m = S(trim_active[0]);
-    tp.goal_trim.active_angle_rad = S(trim_active[1] * kRad);
-    tp.goal_trim.max_offset_m = S(trim_max[0]);
-    tp.goal_trim.max_rotation_rad = S(trim_max[1] * kRad);
+    set_goal_trim(tp.goal_trim, goal_trim, trim_gains, trim_active, trim_max);
     tp.heading_frame.enabled = heading_frame;
     tp.heading_frame.goal_heading_rad = S(heading_deg * kRad);
     tp.controller_knows_arm = calibrated_arm;

@@ -126,8 +126,7 @@ FlightResult fly(const FlightConfig& cfg, FaultKind fault, CampaignPolicy& polic
 
   typename Controller::Params cp =
       Controller::default_params(tp.plant.platform, tp.policy_rate_Hz, tp.inner_rate_Hz);
-  cp.goal_trim = tp.goal_trim;  // the controller beyond the paper's, as the reach task has it
-  cp.heading_frame = tp.heading_frame;
+  tp.configure(cp);  // the controller beyond the paper's, as the reach task has it
   Controller fc(cp, policy);
   if (tp.controller_knows_arm) fc.set_kinematic_arm(env.plant().platform().arm);
   fc.arm();

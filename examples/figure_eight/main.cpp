@@ -59,19 +59,12 @@ typename aeromanip::FlightController<Inner, Actor>::Params loop_params(const Sce
                                                                        const std::string& name) {
   auto p = controller_params<Inner>(name == "tde-literal");
   const ControllerSpec& c = sc.controller;
-  constexpr double kRad = kPi / 180.0;
-  p.goal_trim.enabled = c.goal_trim;
-  p.goal_trim.position_gain_per_s = float(c.trim_gains[0]);
-  p.goal_trim.attitude_gain_per_s = float(c.trim_gains[1]);
-  p.goal_trim.active_distance_m = float(c.trim_active[0]);
-  p.goal_trim.active_angle_rad = float(c.trim_active[1] * kRad);
-  p.goal_trim.max_offset_m = float(c.trim_max[0]);
-  p.goal_trim.max_rotation_rad = float(c.trim_max[1] * kRad);
+  aeromanip_apps::set_goal_trim(p.goal_trim, c.goal_trim, c.trim_gains, c.trim_active, c.trim_max);
   const auto it = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), name);
   if (it != sc.inner_loops.end()) {
     const double h = c.heading_frame_deg[std::size_t(it - sc.inner_loops.begin())];
     p.heading_frame.enabled = std::isfinite(h);
-    if (p.heading_frame.enabled) p.heading_frame.goal_heading_rad = float(h * kRad);
+    if (p.heading_frame.enabled) p.heading_frame.goal_heading_rad = float(h * kPi / 180.0);
   }
   return p;
 }

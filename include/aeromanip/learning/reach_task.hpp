@@ -105,6 +105,14 @@ struct ReachTaskParams {
   /// policy cannot see up to (s - 1) |p_BE| of its error.
   bool controller_knows_arm = false;
 
+  /// Copies the controller settings above (goal trim, heading frame) into a flight controller's
+  /// parameters, whatever its outer policy type (the task's, the fault campaign's).
+  template <class ControllerParams>
+  void configure(ControllerParams& cp) const {
+    cp.goal_trim = goal_trim;
+    cp.heading_frame = heading_frame;
+  }
+
   /// nullptr when consistent, otherwise what is wrong.
   const char* validate() const {
     using std::abs;
@@ -299,8 +307,7 @@ class ReachTask {
   static typename Controller::Params make_controller_params(const ReachTaskParams<Scalar>& params) {
     typename Controller::Params cp = Controller::default_params(
         params.plant.platform, params.policy_rate_Hz, params.inner_rate_Hz);
-    cp.goal_trim = params.goal_trim;
-    cp.heading_frame = params.heading_frame;
+    params.configure(cp);
     return cp;
   }
 
@@ -365,7 +372,7 @@ class ReachTask {
   // The observation the policy is given for its next action (one per policy step: it advances
   // the controller's goal trim when that is enabled).
   template <typename Col>
-  void observe(Slot& s, Col&& col) const noexcept {
+  void observe(Slot& s, Col&& col) noexcept {
     const Observation<Scalar, N> o =
         s.fc.policy_observation(sim::measurement_from_readings(s.env.readings()), s.goal.T_WG);
     if (o.valid) {

@@ -313,7 +313,7 @@ class FlightController {
   struct Telemetry {
     std::uint64_t tick = 0;              ///< steps since arming
     Observation<Scalar, N> observation;  ///< of the last policy tick
-    /// The goal the policy was given on the last policy tick, in {W} (the trimmed one; step()).
+    /// The goal of the last policy_observation(), in {W}: the trimmed one the policy was given.
     SE3<Scalar> policy_goal;
     RawAction raw_action = RawAction::Zero();  ///< last raw action received
     DecodedAction<Scalar, N> action;           ///< the action being tracked
@@ -392,6 +392,7 @@ class FlightController {
   /// back by the turn of this call.
   Observation<Scalar, N> policy_observation(const Measurement& m,
                                             const SE3<Scalar>& T_WG) noexcept {
+    tel_.policy_goal = T_WG;
     if (!p_.goal_trim.enabled && !p_.heading_frame.enabled) return observe(m, T_WG);
     if (!m.usable() || !T_WG.is_finite()) return Observation<Scalar, N>{};
     PolicyState<Scalar, N> s = m.policy_state();
@@ -399,6 +400,7 @@ class FlightController {
     const ArmFrames<Scalar, N> f = forward_kinematics(kin_arm_, s.T_WB, s.theta_rad);
     if (!f.valid) return Observation<Scalar, N>{};
     const SE3<Scalar> goal = trim_.update(f.T_WE, T_WG, dt_policy_);  // T_WG when disabled
+    tel_.policy_goal = goal;
     if (!p_.heading_frame.enabled) return build_observation(s, f.T_WE, goal);
     bool ok = false;
     const HeadingTurn<Scalar> t =
@@ -437,7 +439,6 @@ class FlightController {
     RawAction raw = RawAction::Constant(std::numeric_limits<Scalar>::quiet_NaN());
     if (policy_due()) {
       tel_.observation = policy_observation(m, T_WG);
-      tel_.policy_goal = trim_.shifted(T_WG);
       bad_goal = !T_WG.is_finite();
       if (tel_.observation.valid) {
         const auto out = policy_->update(tel_.observation.o);
