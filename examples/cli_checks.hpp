@@ -66,9 +66,10 @@ struct ControllerOptions {
   bool heading_frame = false;                  ///< --heading-frame given
   double heading_deg = 0;                      ///< its goal heading [deg]
   bool calibrated_arm = false;                 ///< --calibrated-arm
+  double yaw_range_deg = 180;                  ///< --yaw-range: half-width of the yaw action
 
   /// Copies the options into a learning::ReachTaskParams<Scalar> (goal_trim, heading_frame,
-  /// controller_knows_arm).
+  /// controller_knows_arm, yaw_action_range_rad).
   template <class TaskParams>
   void apply(TaskParams& tp) const {
     using S = decltype(tp.goal_trim.position_gain_per_s);
@@ -77,6 +78,7 @@ struct ControllerOptions {
     tp.heading_frame.enabled = heading_frame;
     tp.heading_frame.goal_heading_rad = S(heading_deg * kRad);
     tp.controller_knows_arm = calibrated_arm;
+    if (yaw_range_deg < 180) tp.yaw_action_range_rad = S(yaw_range_deg * kRad);  // else: pi
   }
   /// The settings for a JSON report: name, value pairs (nullptr for a heading that is off).
   template <class Json>
@@ -85,11 +87,13 @@ struct ControllerOptions {
     j["goal_trim_gains"] = trim_gains;
     j["heading_frame_deg"] = heading_frame ? Json(heading_deg) : Json(nullptr);
     j["calibrated_arm"] = calibrated_arm;
+    j["yaw_range_deg"] = yaw_range_deg;
   }
 };
 
-/// --goal-trim [--goal-trim-gains, --goal-trim-active, --goal-trim-max], --heading-frame DEG and
-/// --calibrated-arm; `each` names what the settings apply to in the help ("episode", "flight").
+/// --goal-trim [--goal-trim-gains, --goal-trim-active, --goal-trim-max], --heading-frame DEG
+/// [--yaw-range DEG] and --calibrated-arm; `each` names what the settings apply to in the help
+/// ("episode", "flight").
 inline void add_controller_options(CLI::App& app, ControllerOptions& c,
                                    const std::string& each = "episode") {
   CLI::Option* on = app.add_flag("--goal-trim", c.goal_trim,
@@ -111,16 +115,23 @@ inline void add_controller_options(CLI::App& app, ControllerOptions& c,
        "goal trim: integrate only within D m and DEG degrees of the goal: D,DEG");
   pair("--goal-trim-max", c.trim_max, 179.0,
        "goal trim: bounds of the shift, M m and DEG degrees: M,DEG");
-  app.add_option_function<double>(
-         "--heading-frame",
-         [&c](const double& d) {
-           c.heading_frame = true;
-           c.heading_deg = d;
-         },
-         "the policy sees the world turned about the vertical so that every goal has the "
-         "heading DEG degrees (not the paper's frame)")
-      ->check(CLI::Range(-180.0, 180.0))
-      ->check(kFiniteNumber);
+  CLI::Option* heading =
+      app.add_option_function<double>(
+             "--heading-frame",
+             [&c](const double& d) {
+               c.heading_frame = true;
+               c.heading_deg = d;
+             },
+             "the policy sees the world turned about the vertical so that every goal has the "
+             "heading DEG degrees (not the paper's frame)")
+          ->check(CLI::Range(-180.0, 180.0))
+          ->check(kFiniteNumber);
+  app.add_option("--yaw-range", c.yaw_range_deg,
+                 "the policy's yaw action covers [-DEG, DEG] of the heading frame instead of the "
+                 "full turn (whose two ends are the same heading); needs --heading-frame")
+      ->check(CLI::Range(1.0, 180.0))
+      ->check(kFiniteNumber)
+      ->needs(heading);
   app.add_flag("--calibrated-arm", c.calibrated_arm,
                "the controllers' kinematics know each " + each +
                    "'s randomised link lengths (default: the nominal arm, so up to 6 cm of the "

@@ -129,14 +129,23 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
   nlohmann::json jl = nlohmann::json::array();
   for (const LoopResult& r : results) {
     const learning::ReachEvaluation& e = r.eval;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    // Mean final error in {W}, and in each goal's yaw frame (forward along the goal's heading,
+    // left, up: the heading frame's axes up to its fixed turn), where offsets tied to the goal
+    // do not average out over the goal yaws.
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero(), mean_goal = Eigen::Vector3d::Zero();
     int n = 0;
     for (const auto& rec : e.records)
       if (!rec.terminated && rec.error_W.allFinite()) {
         mean += rec.error_W;
+        const double c = std::cos(rec.goal_rpy_rad.z()), s = std::sin(rec.goal_rpy_rad.z());
+        mean_goal += Eigen::Vector3d(c * rec.error_W.x() + s * rec.error_W.y(),
+                                     -s * rec.error_W.x() + c * rec.error_W.y(), rec.error_W.z());
         ++n;
       }
-    if (n > 0) mean /= double(n);
+    if (n > 0) {
+      mean /= double(n);
+      mean_goal /= double(n);
+    }
     const double p[3] = {e.position_quantile(0.5), e.position_quantile(0.9),
                          e.position_quantile(0.99)};
     const double a[3] = {e.angle_quantile(0.5), e.angle_quantile(0.9), e.angle_quantile(0.99)};
@@ -156,6 +165,7 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
          {"orientation_error_deg",
           {{"median", num(kDeg * a[0])}, {"p90", num(kDeg * a[1])}, {"p99", num(kDeg * a[2])}}},
          {"mean_error_W_m", {mean.x(), mean.y(), mean.z()}},
+         {"mean_error_goal_yaw_frame_m", {mean_goal.x(), mean_goal.y(), mean_goal.z()}},
          {"mean_reward_per_step", num(e.mean_reward())},
          {"invalid_policy_outputs", r.invalid_outputs},
          {"wall_s", r.wall_s}});

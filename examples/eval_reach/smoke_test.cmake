@@ -39,17 +39,27 @@ endif()
 # The controller beyond the paper's: heading frame, goal trim, calibrated arm, reported.
 smoke_run(NAME eval_reach-frame COMMAND ${APP} --policy ${POLICY} --inner-loop tde --goals 4
           --threads 2 --heading-frame 150 --goal-trim --goal-trim-gains 0.5,0.5 --calibrated-arm
-          --json ${OUT}/frame.json)
+          --yaw-range 90 --json ${OUT}/frame.json)
 file(READ ${OUT}/frame.json j)
 smoke_require_results("${j}" 1 inner_loop success_rate episodes)
 string(JSON h GET "${j}" heading_frame_deg)
 string(JSON trim GET "${j}" goal_trim)
 string(JSON kp GET "${j}" goal_trim_gains 0)
 string(JSON arm GET "${j}" calibrated_arm)
-if(NOT h EQUAL 150 OR NOT trim STREQUAL "ON" OR NOT kp EQUAL 0.5 OR NOT arm STREQUAL "ON")
-  message(FATAL_ERROR "the frame run reports heading ${h}, trim ${trim} (kp ${kp}), arm ${arm}")
+string(JSON yaw GET "${j}" yaw_range_deg)
+string(JSON ng LENGTH "${j}" results 0 mean_error_goal_yaw_frame_m)
+if(NOT ng EQUAL 3)
+  message(FATAL_ERROR "the frame run reports no mean error in the goal's yaw frame")
 endif()
-foreach(bad "--heading-frame;200" "--goal-trim-gains;1,1" "--goal-trim;--goal-trim-gains;nan,1")
+if(NOT h EQUAL 150 OR NOT trim STREQUAL "ON" OR NOT kp EQUAL 0.5 OR NOT arm STREQUAL "ON" OR
+   NOT yaw EQUAL 90)
+  message(FATAL_ERROR "the frame run reports heading ${h}, trim ${trim} (kp ${kp}), arm ${arm}, "
+                      "yaw range ${yaw}")
+endif()
+# Refused: a heading out of range, trim settings without the trim, a NaN gain, a yaw range
+# without the heading frame or out of (0, 180].
+foreach(bad "--heading-frame;200" "--goal-trim-gains;1,1" "--goal-trim;--goal-trim-gains;nan,1"
+        "--yaw-range;90" "--heading-frame;0;--yaw-range;0" "--heading-frame;0;--yaw-range;200")
   execute_process(COMMAND ${APP} --policy ${POLICY} --goals 2 ${bad} RESULT_VARIABLE rc
                   OUTPUT_QUIET ERROR_VARIABLE err)
   if(rc EQUAL 0)

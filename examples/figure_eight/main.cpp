@@ -49,6 +49,7 @@ struct Options {
   std::vector<std::string> policy_overrides;   ///< NAME=FILE
   bool goal_trim = false;                      ///< --goal-trim: on with the scenario's gains
   std::vector<std::string> heading_overrides;  ///< NAME=DEG
+  std::vector<std::string> yaw_overrides;      ///< NAME=DEG (--yaw-range)
   bool calibrated_arm = false;
 };
 
@@ -65,6 +66,9 @@ typename aeromanip::FlightController<Inner, Actor>::Params loop_params(const Sce
     const double h = c.heading_frame_deg[std::size_t(it - sc.inner_loops.begin())];
     p.heading_frame.enabled = std::isfinite(h);
     if (p.heading_frame.enabled) p.heading_frame.goal_heading_rad = float(h * kPi / 180.0);
+    const std::size_t l = std::size_t(it - sc.inner_loops.begin());
+    if (l < c.yaw_range_deg.size() && c.yaw_range_deg[l] < 180.0)
+      aeromanip::set_yaw_action_range(p.action, float(c.yaw_range_deg[l] * kPi / 180.0));
   }
   return p;
 }
@@ -362,32 +366,54 @@ int run(const Options& o) {
   if (o.preview_s >= 0) sc.trajectory.preview_s = o.preview_s;
   if (o.goal_trim) sc.controller.goal_trim = true;
   if (o.calibrated_arm) sc.controller.calibrated_arm = true;
-  for (const std::string& ov : o.heading_overrides) {
-    const std::size_t eq = ov.find('=');
-    const std::string name = eq == std::string::npos ? std::string() : ov.substr(0, eq);
-    const auto it = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), name);
-    double deg = kNaN;
-    bool ok = it != sc.inner_loops.end() && eq + 1 < ov.size();
-    if (ok) {
-      char* end = nullptr;
-      const std::string v = ov.substr(eq + 1);
-      deg = std::strtod(v.c_str(), &end);
-      ok = end != nullptr && *end == '\0' && std::isfinite(deg) && std::abs(deg) <= 180.0;
+  // NAME=DEG overrides of a per-loop angle: NAME one of the scenario's inner loops, DEG in
+  // [lo, hi].
+  const auto override_angles = [&sc](const std::vector<std::string>& ovs, const char* option,
+                                     double lo, double hi, std::vector<double>& out) {
+    for (const std::string& ov : ovs) {
+      const std::size_t eq = ov.find('=');
+      const std::string name = eq == std::string::npos ? std::string() : ov.substr(0, eq);
+      const auto it = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), name);
+      double deg = kNaN;
+      bool ok = it != sc.inner_loops.end() && eq + 1 < ov.size();
+      if (ok) {
+        char* end = nullptr;
+        const std::string v = ov.substr(eq + 1);
+        deg = std::strtod(v.c_str(), &end);
+        ok = end != nullptr && *end == '\0' && std::isfinite(deg) && deg >= lo && deg <= hi;
+      }
+      if (!ok) {
+        std::fprintf(stderr,
+                     "figure_eight: %s %s: expected NAME=DEG with NAME one of the scenario's "
+                     "inner loops and DEG a number in [%g, %g]\n",
+                     option, ov.c_str(), lo, hi);
+        return false;
+      }
+      out[std::size_t(it - sc.inner_loops.begin())] = deg;
     }
-    if (!ok) {
+    return true;
+  };
+  if (!override_angles(o.heading_overrides, "--heading-frame", -180.0, 180.0,
+                       sc.controller.heading_frame_deg) ||
+      !override_angles(o.yaw_overrides, "--yaw-range", 1.0, 180.0, sc.controller.yaw_range_deg))
+    return 2;
+  for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
+    if (sc.controller.yaw_range_deg[l] < 180.0 &&
+        !std::isfinite(sc.controller.heading_frame_deg[l])) {
       std::fprintf(stderr,
-                   "figure_eight: --heading-frame %s: expected NAME=DEG with NAME one of the "
-                   "scenario's inner loops and DEG a number in [-180, 180]\n",
-                   ov.c_str());
+                   "figure_eight: inner loop %s: a yaw range narrower than 180 deg needs its "
+                   "heading frame (controller.heading_frame_deg or --heading-frame)\n",
+                   sc.inner_loops[l].c_str());
       return 2;
     }
-    sc.controller.heading_frame_deg[std::size_t(it - sc.inner_loops.begin())] = deg;
-  }
   {
     std::string frames;
     for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
       if (std::isfinite(sc.controller.heading_frame_deg[l]))
-        frames += " " + sc.inner_loops[l] + " " + fixed(sc.controller.heading_frame_deg[l], 0);
+        frames += " " + sc.inner_loops[l] + " " + fixed(sc.controller.heading_frame_deg[l], 0) +
+                  (sc.controller.yaw_range_deg[l] < 180.0
+                       ? " (yaw +-" + fixed(sc.controller.yaw_range_deg[l], 0) + ")"
+                       : std::string());
     if (sc.controller.goal_trim || sc.controller.calibrated_arm || !frames.empty())
       std::printf("figure_eight: controllers beyond the paper's:%s%s%s%s\n",
                   sc.controller.goal_trim ? " goal trim;" : "",
@@ -616,6 +642,7 @@ int run(const Options& o) {
       summary.push_back({{"inner_loop", sc.inner_loops[l]},
                          {"policy", sc.policy_paths[l]},
                          {"heading_frame_deg", num(sc.controller.heading_frame_deg[l])},
+                         {"yaw_range_deg", sc.controller.yaw_range_deg[l]},
                          {"mean_rmse_m", num(loop_mean[l])},
                          {"rmse_std_m", num(loop_std[l])},
                          {"rmse_reduction_vs_pid", num(reduction[l])}});
@@ -680,6 +707,9 @@ int main(int argc, char** argv) {
   app.add_option("--heading-frame", o.heading_overrides,
                  "override controller.heading_frame_deg: NAME=DEG (the policy of inner loop NAME "
                  "sees every goal at heading DEG; not the paper's frame); repeatable");
+  app.add_option("--yaw-range", o.yaw_overrides,
+                 "override controller.yaw_range_deg: NAME=DEG (the yaw action of inner loop NAME "
+                 "covers [-DEG, DEG] of its heading frame); repeatable");
   app.add_flag("--calibrated-arm", o.calibrated_arm,
                "override controller.calibrated_arm: on (the controllers' kinematics know each "
                "trial's randomised arm)");

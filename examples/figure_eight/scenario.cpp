@@ -319,10 +319,27 @@ bool read_loops_and_policies(Reader& r, const json& root, Scenario& s) {
 bool read_controller(Reader& r, const json& root, Scenario& s) {
   ControllerSpec& c = s.controller;
   c.heading_frame_deg.assign(s.inner_loops.size(), std::nan(""));
+  c.yaw_range_deg.assign(s.inner_loops.size(), 180.0);
   const json* v = r.member(root, "", "controller", false);
   if (v == nullptr || v->is_null()) return !r.failed;
   const std::string p = "controller";
-  if (!r.object(*v, p, {"goal_trim", "heading_frame_deg", "calibrated_arm"})) return false;
+  if (!r.object(*v, p, {"goal_trim", "heading_frame_deg", "yaw_range_deg", "calibrated_arm"}))
+    return false;
+  // {loop: number} (or null: none named) into out, in inner_loops order.
+  const auto per_loop = [&r, &s, &v, &p](const char* field, double lo, double hi,
+                                         std::vector<double>& out, const char* what) {
+    const json* h = r.member(*v, p, field, false);
+    if (h == nullptr || h->is_null()) return !r.failed;
+    const std::string ph = p + "." + field;
+    if (!r.object(*h, ph, {"pid", "indi", "tde", "tde-literal"})) return false;
+    for (std::size_t l = 0; l < s.inner_loops.size(); ++l) {
+      const char* key = s.inner_loops[l].c_str();
+      if (s.inner_loops[l] == "tde-literal" && h->find("tde-literal") == h->end()) key = "tde";
+      if (h->find(key) == h->end()) continue;
+      if (!r.number(*h, ph, key, lo, hi, true, out[l], what)) return false;
+    }
+    return true;
+  };
   const auto pair = [&r](const json& o, const std::string& path, const char* key, double hi,
                          std::array<double, 2>& out) {
     const json* e = r.member(o, path, key, false);
@@ -351,19 +368,14 @@ bool read_controller(Reader& r, const json& root, Scenario& s) {
     }
   }
   if (r.failed) return false;
-  if (const json* h = r.member(*v, p, "heading_frame_deg", false)) {
-    const std::string ph = p + ".heading_frame_deg";
-    if (!h->is_null()) {
-      if (!r.object(*h, ph, {"pid", "indi", "tde", "tde-literal"})) return false;
-      for (std::size_t l = 0; l < s.inner_loops.size(); ++l) {
-        const char* key = s.inner_loops[l].c_str();
-        if (s.inner_loops[l] == "tde-literal" && h->find("tde-literal") == h->end()) key = "tde";
-        if (h->find(key) == h->end()) continue;
-        if (!r.number(*h, ph, key, -180.0, 180.0, true, c.heading_frame_deg[l], "an angle [deg]"))
-          return false;
-      }
-    }
-  }
+  if (!per_loop("heading_frame_deg", -180.0, 180.0, c.heading_frame_deg, "an angle [deg]"))
+    return false;
+  if (!per_loop("yaw_range_deg", 1.0, 180.0, c.yaw_range_deg, "an angle [deg]")) return false;
+  for (std::size_t l = 0; l < s.inner_loops.size(); ++l)
+    if (c.yaw_range_deg[l] < 180.0 && !std::isfinite(c.heading_frame_deg[l]))
+      return r.fail(p + ".yaw_range_deg." + s.inner_loops[l],
+                    "180 unless controller.heading_frame_deg names this inner loop (a narrower "
+                    "yaw range needs the heading frame)");
   if (const json* a = r.member(*v, p, "calibrated_arm", false)) {
     if (!a->is_boolean()) return r.fail(p + ".calibrated_arm", "true or false");
     c.calibrated_arm = a->get<bool>();

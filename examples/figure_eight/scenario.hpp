@@ -79,6 +79,10 @@ struct ControllerSpec {
   /// inner_loops order [deg]; NaN: off (the world frame). tde-literal takes tde's unless it
   /// names its own.
   std::vector<double> heading_frame_deg;
+  /// Half-width of each inner loop's yaw action [deg], inner_loops order: 180 (the full turn,
+  /// the paper's) unless named; below 180 the loop needs its heading frame. tde-literal takes
+  /// tde's unless it names its own.
+  std::vector<double> yaw_range_deg;
   bool calibrated_arm = false;  ///< the kinematics know each trial's randomised arm
 };
 

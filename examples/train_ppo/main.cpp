@@ -150,6 +150,9 @@ int train(const Options& o) {
                 o.controller.trim_gains[0], o.controller.trim_gains[1]);
   if (o.controller.calibrated_arm)
     std::printf("train_ppo: the controllers' kinematics know each episode's arm\n");
+  if (o.controller.yaw_range_deg < 180)
+    std::printf("train_ppo: yaw action in [-%g, %g] deg of the heading frame (not the full turn)\n",
+                o.controller.yaw_range_deg, o.controller.yaw_range_deg);
   if (o.reward_pos.size() == 4)
     std::printf("train_ppo: position reward %g exp(-%g d^2) + %g exp(-%g d^2) (not the paper's)\n",
                 o.reward_pos[0], o.reward_pos[1], o.reward_pos[2], o.reward_pos[3]);
@@ -437,6 +440,13 @@ int train(const Options& o) {
            for (int a = 0; a < trainer.action_size(); ++a)
              m += std::exp(double(trainer.log_std()(a)));
            return m / trainer.action_size();
+         }()},
+        {"action_std",
+         [&] {
+           std::vector<double> v;
+           for (int a = 0; a < trainer.action_size(); ++a)
+             v.push_back(std::exp(double(trainer.log_std()(a))));
+           return v;
          }()},
         {"sigma_max_last", std::isfinite(trainer.log_std_max())
                                ? nlohmann::json(std::exp(trainer.log_std_max()))

@@ -4,7 +4,7 @@
 # vectors), the evaluation log (a header and a row per iteration) and the best evaluated policy;
 # a third iteration resumed from the checkpoint appends its row to the log. The first run caps
 # the exploration (0.5 moving to 0.2), swaps the position reward, moves the goals and flies the
-# heading frame, the goal trim and the calibrated arm: the JSON's mean std must respect the cap
+# heading frame, the goal trim, the calibrated arm and a yaw range of +-90 deg: the JSON's mean std must respect the cap
 # of its last iteration, and the settings must be reported.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
@@ -14,7 +14,7 @@ execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden
                         --eval-every 1 --eval-envs 4 --json ${OUT}/result.json --sigma-max 0.5
                         --sigma-max-end 0.2 --sigma-anneal 2 --reward-pos 10,100,2,2
                         --goal-speed-max 0.5 --goal-turn-rate-max 2 --heading-frame -30
-                        --goal-trim --calibrated-arm
+                        --goal-trim --calibrated-arm --yaw-range 90
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
@@ -31,7 +31,8 @@ if(NOT out MATCHES "action std capped at 0.5, moving to 0.2 over 2 iterations" O
    NOT out MATCHES "position reward 10 exp\\(-100 d\\^2\\)" OR
    NOT out MATCHES "training goals move at up to 0.5 m/s, turning at up to 2 rad/s" OR
    NOT out MATCHES "heading frame, goal heading -30 deg" OR NOT out MATCHES "goal trim on" OR
-   NOT out MATCHES "kinematics know each episode's arm")
+   NOT out MATCHES "kinematics know each episode's arm" OR
+   NOT out MATCHES "yaw action in \\[-90, 90\\] deg of the heading frame")
   message(FATAL_ERROR "train_ppo did not report the exploration cap, the position reward, "
                       "the moving goals or the controller settings")
 endif()
@@ -45,7 +46,17 @@ if(NOT turn EQUAL 2 OR NOT heading EQUAL -30 OR NOT trim STREQUAL "ON")
   message(FATAL_ERROR "result.json reports a goal turn rate of ${turn} (expected 2), heading "
                       "${heading} (-30), goal trim ${trim} (ON)")
 endif()
-# the cap of the second (last) iteration: 0.5 (0.2 / 0.5)^(1/2) = 0.316
+# the cap of the second (last) iteration: 0.5 (0.2 / 0.5)^(1/2) = 0.316, on every action std
+string(JSON nstd LENGTH "${j}" action_std)
+if(NOT nstd EQUAL 10)
+  message(FATAL_ERROR "result.json reports ${nstd} action standard deviations (expected 10)")
+endif()
+foreach(a RANGE 9)
+  string(JSON sd GET "${j}" action_std ${a})
+  if(sd GREATER 0.3163)
+    message(FATAL_ERROR "action_std[${a}] = ${sd} exceeds the exploration cap")
+  endif()
+endforeach()
 if(cap LESS 0.3162 OR cap GREATER 0.3163 OR sigma GREATER 0.3163)
   message(FATAL_ERROR "exploration cap ${cap}, mean std ${sigma}: expected 0.3162 and below")
 endif()

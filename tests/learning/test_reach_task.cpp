@@ -255,6 +255,71 @@ TEST_CASE("reach task: with goal trim, heading frame and calibrated arm, the dep
   REQUIRE(trimmed > 0);  // the trim did act
 }
 
+TEST_CASE("reach task: a narrower yaw action is the full turn's, rescaled", "[reach]") {
+  // With psi_d in [-R, R], raw yaw r must fly as raw r R / pi does with the paper's full turn
+  // (the same decoded yaw up to the rounding of the rescale), a raw yaw beyond the clip as R
+  // exactly, and every other action element as before.
+  learning::ReachTaskParams<double> full;
+  full.heading_frame.enabled = true;
+  full.heading_frame.goal_heading_rad = 0.4;
+  learning::ReachTaskParams<double> narrow = full;
+  const double R = 1.2;
+  narrow.yaw_action_range_rad = R;
+  REQUIRE(full.validate() == nullptr);
+  REQUIRE(narrow.validate() == nullptr);
+  const int envs = 2;
+  Task a(full, envs), b(narrow, envs);
+  const auto& pa = a.controller_params().action;
+  const auto& pb = b.controller_params().action;
+  using L = ActionLayout<3>;
+  CHECK(pa.low(L::kYaw) == -kPi<double>);  // the paper's range, untouched by default
+  CHECK(pa.high(L::kYaw) == kPi<double>);
+  CHECK(pb.low(L::kYaw) == -R);
+  CHECK(pb.high(L::kYaw) == R);
+  for (int i = 0; i < L::kSize; ++i) {
+    if (i == L::kYaw) continue;
+    CHECK(pa.low(i) == pb.low(i));
+    CHECK(pa.high(i) == pb.high(i));
+  }
+  Mat oa, ob;
+  a.reset(31, oa);
+  b.reset(31, ob);
+  REQUIRE(oa == ob);
+  sim::Rng rng(5);
+  auto sa = make_step(envs), sb = make_step(envs);
+  for (int t = 0; t < 30; ++t) {
+    Mat act = 0.3 * random_actions(rng, envs);
+    Mat act_full = act;
+    // Alternately inside the range and beyond the clip (raw 1.7 is R, like R / pi is).
+    const double r = t % 2 == 0 ? rng.uniform(-1.0, 1.0) : 1.7;
+    act.row(L::kYaw).setConstant(r);
+    act_full.row(L::kYaw).setConstant(std::min(r, 1.0) * R / kPi<double>);
+    a.step(act_full, sa);
+    b.step(act, sb);
+    for (int e = 0; e < envs; ++e) {
+      // The decoded yaw (turned back into the world frame by the same heading turn).
+      const double ya = a.slot(e).fc.telemetry().action.physical(L::kYaw);
+      const double yb = b.slot(e).fc.telemetry().action.physical(L::kYaw);
+      REQUIRE(std::abs(wrap_angle(ya - yb)) < 1e-12);
+      // Rounding of the rescale only: the flights stay together to far below any tolerance
+      // that matters for a 0.3 s flight (observations are O(1)).
+      REQUIRE((sa.obs.col(e) - sb.obs.col(e)).cwiseAbs().maxCoeff() < 1e-9);
+      REQUIRE(std::abs(sa.reward(e) - sb.reward(e)) < 1e-9);
+    }
+  }
+  // Refused: out of (0, pi], NaN, and narrower than the full turn in the world frame.
+  learning::ReachTaskParams<double> bad = narrow;
+  for (double v : {0.0, -1.0, 3.2, std::numeric_limits<double>::quiet_NaN()}) {
+    bad.yaw_action_range_rad = v;
+    CHECK(bad.validate() != nullptr);
+  }
+  bad = narrow;
+  bad.heading_frame.enabled = false;
+  CHECK(bad.validate() != nullptr);
+  bad.yaw_action_range_rad = kPi<double>;
+  CHECK(bad.validate() == nullptr);
+}
+
 TEST_CASE("reach task: 500 policy steps truncate (not terminate) and restart", "[reach]") {
   // Nominal plant at rest at the start-box centre; raw action 0 = hover (a_d = 0, rates 0, yaw
   // 0, mid-range joints): the vehicle stays far inside the 5.5 m radius for the whole episode.

@@ -104,9 +104,10 @@ endif()
 # The controller settings beyond the paper's, from the command line, are used and reported; a
 # heading without a number, or for an inner loop the scenario does not fly, is refused.
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --json ${OUT}/frame.json
-                        --goal-trim --calibrated-arm --heading-frame tde=150
+                        --goal-trim --calibrated-arm --heading-frame tde=150 --yaw-range tde=90
                 RESULT_VARIABLE rc OUTPUT_VARIABLE fout ERROR_VARIABLE err)
-if(NOT rc EQUAL 0 OR NOT fout MATCHES "controllers beyond the paper's: goal trim; heading frame")
+if(NOT rc EQUAL 0 OR NOT fout MATCHES "controllers beyond the paper's: goal trim; heading frame" OR
+   NOT fout MATCHES "tde 150 \\(yaw \\+-90\\)")
   message(FATAL_ERROR "figure_eight with the controller overrides exited with ${rc}\n${fout}${err}")
 endif()
 file(READ ${OUT}/frame.json jf)
@@ -118,7 +119,8 @@ math(EXPR slast "${sn} - 1")
 foreach(i RANGE ${slast})
   string(JSON name GET "${jf}" summary ${i} inner_loop)
   string(JSON h GET "${jf}" summary ${i} heading_frame_deg)
-  if(name STREQUAL "tde" AND h EQUAL 150)
+  string(JSON yaw GET "${jf}" summary ${i} yaw_range_deg)
+  if(name STREQUAL "tde" AND h EQUAL 150 AND yaw EQUAL 90)
     set(found ON)
   endif()
 endforeach()
@@ -130,6 +132,14 @@ foreach(bad "tde=" "tde=abc" "tde=181" "xyz=10")
                   RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
   if(rc EQUAL 0 OR NOT err MATCHES "expected NAME=DEG")
     message(FATAL_ERROR "--heading-frame ${bad} was accepted: rc ${rc}, '${err}'")
+  endif()
+endforeach()
+# A yaw range out of [1, 180], or narrower than 180 for a loop without its heading frame.
+foreach(bad "tde=0" "tde=200" "pid=90")
+  execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --heading-frame tde=150
+                          --yaw-range ${bad} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(rc EQUAL 0 OR NOT err MATCHES "expected NAME=DEG|needs its heading frame")
+    message(FATAL_ERROR "--yaw-range ${bad} was accepted: rc ${rc}, '${err}'")
   endif()
 endforeach()
 if(NOT EXISTS ${OUT}/run/trials.csv OR NOT EXISTS ${OUT}/run/plots/plots.gp)

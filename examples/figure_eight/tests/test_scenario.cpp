@@ -117,10 +117,15 @@ TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight
   REQUIRE(s.controller.heading_frame_deg.size() == 2);
   CHECK(std::isnan(s.controller.heading_frame_deg[0]));
   CHECK(std::isnan(s.controller.heading_frame_deg[1]));
+  REQUIRE(s.controller.yaw_range_deg.size() == 2);
+  CHECK(s.controller.yaw_range_deg[0] == 180.0);  // the paper's full turn
+  CHECK(s.controller.yaw_range_deg[1] == 180.0);
 }
 
-TEST_CASE("The controller section: goal trim, heading frame per inner loop, calibrated arm",
-          "[apps][figure_eight]") {
+TEST_CASE(
+    "The controller section: goal trim, heading frame and yaw range per inner loop, "
+    "calibrated arm",
+    "[apps][figure_eight]") {
   const std::string base = R"({"trajectory": {"shape": "gerono", "centre_m": [0, 0, 1.5],
     "half_width_m": 1.0, "half_height_m": 0.5}, "payload": {"pick_up_fraction": 0.25,
     "drop_off_fraction": 0.75}, "inner_loops": ["tde", "pid", "tde-literal"],
@@ -129,7 +134,7 @@ TEST_CASE("The controller section: goal trim, heading frame per inner loop, cali
   SECTION("all of it") {
     const ScenarioResult r = parse_scenario(base + R"({"goal_trim": {"gains": [0.5, 0.7],
         "active": [0.3, 25], "max": [0.1, 15]}, "heading_frame_deg": {"tde": 150, "pid": -180},
-        "calibrated_arm": true}})",
+        "yaw_range_deg": {"tde": 90}, "calibrated_arm": true}})",
                                             "x/s.json");
     INFO(r.error.message());
     REQUIRE(r.ok);
@@ -144,6 +149,10 @@ TEST_CASE("The controller section: goal trim, heading frame per inner loop, cali
     CHECK(c.heading_frame_deg[0] == 150.0);
     CHECK(c.heading_frame_deg[1] == -180.0);
     CHECK(c.heading_frame_deg[2] == 150.0);  // tde-literal follows tde, like its policy
+    REQUIRE(c.yaw_range_deg.size() == 3);
+    CHECK(c.yaw_range_deg[0] == 90.0);
+    CHECK(c.yaw_range_deg[1] == 180.0);  // not named: the full turn
+    CHECK(c.yaw_range_deg[2] == 90.0);   // tde-literal follows tde
   }
   SECTION("true switches the trim on with its defaults, null and false keep it off") {
     const ScenarioResult on = parse_scenario(base + R"({"goal_trim": true}})", "x/s.json");
@@ -169,6 +178,11 @@ TEST_CASE("The controller section: goal trim, heading frame per inner loop, cali
     CHECK(rejected(base + R"({"goal_trim": 1}})").field == "controller.goal_trim");
     CHECK(rejected(base + R"({"calibrated_arm": "yes"}})").field == "controller.calibrated_arm");
     CHECK(rejected(base + R"({"trim": true}})").field == "controller.trim");
+    CHECK(rejected(base + R"({"heading_frame_deg": {"tde": 0}, "yaw_range_deg": {"tde": 0}}})")
+              .field == "controller.yaw_range_deg.tde");
+    // Narrower than the full turn needs the loop's heading frame (pid has none here).
+    CHECK(rejected(base + R"({"heading_frame_deg": {"tde": 0}, "yaw_range_deg": {"pid": 90}}})")
+              .field == "controller.yaw_range_deg.pid");
   }
 }
 

@@ -104,13 +104,23 @@ struct ReachTaskParams {
   /// they use the nominal arm while the plant's links are scaled by the randomisation, so the
   /// policy cannot see up to (s - 1) |p_BE| of its error.
   bool controller_knows_arm = false;
+  /// Half-width R of the yaw action: the policy's psi_d covers [-R, R] of its frame. The
+  /// paper's range is the full turn (R = pi, the default: the controller's action ranges are
+  /// then default_action_params' bit for bit). Both ends of the full turn are the same heading,
+  /// so a Gaussian policy can command +-pi exactly by pushing its yaw noise past the clip (its
+  /// yaw standard deviation then grows without bound while its mean, which only the
+  /// deterministic policy flies, drifts). A narrower range (R < pi) has two distinct ends; it
+  /// needs the heading frame, where every goal has the same heading (choose that heading so the
+  /// yaw the policy needs lies mid-range).
+  Scalar yaw_action_range_rad = kPi<Scalar>;
 
-  /// Copies the controller settings above (goal trim, heading frame) into a flight controller's
-  /// parameters, whatever its outer policy type (the task's, the fault campaign's).
+  /// Copies the controller settings above (goal trim, heading frame, yaw range) into a flight
+  /// controller's parameters, whatever its outer policy type (the task's, the fault campaign's).
   template <class ControllerParams>
   void configure(ControllerParams& cp) const {
     cp.goal_trim = goal_trim;
     cp.heading_frame = heading_frame;
+    set_yaw_action_range(cp.action, yaw_action_range_rad);
   }
 
   /// nullptr when consistent, otherwise what is wrong.
@@ -133,6 +143,12 @@ struct ReachTaskParams {
       return "reach task: goal_turn_rate_max_rad_s needs goal_speed_max_m_s > 0";
     if (const char* m = goal_trim.validate()) return m;
     if (const char* m = heading_frame.validate()) return m;
+    if (!is_finite(yaw_action_range_rad) || !(yaw_action_range_rad > Scalar(0)) ||
+        yaw_action_range_rad > kPi<Scalar>)
+      return "reach task: yaw_action_range_rad must be in (0, pi]";
+    if (yaw_action_range_rad < kPi<Scalar> && !heading_frame.enabled)
+      return "reach task: a yaw action range narrower than +-pi needs the heading frame (goal "
+             "yaws cover the full turn in the world frame)";
     if (!(success_position_m > Scalar(0)) || !(success_angle_rad > Scalar(0)) ||
         !(success_window_s > Scalar(0)))
       return "reach task: success thresholds must be positive";

@@ -9,6 +9,7 @@
 //   decode_action(params, raw[, hold])  clip to [-1, 1] and rescale -> DecodedAction {..,
 //                                    clipped, valid}
 //   encode_action(params, physical)  the inverse map (physical -> normalised), for tests/trainers
+//   set_yaw_action_range(params, R)  psi_d in [-R, R] instead of the full turn
 //
 // Element order (network output and decoded action alike):
 //   index        block        meaning                                               unit
@@ -115,6 +116,14 @@ inline ActionParams<Scalar, N> default_action_params(const ArmModel<Scalar, N>& 
     p.high(L::kJoints + i) = j.upper_rad - m;
   }
   return p;
+}
+
+/// Sets the yaw range to [-range_rad, range_rad] (the defaults' is the full turn, range_rad =
+/// pi); the other elements are left as they are.
+template <typename Scalar, int N>
+inline void set_yaw_action_range(ActionParams<Scalar, N>& p, Scalar range_rad) noexcept {
+  p.low(ActionLayout<N>::kYaw) = -range_rad;
+  p.high(ActionLayout<N>::kYaw) = range_rad;
 }
 
 /// Decoded action in physical units.
