@@ -63,11 +63,11 @@ typename aeromanip::FlightController<Inner, Actor>::Params loop_params(const Sce
   aeromanip_apps::set_goal_trim(p.goal_trim, c.goal_trim, c.trim_gains, c.trim_active, c.trim_max);
   const auto it = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), name);
   if (it != sc.inner_loops.end()) {
-    const double h = c.heading_frame_deg[std::size_t(it - sc.inner_loops.begin())];
+    const std::size_t l = std::size_t(it - sc.inner_loops.begin());
+    const double h = c.heading_frame_deg[l];
     p.heading_frame.enabled = std::isfinite(h);
     if (p.heading_frame.enabled) p.heading_frame.goal_heading_rad = float(h * kPi / 180.0);
-    const std::size_t l = std::size_t(it - sc.inner_loops.begin());
-    if (l < c.yaw_range_deg.size() && c.yaw_range_deg[l] < 180.0)
+    if (c.yaw_range_deg[l] < 180.0)
       aeromanip::set_yaw_action_range(p.action, float(c.yaw_range_deg[l] * kPi / 180.0));
   }
   return p;

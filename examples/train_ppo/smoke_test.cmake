@@ -4,8 +4,8 @@
 # vectors), the evaluation log (a header and a row per iteration) and the best evaluated policy;
 # a third iteration resumed from the checkpoint appends its row to the log. The first run caps
 # the exploration (0.5 moving to 0.2), swaps the position reward, moves the goals and flies the
-# heading frame, the goal trim, the calibrated arm and a yaw range of +-90 deg: the JSON's mean std must respect the cap
-# of its last iteration, and the settings must be reported.
+# heading frame, the goal trim, the calibrated arm and a yaw range of +-90 deg: the JSON's action
+# stds must respect the cap of its last iteration, and the settings must be reported.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
