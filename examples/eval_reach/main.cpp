@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -127,6 +128,9 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
   std::printf("%-10s %8s %6s %21s %21s %18s %8s\n", "loop", "[%]", "", "[cm]", "[deg]", "[cm]",
               "/step");
   nlohmann::json jl = nlohmann::json::array();
+  const auto num = [](double x) {
+    return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+  };
   for (const LoopResult& r : results) {
     const learning::ReachEvaluation& e = r.eval;
     // Mean final error in {W}, and in each goal's yaw frame (forward along the goal's heading,
@@ -145,6 +149,9 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
     if (n > 0) {
       mean /= double(n);
       mean_goal /= double(n);
+    } else {  // no episode ran its course: no mean (null in the JSON, nan in the table)
+      mean.setConstant(std::numeric_limits<double>::quiet_NaN());
+      mean_goal = mean;
     }
     const double p[3] = {e.position_quantile(0.5), e.position_quantile(0.9),
                          e.position_quantile(0.99)};
@@ -153,9 +160,6 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
                 r.inner_loop.c_str(), 100 * e.success_rate(), e.terminations, 100 * p[0],
                 100 * p[1], 100 * p[2], kDeg * a[0], kDeg * a[1], kDeg * a[2], 100 * mean.x(),
                 100 * mean.y(), 100 * mean.z(), e.mean_reward());
-    const auto num = [](double x) {
-      return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
-    };
     jl.push_back(
         {{"inner_loop", r.inner_loop},
          {"episodes", e.episodes},
@@ -164,8 +168,9 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
          {"position_error_m", {{"median", num(p[0])}, {"p90", num(p[1])}, {"p99", num(p[2])}}},
          {"orientation_error_deg",
           {{"median", num(kDeg * a[0])}, {"p90", num(kDeg * a[1])}, {"p99", num(kDeg * a[2])}}},
-         {"mean_error_W_m", {mean.x(), mean.y(), mean.z()}},
-         {"mean_error_goal_yaw_frame_m", {mean_goal.x(), mean_goal.y(), mean_goal.z()}},
+         {"mean_error_W_m", {num(mean.x()), num(mean.y()), num(mean.z())}},
+         {"mean_error_goal_yaw_frame_m",
+          {num(mean_goal.x()), num(mean_goal.y()), num(mean_goal.z())}},
          {"mean_reward_per_step", num(e.mean_reward())},
          {"invalid_policy_outputs", r.invalid_outputs},
          {"wall_s", r.wall_s}});
