@@ -55,9 +55,9 @@ void set_goal_trim(TrimParams& p, bool enabled, const Pair& gains, const Pair& a
 }
 
 /// The controller settings beyond the paper's (docs/pipeline.md): goal trim
-/// (pipeline/goal_trim.hpp), heading frame (pipeline/heading_frame.hpp) and calibrated arm, the
-/// same options in every app that has them. Degrees on the command line, radians in the
-/// parameters.
+/// (pipeline/goal_trim.hpp), heading frame (pipeline/heading_frame.hpp), yaw range, joint slew
+/// and calibrated arm, the same options in every app that has them. Degrees on the command line,
+/// radians in the parameters.
 struct ControllerOptions {
   bool goal_trim = false;                      ///< --goal-trim
   std::vector<double> trim_gains{1.0, 1.0};    ///< k_p, k_R [1/s]
@@ -67,9 +67,10 @@ struct ControllerOptions {
   double heading_deg = 0;                      ///< its goal heading [deg]
   bool calibrated_arm = false;                 ///< --calibrated-arm
   double yaw_range_deg = 180;                  ///< --yaw-range: half-width of the yaw action
+  double joint_slew = 0;                       ///< --joint-slew [rad/s] (0: off)
 
   /// Copies the options into a learning::ReachTaskParams<Scalar> (goal_trim, heading_frame,
-  /// controller_knows_arm, yaw_action_range_rad).
+  /// controller_knows_arm, yaw_action_range_rad, joint_slew_rate_rad_s).
   template <class TaskParams>
   void apply(TaskParams& tp) const {
     using S = decltype(tp.goal_trim.position_gain_per_s);
@@ -79,6 +80,7 @@ struct ControllerOptions {
     tp.heading_frame.goal_heading_rad = S(heading_deg * kRad);
     tp.controller_knows_arm = calibrated_arm;
     if (yaw_range_deg < 180) tp.yaw_action_range_rad = S(yaw_range_deg * kRad);  // else: pi
+    tp.joint_slew_rate_rad_s = S(joint_slew);
   }
   /// The settings for a JSON report: name, value pairs (nullptr for a heading that is off).
   template <class Json>
@@ -88,11 +90,13 @@ struct ControllerOptions {
     j["heading_frame_deg"] = heading_frame ? Json(heading_deg) : Json(nullptr);
     j["calibrated_arm"] = calibrated_arm;
     j["yaw_range_deg"] = yaw_range_deg;
+    j["joint_slew_rad_s"] = joint_slew;
   }
 };
 
 /// --goal-trim [--goal-trim-gains, --goal-trim-active, --goal-trim-max], --heading-frame DEG
-/// [--yaw-range DEG] and --calibrated-arm; `each` names what the settings apply to in the help
+/// [--yaw-range DEG], --joint-slew RAD_S and --calibrated-arm; `each` names what the settings apply
+/// to in the help
 /// ("episode", "flight").
 inline void add_controller_options(CLI::App& app, ControllerOptions& c,
                                    const std::string& each = "episode") {
@@ -132,6 +136,11 @@ inline void add_controller_options(CLI::App& app, ControllerOptions& c,
       ->check(CLI::Range(1.0, 180.0))
       ->check(kFiniteNumber)
       ->needs(heading);
+  app.add_option("--joint-slew", c.joint_slew,
+                 "the joint reference follows the policy's joint angles at most RAD_S rad/s, "
+                 "like a servo's profile velocity (default 0: off, the paper's controller)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->check(kFiniteNumber);
   app.add_flag("--calibrated-arm", c.calibrated_arm,
                "the controllers' kinematics know each " + each +
                    "'s randomised link lengths (default: the nominal arm, so up to 6 cm of the "

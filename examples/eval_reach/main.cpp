@@ -172,10 +172,23 @@ int report(const Options& o, const MlpFileData* d, const std::vector<LoopResult>
          {"mean_error_goal_yaw_frame_m",
           {num(mean_goal.x()), num(mean_goal.y()), num(mean_goal.z())}},
          {"mean_reward_per_step", num(e.mean_reward())},
+         {"inner_loop_saturated_fraction", num(e.inner_saturated_fraction())},
+         {"joint_torque_limit_fraction",
+          {num(e.joint_torque_limit_fraction(0)), num(e.joint_torque_limit_fraction(1)),
+           num(e.joint_torque_limit_fraction(2))}},
          {"invalid_policy_outputs", r.invalid_outputs},
          {"wall_s", r.wall_s}});
   }
   std::printf("(terminated episodes count as infinite error in the quantiles)\n");
+  std::printf("\ntorque limits, share of the inner-loop ticks flown:\n%-10s %12s %26s\n", "inner",
+              "inner loop", "joint 1 / 2 / 3 at the");
+  std::printf("%-10s %12s %26s\n", "loop", "saturated", "servo's torque limit");
+  for (const LoopResult& r : results) {
+    const learning::ReachEvaluation& e = r.eval;
+    std::printf("%-10s %11.1f%% %9.1f%% /%5.1f%% /%5.1f%%\n", r.inner_loop.c_str(),
+                100 * e.inner_saturated_fraction(), 100 * e.joint_torque_limit_fraction(0),
+                100 * e.joint_torque_limit_fraction(1), 100 * e.joint_torque_limit_fraction(2));
+  }
 
   if (!o.csv.empty()) {
     std::ofstream f(o.csv);

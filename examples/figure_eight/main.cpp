@@ -50,6 +50,7 @@ struct Options {
   bool goal_trim = false;                      ///< --goal-trim: on with the scenario's gains
   std::vector<std::string> heading_overrides;  ///< NAME=DEG
   std::vector<std::string> yaw_overrides;      ///< NAME=DEG (--yaw-range)
+  std::vector<std::string> slew_overrides;     ///< NAME=RAD_S (--joint-slew)
   bool calibrated_arm = false;
 };
 
@@ -69,6 +70,7 @@ typename aeromanip::FlightController<Inner, Actor>::Params loop_params(const Sce
     if (p.heading_frame.enabled) p.heading_frame.goal_heading_rad = float(h * kPi / 180.0);
     if (c.yaw_range_deg[l] < 180.0)
       aeromanip::set_yaw_action_range(p.action, float(c.yaw_range_deg[l] * kPi / 180.0));
+    p.joint_slew_rate_rad_s = float(c.joint_slew_rad_s[l]);
   }
   return p;
 }
@@ -368,8 +370,9 @@ int run(const Options& o) {
   if (o.calibrated_arm) sc.controller.calibrated_arm = true;
   // NAME=DEG overrides of a per-loop angle: NAME one of the scenario's inner loops, DEG in
   // [lo, hi].
-  const auto override_angles = [&sc](const std::vector<std::string>& ovs, const char* option,
-                                     double lo, double hi, std::vector<double>& out) {
+  const auto override_values = [&sc](const std::vector<std::string>& ovs, const char* option,
+                                     const char* unit, double lo, double hi,
+                                     std::vector<double>& out) {
     for (const std::string& ov : ovs) {
       const std::size_t eq = ov.find('=');
       const std::string name = eq == std::string::npos ? std::string() : ov.substr(0, eq);
@@ -384,18 +387,21 @@ int run(const Options& o) {
       }
       if (!ok) {
         std::fprintf(stderr,
-                     "figure_eight: %s %s: expected NAME=DEG with NAME one of the scenario's "
-                     "inner loops and DEG a number in [%g, %g]\n",
-                     option, ov.c_str(), lo, hi);
+                     "figure_eight: %s %s: expected NAME=%s with NAME one of the scenario's "
+                     "inner loops and %s a number in [%g, %g]\n",
+                     option, ov.c_str(), unit, unit, lo, hi);
         return false;
       }
       out[std::size_t(it - sc.inner_loops.begin())] = deg;
     }
     return true;
   };
-  if (!override_angles(o.heading_overrides, "--heading-frame", -180.0, 180.0,
+  if (!override_values(o.heading_overrides, "--heading-frame", "DEG", -180.0, 180.0,
                        sc.controller.heading_frame_deg) ||
-      !override_angles(o.yaw_overrides, "--yaw-range", 1.0, 180.0, sc.controller.yaw_range_deg))
+      !override_values(o.yaw_overrides, "--yaw-range", "DEG", 1.0, 180.0,
+                       sc.controller.yaw_range_deg) ||
+      !override_values(o.slew_overrides, "--joint-slew", "RAD_S", 0.0, 100.0,
+                       sc.controller.joint_slew_rad_s))
     return 2;
   for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
     if (sc.controller.yaw_range_deg[l] < 180.0 &&
@@ -414,10 +420,16 @@ int run(const Options& o) {
                   (sc.controller.yaw_range_deg[l] < 180.0
                        ? " (yaw +-" + fixed(sc.controller.yaw_range_deg[l], 0) + ")"
                        : std::string());
-    if (sc.controller.goal_trim || sc.controller.calibrated_arm || !frames.empty())
-      std::printf("figure_eight: controllers beyond the paper's:%s%s%s%s\n",
+    std::string slews;
+    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
+      if (sc.controller.joint_slew_rad_s[l] > 0.0)
+        slews += " " + sc.inner_loops[l] + " " + fixed(sc.controller.joint_slew_rad_s[l], 1);
+    if (sc.controller.goal_trim || sc.controller.calibrated_arm || !frames.empty() ||
+        !slews.empty())
+      std::printf("figure_eight: controllers beyond the paper's:%s%s%s%s%s%s\n",
                   sc.controller.goal_trim ? " goal trim;" : "",
                   frames.empty() ? "" : " heading frame [deg]", frames.c_str(),
+                  slews.empty() ? "" : "; joint slew [rad/s]", slews.c_str(),
                   sc.controller.calibrated_arm ? "; calibrated arm" : "");
   }
   if (sc.trajectory.preview_s > 0)
@@ -643,6 +655,7 @@ int run(const Options& o) {
                          {"policy", sc.policy_paths[l]},
                          {"heading_frame_deg", num(sc.controller.heading_frame_deg[l])},
                          {"yaw_range_deg", sc.controller.yaw_range_deg[l]},
+                         {"joint_slew_rad_s", sc.controller.joint_slew_rad_s[l]},
                          {"mean_rmse_m", num(loop_mean[l])},
                          {"rmse_std_m", num(loop_std[l])},
                          {"rmse_reduction_vs_pid", num(reduction[l])}});
@@ -710,6 +723,9 @@ int main(int argc, char** argv) {
   app.add_option("--yaw-range", o.yaw_overrides,
                  "override controller.yaw_range_deg: NAME=DEG (the yaw action of inner loop NAME "
                  "covers [-DEG, DEG] of its heading frame); repeatable");
+  app.add_option("--joint-slew", o.slew_overrides,
+                 "override controller.joint_slew_rad_s: NAME=RAD_S (the joint reference of inner "
+                 "loop NAME follows its policy at most RAD_S rad/s; 0: off); repeatable");
   app.add_flag("--calibrated-arm", o.calibrated_arm,
                "override controller.calibrated_arm: on (the controllers' kinematics know each "
                "trial's randomised arm)");

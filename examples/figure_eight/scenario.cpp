@@ -320,10 +320,13 @@ bool read_controller(Reader& r, const json& root, Scenario& s) {
   ControllerSpec& c = s.controller;
   c.heading_frame_deg.assign(s.inner_loops.size(), std::nan(""));
   c.yaw_range_deg.assign(s.inner_loops.size(), 180.0);
+  c.joint_slew_rad_s.assign(s.inner_loops.size(), 0.0);
   const json* v = r.member(root, "", "controller", false);
   if (v == nullptr || v->is_null()) return !r.failed;
   const std::string p = "controller";
-  if (!r.object(*v, p, {"goal_trim", "heading_frame_deg", "yaw_range_deg", "calibrated_arm"}))
+  if (!r.object(*v, p,
+                {"goal_trim", "heading_frame_deg", "yaw_range_deg", "joint_slew_rad_s",
+                 "calibrated_arm"}))
     return false;
   // {loop: number} (or null: none named) into out, in inner_loops order.
   const auto per_loop = [&r, &s, &v, &p](const char* field, double lo, double hi,
@@ -376,6 +379,8 @@ bool read_controller(Reader& r, const json& root, Scenario& s) {
       return r.fail(p + ".yaw_range_deg." + s.inner_loops[l],
                     "180 unless controller.heading_frame_deg names this inner loop (a narrower "
                     "yaw range needs the heading frame)");
+  if (!per_loop("joint_slew_rad_s", 0.0, 100.0, c.joint_slew_rad_s, "a rate [rad/s] (0: off)"))
+    return false;
   if (const json* a = r.member(*v, p, "calibrated_arm", false)) {
     if (!a->is_boolean()) return r.fail(p + ".calibrated_arm", "true or false");
     c.calibrated_arm = a->get<bool>();

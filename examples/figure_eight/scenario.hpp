@@ -83,6 +83,10 @@ struct ControllerSpec {
   /// the paper's) unless named; below 180 the loop needs its heading frame. tde-literal takes
   /// tde's unless it names its own.
   std::vector<double> yaw_range_deg;
+  /// Joint reference slew rate of each inner loop's controller [rad/s], inner_loops order
+  /// (FlightControllerParams::joint_slew_rate_rad_s): 0 (off, the paper's) unless named.
+  /// tde-literal takes tde's unless it names its own.
+  std::vector<double> joint_slew_rad_s;
   bool calibrated_arm = false;  ///< the kinematics know each trial's randomised arm
 };
 

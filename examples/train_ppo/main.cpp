@@ -153,6 +153,9 @@ int train(const Options& o) {
   if (o.controller.yaw_range_deg < 180)
     std::printf("train_ppo: yaw action in [-%g, %g] deg of the heading frame (not the full turn)\n",
                 o.controller.yaw_range_deg, o.controller.yaw_range_deg);
+  if (o.controller.joint_slew > 0)
+    std::printf("train_ppo: joint reference slewed at %g rad/s (not the paper's controller)\n",
+                o.controller.joint_slew);
   if (o.reward_pos.size() == 4)
     std::printf("train_ppo: position reward %g exp(-%g d^2) + %g exp(-%g d^2) (not the paper's)\n",
                 o.reward_pos[0], o.reward_pos[1], o.reward_pos[2], o.reward_pos[3]);

@@ -12,6 +12,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "aeromanip/control/delay_estimator_controller.hpp"
@@ -69,6 +70,10 @@ struct Replica {
   SampledGoal<double> goal;
   int steps = 0;
   RewardTerms<double> last;  ///< the terms of the last step (kept across a restart)
+  /// Inner-loop ticks flown, ticks with the inner loop saturated, and per joint ticks with the
+  /// commanded torque at the actuator's limit (counted here from the controller's outputs).
+  long ticks = 0, saturated_ticks = 0;
+  Eigen::Vector3i joint_limit_ticks = Eigen::Vector3i::Zero();
 
   Replica(const learning::ReachTaskParams<double>& params, std::uint64_t seed, int index)
       : p(params), env(params.plant, params.sensors), fc(controller_params(params), policy) {
@@ -83,6 +88,7 @@ struct Replica {
     auto c = FlightController<Inner, ConstantPolicy>::default_params(params.plant.platform);
     c.goal_trim = params.goal_trim;
     c.heading_frame = params.heading_frame;
+    c.joint_slew_rate_rad_s = params.joint_slew_rate_rad_s;
     return c;
   }
   void start() {
@@ -106,6 +112,12 @@ struct Replica {
     bool rejected = false;
     for (int k = 0; k < 3; ++k) {
       const auto& out = fc.step(sim::measurement_from_readings(env.readings()), goal.T_WG);
+      ++ticks;
+      if (out.status.has(FlightFlag::kInnerLoopSaturated)) ++saturated_ticks;
+      for (int j = 0; j < 3; ++j)
+        if (std::abs(out.joint_torque_Nm(j)) >=
+            p.plant.platform.joint_actuators[std::size_t(j)].torque_limit_Nm)
+          ++joint_limit_ticks(j);
       rejected |=
           env.step(out.rotor_thrust_N, out.joint_torque_Nm) == sim::StepStatus::kStateRejected;
     }
@@ -207,9 +219,12 @@ TEST_CASE("reach task: observations, rewards and flags equal the deployed loop's
   }
 }
 
-TEST_CASE("reach task: with goal trim, heading frame and calibrated arm, the deployed loop's",
-          "[reach]") {
+TEST_CASE(
+    "reach task: with goal trim, heading frame, joint slew and calibrated arm, the deployed "
+    "loop's",
+    "[reach]") {
   learning::ReachTaskParams<double> p;
+  p.joint_slew_rate_rad_s = 4.0;
   p.goal_trim.enabled = true;
   p.goal_trim.active_distance_m = 10.0;  // integrating throughout these short flights
   p.goal_trim.active_angle_rad = 3.0;
@@ -221,6 +236,7 @@ TEST_CASE("reach task: with goal trim, heading frame and calibrated arm, the dep
   Task task(p, envs);
   REQUIRE(task.controller_params().goal_trim.enabled);
   REQUIRE(task.controller_params().heading_frame.goal_heading_rad == 2.5);
+  REQUIRE(task.controller_params().joint_slew_rate_rad_s == 4.0);
   Mat obs;
   task.reset(seed, obs);
   std::vector<std::unique_ptr<Replica>> reps;
@@ -318,6 +334,11 @@ TEST_CASE("reach task: a narrower yaw action is the full turn's, rescaled", "[re
   CHECK(bad.validate() != nullptr);
   bad.yaw_action_range_rad = kPi<double>;
   CHECK(bad.validate() == nullptr);
+  // A joint slew rate is finite and >= 0 (0: off).
+  for (double v : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    bad.joint_slew_rate_rad_s = v;
+    CHECK(std::string(bad.validate()).find("joint_slew_rate_rad_s") != std::string::npos);
+  }
 }
 
 TEST_CASE("reach task: 500 policy steps truncate (not terminate) and restart", "[reach]") {
@@ -566,6 +587,61 @@ TEST_CASE("reach evaluation: one record per episode, equal to a replica's window
   double mean = 0;
   for (const auto& rec : r.records) mean += rec.mean_reward / envs;
   CHECK(r.mean_reward() == Approx(mean).epsilon(1e-12));
+}
+
+TEST_CASE("reach evaluation: torque-limit counts equal the deployed loop's, per tick", "[reach]") {
+  // Joint commands that jump between the ends of their ranges every policy step drive the servos
+  // into their torque limits (the pattern a policy can learn when the inner loop saturates);
+  // an arm held hanging straight down (no gravity torque at the shoulder) stays well inside. The
+  // task's counts must equal the ones counted here on the deployed loop, tick by tick, for both.
+  learning::ReachTaskParams<double> p;  // randomised plants, sensors on
+  const int envs = 3;
+  const std::uint64_t seed = 21;
+  long limit_ticks[2] = {0, 0};
+  for (int pattern = 0; pattern < 2; ++pattern) {
+    Task task(p, envs);
+    int k = 0;
+    const auto raw_at = [&](int t) {
+      Action raw = Action::Zero();
+      raw(2) = 0.05;
+      if (pattern == 0) {
+        raw.tail<3>().setConstant(t % 2 == 0 ? 1.0 : -1.0);
+      } else {
+        raw(7) = 1.0;  // shoulder at its upper limit: the arm hangs straight down
+      }
+      return raw;
+    };
+    const learning::ReachEvaluation r =
+        learning::evaluate_reach(task, seed, [&](const Mat&, Mat& a) {
+          for (int e = 0; e < envs; ++e) a.col(e) = raw_at(k);
+          ++k;
+        });
+    long ticks = 0, sat = 0, j1 = 0;
+    for (int e = 0; e < envs; ++e) {
+      Replica rep(p, seed, e);
+      bool terminated = false, truncated = false;
+      for (int t = 0; t < 500 && !terminated && !truncated; ++t)
+        rep.step(raw_at(t), terminated, truncated);
+      const auto& rec = r.records[std::size_t(e)];
+      CHECK(rec.ticks == rep.ticks);
+      CHECK(rec.ticks == 3L * rec.steps);
+      CHECK(rec.inner_saturated_ticks == rep.saturated_ticks);
+      REQUIRE(rec.joint_torque_limit_ticks.size() == 3);
+      for (int j = 0; j < 3; ++j)
+        CHECK(rec.joint_torque_limit_ticks[std::size_t(j)] == rep.joint_limit_ticks(j));
+      ticks += rec.ticks;
+      sat += rec.inner_saturated_ticks;
+      j1 += rec.joint_torque_limit_ticks[0];
+    }
+    CHECK(r.inner_saturated_fraction() == Approx(double(sat) / double(ticks)).epsilon(1e-15));
+    CHECK(r.joint_torque_limit_fraction(0) == Approx(double(j1) / double(ticks)).epsilon(1e-15));
+    CHECK(std::isnan(r.joint_torque_limit_fraction(3)));  // no such joint: no ticks
+    limit_ticks[pattern] = j1;
+  }
+  INFO("shoulder ticks at the limit: jumping " << limit_ticks[0] << ", holding " << limit_ticks[1]);
+  CHECK(limit_ticks[0] > 10 * std::max(1L, limit_ticks[1]));
+  learning::ReachEvaluation none;
+  CHECK(std::isnan(none.inner_saturated_fraction()));
 }
 
 TEST_CASE("reach evaluation: quantiles count a terminated episode as infinite error", "[reach]") {

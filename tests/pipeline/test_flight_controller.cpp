@@ -1,5 +1,7 @@
 // The composed flight controller without a plant: rate gating, the external-action entry,
-// holds, arming, failsafe, configuration checks and the PX4 setpoint scaling.
+// holds, arming, failsafe, the joint reference slew, configuration checks and the PX4 setpoint
+// scaling.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
@@ -209,6 +211,53 @@ TEMPLATE_TEST_CASE("Arming restarts every history: replays are bit-identical", "
   fly(&b);
   REQUIRE(a == b);
   REQUIRE(pol.resets >= 2);
+}
+
+TEMPLATE_TEST_CASE("The joint reference slews toward the policy's joint angles at its rate",
+                   "[pipeline]", float, double) {
+  using S = TestType;
+  using P = Pipe<S, DelayEstimatorController<S, 3>>;
+  CountingPolicy<S> pol;
+  pol.value.setZero();
+  pol.value.template tail<3>() << S(1), S(-1), S(0.5);  // upper, lower, 3/4 of each range
+  auto params = P::default_params(default_platform<S>());
+  const auto target = decode_action(params.action, pol.value).theta_d_rad;
+  const FlightMeasurement<S, 3> m = hover_measurement<S>();  // joints at (0.6, -0.6, 0)
+  SECTION("off (the default): the inner loop tracks theta_d from the first tick") {
+    REQUIRE(params.joint_slew_rate_rad_s == S(0));
+    P fc(params, pol);
+    fc.arm();
+    fc.step(m, goal<S>());
+    REQUIRE(fc.telemetry().reference.theta_d == target);
+  }
+  SECTION("on: from the measured angles, at most rate / inner rate per tick, then the target") {
+    const S rate = S(6);
+    params.joint_slew_rate_rad_s = rate;
+    REQUIRE(params.validate() == nullptr);
+    P fc(params, pol);
+    const S step = rate / params.inner_rate_Hz;
+    for (int flight = 0; flight < 2; ++flight) {  // arm() starts again from the measurement
+      fc.arm();
+      Eigen::Matrix<S, 3, 1> expected = m.theta_rad;
+      for (int k = 0; k < 200; ++k) {
+        fc.step(m, goal<S>());
+        for (int j = 0; j < 3; ++j)
+          expected(j) += std::min(step, std::max(-step, target(j) - expected(j)));
+        const auto& ref = fc.telemetry().reference.theta_d;
+        REQUIRE(fc.telemetry().action.theta_d_rad == target);  // the policy's, unchanged
+        for (int j = 0; j < 3; ++j) REQUIRE(ref(j) == Approx(expected(j)).margin(1e-5));
+        if (k == 0) REQUIRE((ref - m.theta_rad).cwiseAbs().maxCoeff() <= step * S(1.0001));
+      }
+      // (1.57 - 0.6) / 0.02 = 49 ticks for the shoulder, 70 for the elbow: all there by now.
+      REQUIRE((fc.telemetry().reference.theta_d - target).cwiseAbs().maxCoeff() <= S(1e-5));
+    }
+  }
+  SECTION("refused when negative or NaN") {
+    params.joint_slew_rate_rad_s = S(-1);
+    REQUIRE(std::string(params.validate()).find("joint_slew_rate_rad_s") != std::string::npos);
+    params.joint_slew_rate_rad_s = std::numeric_limits<S>::quiet_NaN();
+    REQUIRE(params.validate() != nullptr);
+  }
 }
 
 TEMPLATE_TEST_CASE("Configuration errors are caught at init with a message", "[pipeline]", float,

@@ -102,12 +102,15 @@ if(NOT r1 STREQUAL r2)
   message(FATAL_ERROR "results differ between 1 and 2 threads\n${r1}\n${r2}")
 endif()
 # The controller settings beyond the paper's, from the command line, are used and reported; a
-# heading without a number, or for an inner loop the scenario does not fly, is refused.
+# heading without a number, or for an inner loop the scenario does not fly, is refused, and so
+# is a negative, NaN or missing joint slew.
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --json ${OUT}/frame.json
                         --goal-trim --calibrated-arm --heading-frame tde=150 --yaw-range tde=90
+                        --joint-slew tde=8
                 RESULT_VARIABLE rc OUTPUT_VARIABLE fout ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT fout MATCHES "controllers beyond the paper's: goal trim; heading frame" OR
-   NOT fout MATCHES "tde 150 \\(yaw \\+-90\\)")
+   NOT fout MATCHES "tde 150 \\(yaw \\+-90\\)" OR
+   NOT fout MATCHES "joint slew \\[rad/s\\] tde 8.0")
   message(FATAL_ERROR "figure_eight with the controller overrides exited with ${rc}\n${fout}${err}")
 endif()
 file(READ ${OUT}/frame.json jf)
@@ -120,7 +123,8 @@ foreach(i RANGE ${slast})
   string(JSON name GET "${jf}" summary ${i} inner_loop)
   string(JSON h GET "${jf}" summary ${i} heading_frame_deg)
   string(JSON yaw GET "${jf}" summary ${i} yaw_range_deg)
-  if(name STREQUAL "tde" AND h EQUAL 150 AND yaw EQUAL 90)
+  string(JSON slew GET "${jf}" summary ${i} joint_slew_rad_s)
+  if(name STREQUAL "tde" AND h EQUAL 150 AND yaw EQUAL 90 AND slew EQUAL 8)
     set(found ON)
   endif()
 endforeach()
@@ -140,6 +144,13 @@ foreach(bad "tde=0" "tde=200" "pid=90")
                           --yaw-range ${bad} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
   if(rc EQUAL 0 OR NOT err MATCHES "expected NAME=DEG|needs its heading frame")
     message(FATAL_ERROR "--yaw-range ${bad} was accepted: rc ${rc}, '${err}'")
+  endif()
+endforeach()
+foreach(bad "tde=-1" "tde=nan" "tde=")
+  execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --joint-slew ${bad}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(rc EQUAL 0 OR NOT err MATCHES "expected NAME=RAD_S")
+    message(FATAL_ERROR "--joint-slew ${bad} was accepted: rc ${rc}, '${err}'")
   endif()
 endforeach()
 if(NOT EXISTS ${OUT}/run/trials.csv OR NOT EXISTS ${OUT}/run/plots/plots.gp)

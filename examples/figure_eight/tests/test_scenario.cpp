@@ -120,10 +120,13 @@ TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight
   REQUIRE(s.controller.yaw_range_deg.size() == 2);
   CHECK(s.controller.yaw_range_deg[0] == 180.0);  // the paper's full turn
   CHECK(s.controller.yaw_range_deg[1] == 180.0);
+  REQUIRE(s.controller.joint_slew_rad_s.size() == 2);
+  CHECK(s.controller.joint_slew_rad_s[0] == 0.0);  // off: the paper's controller
+  CHECK(s.controller.joint_slew_rad_s[1] == 0.0);
 }
 
 TEST_CASE(
-    "The controller section: goal trim, heading frame and yaw range per inner loop, "
+    "The controller section: goal trim, heading frame, yaw range and joint slew per inner loop, "
     "calibrated arm",
     "[apps][figure_eight]") {
   const std::string base = R"({"trajectory": {"shape": "gerono", "centre_m": [0, 0, 1.5],
@@ -134,7 +137,8 @@ TEST_CASE(
   SECTION("all of it") {
     const ScenarioResult r = parse_scenario(base + R"({"goal_trim": {"gains": [0.5, 0.7],
         "active": [0.3, 25], "max": [0.1, 15]}, "heading_frame_deg": {"tde": 150, "pid": -180},
-        "yaw_range_deg": {"tde": 90}, "calibrated_arm": true}})",
+        "yaw_range_deg": {"tde": 90}, "joint_slew_rad_s": {"pid": 4, "tde": 8},
+        "calibrated_arm": true}})",
                                             "x/s.json");
     INFO(r.error.message());
     REQUIRE(r.ok);
@@ -153,6 +157,10 @@ TEST_CASE(
     CHECK(c.yaw_range_deg[0] == 90.0);
     CHECK(c.yaw_range_deg[1] == 180.0);  // not named: the full turn
     CHECK(c.yaw_range_deg[2] == 90.0);   // tde-literal follows tde
+    REQUIRE(c.joint_slew_rad_s.size() == 3);
+    CHECK(c.joint_slew_rad_s[0] == 8.0);
+    CHECK(c.joint_slew_rad_s[1] == 4.0);
+    CHECK(c.joint_slew_rad_s[2] == 8.0);  // tde-literal follows tde
   }
   SECTION("true switches the trim on with its defaults, null and false keep it off") {
     const ScenarioResult on = parse_scenario(base + R"({"goal_trim": true}})", "x/s.json");
@@ -180,6 +188,10 @@ TEST_CASE(
     CHECK(rejected(base + R"({"trim": true}})").field == "controller.trim");
     CHECK(rejected(base + R"({"heading_frame_deg": {"tde": 0}, "yaw_range_deg": {"tde": 0}}})")
               .field == "controller.yaw_range_deg.tde");
+    CHECK(rejected(base + R"({"joint_slew_rad_s": {"tde": -1}}})").field ==
+          "controller.joint_slew_rad_s.tde");
+    CHECK(rejected(base + R"({"joint_slew_rad_s": {"pid": "fast"}}})").field ==
+          "controller.joint_slew_rad_s.pid");
     // Narrower than the full turn needs the loop's heading frame (pid has none here).
     CHECK(rejected(base + R"({"heading_frame_deg": {"tde": 0}, "yaw_range_deg": {"pid": 90}}})")
               .field == "controller.yaw_range_deg.pid");

@@ -8,7 +8,10 @@
 //   terminated   it ended early (end effector beyond 5.5 m, a non-finite state);
 //   final errors the mean position and orientation error over the last second (NaN when the
 //                episode terminated);
-//   mean reward  the training reward per step over the episode.
+//   mean reward  the training reward per step over the episode;
+//   torque limits the inner-loop ticks at which the inner loop reported a saturated torque, and
+//                per joint those at which the commanded joint torque reached the actuator's
+//                limit (inner_saturated_fraction(), joint_torque_limit_fraction() pool them).
 // The task must not stagger its first episodes (ReachTaskParams::stagger_first_episodes), so
 // that each environment's first episode is a whole one.
 // TRAINING/EVALUATION SIDE: allocates (the per-episode records), never on the flight path.
@@ -43,6 +46,13 @@ struct ReachEpisodeRecord {
   Eigen::Vector3d goal_rpy_rad = Eigen::Vector3d::Zero();
   /// Mean reward per policy step over the whole episode (the training reward, reward.hpp).
   double mean_reward = std::numeric_limits<double>::quiet_NaN();
+  /// Inner-loop ticks flown in the episode (policy steps x the policy divisor).
+  long ticks = 0;
+  /// Ticks with a body or joint torque of the inner loop at its limit
+  /// (FlightFlag::kInnerLoopSaturated).
+  long inner_saturated_ticks = 0;
+  /// Per joint: ticks with the commanded joint torque at the joint actuator's torque limit.
+  std::vector<long> joint_torque_limit_ticks;
 };
 
 /// The outcome of evaluate_reach: one record per episode (per environment).
@@ -86,6 +96,27 @@ struct ReachEvaluation {
       }
     return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
   }
+  /// Fraction of all inner-loop ticks of all episodes at which the inner loop was saturated
+  /// (NaN without ticks).
+  double inner_saturated_fraction() const noexcept {
+    long t = 0, n = 0;
+    for (const ReachEpisodeRecord& r : records) {
+      t += r.ticks;
+      n += r.inner_saturated_ticks;
+    }
+    return t > 0 ? double(n) / double(t) : std::numeric_limits<double>::quiet_NaN();
+  }
+  /// Fraction of all inner-loop ticks of all episodes at which joint j's commanded torque was at
+  /// its actuator's limit (NaN without ticks).
+  double joint_torque_limit_fraction(int j) const noexcept {
+    long t = 0, n = 0;
+    for (const ReachEpisodeRecord& r : records) {
+      if (std::size_t(j) >= r.joint_torque_limit_ticks.size()) continue;
+      t += r.ticks;
+      n += r.joint_torque_limit_ticks[std::size_t(j)];
+    }
+    return t > 0 ? double(n) / double(t) : std::numeric_limits<double>::quiet_NaN();
+  }
   /// quantile() of the final position errors [m].
   double position_quantile(double q) const {
     return quantile(column(&ReachEpisodeRecord::position_m), q);
@@ -124,6 +155,7 @@ ReachEvaluation evaluate_reach(ReachTask<InnerLoop>& task, std::uint64_t seed, A
     rec.link_length_scale = double(smp.link_length_scale);
     rec.goal_W = task.slot(e).goal.p_WG.template cast<double>();
     rec.goal_rpy_rad = task.slot(e).goal.rpy_rad.template cast<double>();
+    rec.joint_torque_limit_ticks.assign(std::size_t(ReachTask<InnerLoop>::N), 0);
   }
   std::vector<std::uint8_t> done(std::size_t(E), 0);
   std::vector<double> reward_sum(std::size_t(E), 0.0);
@@ -133,9 +165,14 @@ ReachEvaluation evaluate_reach(ReachTask<InnerLoop>& task, std::uint64_t seed, A
     task.step(actions, out);
     obs = out.obs;
     for (int e = 0; e < E; ++e) {
-      const ReachStepInfo<Scalar>& i = task.slot(e).info;
+      const auto& i = task.slot(e).info;
       if (done[std::size_t(e)] != 0) continue;
       reward_sum[std::size_t(e)] += double(out.reward(e));
+      ReachEpisodeRecord& tr = r.records[std::size_t(e)];
+      tr.ticks += i.ticks;
+      tr.inner_saturated_ticks += i.inner_saturated_ticks;
+      for (std::size_t j = 0; j < tr.joint_torque_limit_ticks.size(); ++j)
+        tr.joint_torque_limit_ticks[j] += i.joint_torque_limit_ticks(Eigen::Index(j));
       if (!i.episode_ended) continue;
       done[std::size_t(e)] = 1;
       --remaining;

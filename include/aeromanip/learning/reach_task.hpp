@@ -113,14 +113,21 @@ struct ReachTaskParams {
   /// needs the heading frame, where every goal has the same heading (choose that heading so the
   /// yaw the policy needs lies mid-range).
   Scalar yaw_action_range_rad = kPi<Scalar>;
+  /// The flight controllers' joint reference slew rate [rad/s]
+  /// (FlightControllerParams::joint_slew_rate_rad_s; 0, the default, is off: the paper's
+  /// controller). Without it a policy can learn to command the ends of the joint ranges in turn,
+  /// using the inner loop's saturated joint torques as a switch.
+  Scalar joint_slew_rate_rad_s = Scalar(0);
 
-  /// Copies the controller settings above (goal trim, heading frame, yaw range) into a flight
-  /// controller's parameters, whatever its outer policy type (the task's, the fault campaign's).
+  /// Copies the controller settings above (goal trim, heading frame, yaw range, joint slew) into
+  /// a flight controller's parameters, whatever its outer policy type (the task's, the fault
+  /// campaign's).
   template <class ControllerParams>
   void configure(ControllerParams& cp) const {
     cp.goal_trim = goal_trim;
     cp.heading_frame = heading_frame;
     set_yaw_action_range(cp.action, yaw_action_range_rad);
+    cp.joint_slew_rate_rad_s = joint_slew_rate_rad_s;
   }
 
   /// nullptr when consistent, otherwise what is wrong.
@@ -149,6 +156,8 @@ struct ReachTaskParams {
     if (yaw_action_range_rad < kPi<Scalar> && !heading_frame.enabled)
       return "reach task: a yaw action range narrower than +-pi needs the heading frame (goal "
              "yaws cover the full turn in the world frame)";
+    if (!is_finite(joint_slew_rate_rad_s) || joint_slew_rate_rad_s < Scalar(0))
+      return "reach task: joint_slew_rate_rad_s must be finite and >= 0 (0: off)";
     if (!(success_position_m > Scalar(0)) || !(success_angle_rad > Scalar(0)) ||
         !(success_window_s > Scalar(0)))
       return "reach task: success thresholds must be positive";
@@ -156,8 +165,8 @@ struct ReachTaskParams {
   }
 };
 
-/// What happened in the last step() of one environment (for tests and logging).
-template <typename Scalar>
+/// What happened in the last step() of one environment (for tests and logging). N: arm joints.
+template <typename Scalar, int N = 3>
 struct ReachStepInfo {
   RewardTerms<Scalar> terms;    ///< the reward terms of the step
   Termination termination;      ///< check_termination's verdict
@@ -175,6 +184,14 @@ struct ReachStepInfo {
   Eigen::Vector3d final_error_W =
       Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   int steps_taken = 0;  ///< policy steps of the episode that this step belonged to
+  /// Inner-loop ticks of the step (the policy divisor).
+  int ticks = 0;
+  /// Ticks at which the flight controller reported a body or joint torque of the inner loop at
+  /// its limit (FlightFlag::kInnerLoopSaturated).
+  int inner_saturated_ticks = 0;
+  /// Per joint: ticks at which the commanded joint torque reached the joint actuator's torque
+  /// limit (the servo saturates: it delivers less than the inner loop asked).
+  Eigen::Matrix<int, N, 1> joint_torque_limit_ticks = Eigen::Matrix<int, N, 1>::Zero();
 };
 
 /// The batched reach environment (see the header comment). Scalar = InnerLoop::Scalar.
@@ -229,7 +246,7 @@ class ReachTask {
     int window_count = 0;
     bool partial = false;  ///< a staggered first episode (not counted)
     /// What the last step() did in this environment.
-    ReachStepInfo<Scalar> info;
+    ReachStepInfo<Scalar, N> info;
   };
 
   /// `params.validate()` must be nullptr (asserted): check it first.
@@ -267,7 +284,7 @@ class ReachTask {
         s.steps = offset(s.rng);
         s.partial = true;
       }
-      s.info = ReachStepInfo<Scalar>{};
+      s.info = ReachStepInfo<Scalar, N>{};
       observe(s, obs.col(e));
     }
     episodes_ = successes_ = 0;
@@ -295,7 +312,7 @@ class ReachTask {
         },
         &ctx);
     for (int e = 0; e < num_envs(); ++e) {
-      const ReachStepInfo<Scalar>& i = slots_[std::size_t(e)]->info;
+      const ReachStepInfo<Scalar, N>& i = slots_[std::size_t(e)]->info;
       if (!i.episode_ended || i.partial_episode) continue;
       ++episodes_;
       if (i.success) ++successes_;
@@ -401,14 +418,22 @@ class ReachTask {
   void step_one(int e, const Matrix& actions, EnvStep<Scalar>& out) noexcept {
     Slot& s = *slots_[std::size_t(e)];
     const typename Controller::RawAction raw = actions.col(e);
-    ReachStepInfo<Scalar> info;
+    ReachStepInfo<Scalar, N> info;
     const int ticks = cp_.policy_divisor();
+    const auto& actuators = s.env.plant().platform().joint_actuators;
     for (int k = 0; k < ticks; ++k) {
       const auto m = sim::measurement_from_readings(s.env.readings());
       const auto& o = s.fc.step_with_action(m, raw);
+      if (o.status.has(FlightFlag::kInnerLoopSaturated)) ++info.inner_saturated_ticks;
+      for (int j = 0; j < N; ++j) {
+        using std::abs;
+        if (abs(o.joint_torque_Nm(j)) >= actuators[std::size_t(j)].torque_limit_Nm)
+          ++info.joint_torque_limit_ticks(j);
+      }
       if (s.env.step(o.rotor_thrust_N, o.joint_torque_Nm) == sim::StepStatus::kStateRejected)
         info.state_rejected = true;
     }
+    info.ticks = ticks;
     ++s.steps;
     info.steps_taken = s.steps;
     const PolicyState<Scalar, N> truth =

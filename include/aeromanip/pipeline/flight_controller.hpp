@@ -35,6 +35,9 @@
 //                                        calibrated arm); the platform's nominal one by default
 // step(m, g) is literally: if due, raw = policy(policy_observation(m, g));
 // step_with_action(m, raw).
+// Joint reference slew (Params::joint_slew_rate_rad_s > 0; off by default, the paper's
+// controller): the inner loop tracks a reference that follows the policy's theta_d at a bounded
+// rate (telemetry: action.theta_d_rad is the policy's, reference.theta_d the one tracked).
 //
 // Safety (docs/pipeline.md): nothing non-finite ever reaches an output.
 //  - non-finite or rejected policy output: the last valid action is held (kPolicyRejected); before
@@ -51,6 +54,7 @@
 // Nothing in step() allocates, throws or reads a clock; float and double.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -205,6 +209,13 @@ struct FlightControllerParams {
   /// The policy's view turned about the vertical to a fixed goal heading
   /// (pipeline/heading_frame.hpp): disabled by default, the paper's world frame.
   HeadingFrameParams<Scalar> heading_frame;
+  /// Rate limit of the joint reference [rad/s]; 0 (the default) is off: the paper's controller,
+  /// where the inner loop tracks the policy's theta_d as given. When positive, the inner loop
+  /// tracks a reference that moves toward theta_d by at most joint_slew_rate_rad_s / inner_rate_Hz
+  /// per tick, starting from the measured joint angles at the first tick after arm(), like a
+  /// servo's profile velocity: a policy then cannot use the joint-angle command as a torque
+  /// switch (commanding the ends of the range in turn, the joints at their torque limits).
+  Scalar joint_slew_rate_rad_s = Scalar(0);
 
   /// Inner ticks per policy tick (inner_rate_Hz / policy_rate_Hz rounded).
   int policy_divisor() const noexcept {
@@ -226,6 +237,8 @@ struct FlightControllerParams {
     if (const char* m = allocation.validate()) return m;
     if (const char* m = goal_trim.validate()) return m;
     if (const char* m = heading_frame.validate()) return m;
+    if (!is_finite(joint_slew_rate_rad_s) || joint_slew_rate_rad_s < Scalar(0))
+      return "flight controller: joint_slew_rate_rad_s must be finite and >= 0 (0: off)";
     if (!is_finite(inner_rate_Hz) || !(inner_rate_Hz > Scalar(0)))
       return "flight controller: inner_rate_Hz must be positive";
     if (!is_finite(policy_rate_Hz) || !(policy_rate_Hz > Scalar(0)) ||
@@ -507,6 +520,7 @@ class FlightController {
       return o;
     }
 
+    if (p_.joint_slew_rate_rad_s > Scalar(0)) slew_joint_reference(policy_tick, usable, im);
     if (p_.feed_back_achieved_torque && usable && have_applied_) {
       im.applied_valid = true;
       im.applied_torque_B_Nm = applied_.mean();
@@ -567,7 +581,24 @@ class FlightController {
     if (++phase_ >= divisor_) phase_ = 0;
   }
 
+  // The rate-limited joint reference (joint_slew_rate_rad_s > 0): the policy's theta_d, set in
+  // tel_.reference on policy ticks, becomes the target; the reference the inner loop tracks
+  // moves toward it by at most the rate times dt, from the measured angles after arm().
+  void slew_joint_reference(bool policy_tick, bool usable,
+                            const InnerLoopMeasurement<Scalar, N>& im) noexcept {
+    if (policy_tick) slew_target_ = tel_.reference.theta_d;
+    if (!slew_started_) {
+      slew_reference_ = usable ? im.theta : slew_target_;
+      slew_started_ = true;
+    }
+    const Scalar step = p_.joint_slew_rate_rad_s * dt_;
+    for (int j = 0; j < N; ++j)
+      slew_reference_(j) += std::min(step, std::max(-step, slew_target_(j) - slew_reference_(j)));
+    tel_.reference.theta_d = slew_reference_;
+  }
+
   void restart() noexcept {
+    slew_started_ = false;
     inner_.reset();
     alloc_.reset();
     if (policy_ != nullptr) policy_->reset();
@@ -641,7 +672,10 @@ class FlightController {
   ArmModel<Scalar, N> kin_arm_;  ///< the observation's kinematic model (set_kinematic_arm)
   int divisor_ = 3;              ///< inner ticks per policy tick
   Scalar dt_ = Scalar(1) / Scalar(300);
-  Scalar dt_policy_ = Scalar(1) / Scalar(100);  ///< policy period: divisor_ x dt_
+  Scalar dt_policy_ = Scalar(1) / Scalar(100);        ///< policy period: divisor_ x dt_
+  JointVector slew_target_ = JointVector::Zero();     ///< the policy's theta_d (slew on)
+  JointVector slew_reference_ = JointVector::Zero();  ///< what the inner loop tracks (slew on)
+  bool slew_started_ = false;
   bool armed_ = false;
   int phase_ = 0;  ///< inner ticks since the last policy tick, in [0, divisor_)
   int bad_ticks_ = 0;
