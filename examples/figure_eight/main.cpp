@@ -368,8 +368,8 @@ int run(const Options& o) {
   if (o.preview_s >= 0) sc.trajectory.preview_s = o.preview_s;
   if (o.goal_trim) sc.controller.goal_trim = true;
   if (o.calibrated_arm) sc.controller.calibrated_arm = true;
-  // NAME=DEG overrides of a per-loop angle: NAME one of the scenario's inner loops, DEG in
-  // [lo, hi].
+  // NAME=VALUE overrides of a per-loop setting: NAME one of the scenario's inner loops, VALUE
+  // in [lo, hi].
   const auto override_values = [&sc](const std::vector<std::string>& ovs, const char* option,
                                      const char* unit, double lo, double hi,
                                      std::vector<double>& out) {
@@ -394,6 +394,18 @@ int run(const Options& o) {
       }
       out[std::size_t(it - sc.inner_loops.begin())] = deg;
     }
+    // tde-literal flies tde's policy: it follows a tde override unless it is named itself
+    // (as in the scenario file).
+    const auto lit = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), "tde-literal");
+    const auto tde = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), "tde");
+    const auto named = [&ovs](const std::string& n) {
+      return std::any_of(ovs.begin(), ovs.end(),
+                         [&n](const std::string& ov) { return ov.rfind(n + "=", 0) == 0; });
+    };
+    if (lit != sc.inner_loops.end() && tde != sc.inner_loops.end() && named("tde") &&
+        !named("tde-literal"))
+      out[std::size_t(lit - sc.inner_loops.begin())] =
+          out[std::size_t(tde - sc.inner_loops.begin())];
     return true;
   };
   if (!override_values(o.heading_overrides, "--heading-frame", "DEG", -180.0, 180.0,

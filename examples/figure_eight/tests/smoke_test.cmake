@@ -127,6 +127,11 @@ foreach(i RANGE ${slast})
   if(name STREQUAL "tde" AND h EQUAL 150 AND yaw EQUAL 90 AND slew EQUAL 8)
     set(found ON)
   endif()
+  # tde-literal flies tde's policy and follows tde's overrides.
+  if(name STREQUAL "tde-literal" AND (NOT h EQUAL 150 OR NOT yaw EQUAL 90 OR NOT slew EQUAL 8))
+    message(FATAL_ERROR "tde-literal did not follow tde's overrides: heading ${h}, yaw ${yaw}, "
+                        "joint slew ${slew}")
+  endif()
 endforeach()
 if(NOT trim STREQUAL "ON" OR NOT arm STREQUAL "ON" OR NOT found)
   message(FATAL_ERROR "frame.json reports trim ${trim}, arm ${arm}, tde heading found ${found}")
