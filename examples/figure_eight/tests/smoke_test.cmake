@@ -136,11 +136,19 @@ endforeach()
 if(NOT trim STREQUAL "ON" OR NOT arm STREQUAL "ON" OR NOT found)
   message(FATAL_ERROR "frame.json reports trim ${trim}, arm ${arm}, tde heading found ${found}")
 endif()
-foreach(bad "tde=" "tde=abc" "tde=181" "xyz=10")
-  execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --heading-frame ${bad}
+# Malformed or out-of-range per-loop overrides (option|value|expected form).
+foreach(bad "--heading-frame|tde=|NAME=DEG" "--heading-frame|tde=abc|NAME=DEG"
+        "--heading-frame|tde=181|NAME=DEG" "--heading-frame|xyz=10|NAME=DEG"
+        "--joint-slew|tde=-1|NAME=RAD_S" "--joint-slew|tde=nan|NAME=RAD_S"
+        "--joint-slew|tde=|NAME=RAD_S")
+  string(REPLACE "|" ";" parts "${bad}")
+  list(GET parts 0 opt)
+  list(GET parts 1 val)
+  list(GET parts 2 form)
+  execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 ${opt} ${val}
                   RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-  if(rc EQUAL 0 OR NOT err MATCHES "expected NAME=DEG")
-    message(FATAL_ERROR "--heading-frame ${bad} was accepted: rc ${rc}, '${err}'")
+  if(rc EQUAL 0 OR NOT err MATCHES "expected ${form}")
+    message(FATAL_ERROR "${opt} ${val} was accepted: rc ${rc}, '${err}'")
   endif()
 endforeach()
 # A yaw range out of [1, 180], or narrower than 180 for a loop without its heading frame.
@@ -149,13 +157,6 @@ foreach(bad "tde=0" "tde=200" "pid=90")
                           --yaw-range ${bad} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
   if(rc EQUAL 0 OR NOT err MATCHES "expected NAME=DEG|needs its heading frame")
     message(FATAL_ERROR "--yaw-range ${bad} was accepted: rc ${rc}, '${err}'")
-  endif()
-endforeach()
-foreach(bad "tde=-1" "tde=nan" "tde=")
-  execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --joint-slew ${bad}
-                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-  if(rc EQUAL 0 OR NOT err MATCHES "expected NAME=RAD_S")
-    message(FATAL_ERROR "--joint-slew ${bad} was accepted: rc ${rc}, '${err}'")
   endif()
 endforeach()
 if(NOT EXISTS ${OUT}/run/trials.csv OR NOT EXISTS ${OUT}/run/plots/plots.gp)
