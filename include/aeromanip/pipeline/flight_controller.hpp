@@ -520,7 +520,7 @@ class FlightController {
       return o;
     }
 
-    if (p_.joint_slew_rate_rad_s > Scalar(0)) slew_joint_reference(policy_tick, usable, im);
+    if (p_.joint_slew_rate_rad_s > Scalar(0)) slew_joint_reference(usable, im);
     if (p_.feed_back_achieved_torque && usable && have_applied_) {
       im.applied_valid = true;
       im.applied_torque_B_Nm = applied_.mean();
@@ -581,19 +581,18 @@ class FlightController {
     if (++phase_ >= divisor_) phase_ = 0;
   }
 
-  // The rate-limited joint reference (joint_slew_rate_rad_s > 0): the policy's theta_d, set in
-  // tel_.reference on policy ticks, becomes the target; the reference the inner loop tracks
-  // moves toward it by at most the rate times dt, from the measured angles after arm().
-  void slew_joint_reference(bool policy_tick, bool usable,
-                            const InnerLoopMeasurement<Scalar, N>& im) noexcept {
-    if (policy_tick) slew_target_ = tel_.reference.theta_d;
+  // The rate-limited joint reference (joint_slew_rate_rad_s > 0): the reference the inner loop
+  // tracks moves toward the held action's theta_d (the target) by at most the rate times dt,
+  // from the measured angles after arm().
+  void slew_joint_reference(bool usable, const InnerLoopMeasurement<Scalar, N>& im) noexcept {
+    const JointVector& target = tel_.action.theta_d_rad;
     if (!slew_started_) {
-      slew_reference_ = usable ? im.theta : slew_target_;
+      slew_reference_ = usable ? im.theta : target;
       slew_started_ = true;
     }
     const Scalar step = p_.joint_slew_rate_rad_s * dt_;
     for (int j = 0; j < N; ++j)
-      slew_reference_(j) += std::min(step, std::max(-step, slew_target_(j) - slew_reference_(j)));
+      slew_reference_(j) += std::min(step, std::max(-step, target(j) - slew_reference_(j)));
     tel_.reference.theta_d = slew_reference_;
   }
 
@@ -673,7 +672,6 @@ class FlightController {
   int divisor_ = 3;              ///< inner ticks per policy tick
   Scalar dt_ = Scalar(1) / Scalar(300);
   Scalar dt_policy_ = Scalar(1) / Scalar(100);        ///< policy period: divisor_ x dt_
-  JointVector slew_target_ = JointVector::Zero();     ///< the policy's theta_d (slew on)
   JointVector slew_reference_ = JointVector::Zero();  ///< what the inner loop tracks (slew on)
   bool slew_started_ = false;
   bool armed_ = false;
