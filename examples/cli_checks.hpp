@@ -95,9 +95,8 @@ struct ControllerOptions {
 };
 
 /// --goal-trim [--goal-trim-gains, --goal-trim-active, --goal-trim-max], --heading-frame DEG
-/// [--yaw-range DEG], --joint-slew RAD_S and --calibrated-arm; `each` names what the settings apply
-/// to in the help
-/// ("episode", "flight").
+/// [--yaw-range DEG], --joint-slew RAD_S and --calibrated-arm; `each` names what the settings
+/// apply to in the help ("episode", "flight").
 inline void add_controller_options(CLI::App& app, ControllerOptions& c,
                                    const std::string& each = "episode") {
   CLI::Option* on = app.add_flag("--goal-trim", c.goal_trim,

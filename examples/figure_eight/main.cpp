@@ -377,13 +377,13 @@ int run(const Options& o) {
       const std::size_t eq = ov.find('=');
       const std::string name = eq == std::string::npos ? std::string() : ov.substr(0, eq);
       const auto it = std::find(sc.inner_loops.begin(), sc.inner_loops.end(), name);
-      double deg = kNaN;
+      double value = kNaN;
       bool ok = it != sc.inner_loops.end() && eq + 1 < ov.size();
       if (ok) {
         char* end = nullptr;
         const std::string v = ov.substr(eq + 1);
-        deg = std::strtod(v.c_str(), &end);
-        ok = end != nullptr && *end == '\0' && std::isfinite(deg) && deg >= lo && deg <= hi;
+        value = std::strtod(v.c_str(), &end);
+        ok = end != nullptr && *end == '\0' && std::isfinite(value) && value >= lo && value <= hi;
       }
       if (!ok) {
         std::fprintf(stderr,
@@ -392,7 +392,7 @@ int run(const Options& o) {
                      option, ov.c_str(), unit, unit, lo, hi);
         return false;
       }
-      out[std::size_t(it - sc.inner_loops.begin())] = deg;
+      out[std::size_t(it - sc.inner_loops.begin())] = value;
     }
     // tde-literal flies tde's policy: it follows a tde override unless it is named itself
     // (as in the scenario file).
