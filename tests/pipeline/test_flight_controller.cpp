@@ -238,15 +238,18 @@ TEMPLATE_TEST_CASE("The joint reference slews toward the policy's joint angles a
     const S step = rate / params.inner_rate_Hz;
     for (int flight = 0; flight < 2; ++flight) {  // arm() starts again from the measurement
       fc.arm();
-      Eigen::Matrix<S, 3, 1> expected = m.theta_rad;
       for (int k = 0; k < 200; ++k) {
         fc.step(m, goal<S>());
-        for (int j = 0; j < 3; ++j)
-          expected(j) += std::min(step, std::max(-step, target(j) - expected(j)));
         const auto& ref = fc.telemetry().reference.theta_d;
         REQUIRE(fc.telemetry().action.theta_d_rad == target);  // the policy's, unchanged
-        for (int j = 0; j < 3; ++j) REQUIRE(ref(j) == Approx(expected(j)).margin(1e-5));
-        if (k == 0) REQUIRE((ref - m.theta_rad).cwiseAbs().maxCoeff() <= step * S(1.0001));
+        // Closed form: after k + 1 ticks the reference has moved min((k + 1) step, |d|) toward
+        // the target, d = target - measured. The controller sums k + 1 steps instead: at most
+        // 70 float roundings of values below 2 during the ramps (< 1e-5), exact once there.
+        for (int j = 0; j < 3; ++j) {
+          const S d = target(j) - m.theta_rad(j);
+          const S moved = std::min(S(k + 1) * step, std::abs(d));
+          REQUIRE(ref(j) == Approx(m.theta_rad(j) + (d < 0 ? -moved : moved)).margin(1e-5));
+        }
       }
       // (1.57 - 0.6) / 0.02 = 49 ticks for the shoulder, 70 for the elbow: all there by now.
       REQUIRE((fc.telemetry().reference.theta_d - target).cwiseAbs().maxCoeff() <= S(1e-5));
