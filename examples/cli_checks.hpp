@@ -55,9 +55,9 @@ void set_goal_trim(TrimParams& p, bool enabled, const Pair& gains, const Pair& a
 }
 
 /// The controller settings beyond the paper's (docs/pipeline.md): goal trim
-/// (pipeline/goal_trim.hpp), heading frame (pipeline/heading_frame.hpp), yaw range, joint slew
-/// and calibrated arm, the same options in every app that has them. Degrees on the command line,
-/// radians in the parameters.
+/// (pipeline/goal_trim.hpp), heading frame (pipeline/heading_frame.hpp), yaw range, joint slew,
+/// goal motion (pipeline/goal_motion.hpp) and calibrated arm, the same options in every app that
+/// has them. Degrees on the command line, radians in the parameters.
 struct ControllerOptions {
   bool goal_trim = false;                      ///< --goal-trim
   std::vector<double> trim_gains{1.0, 1.0};    ///< k_p, k_R [1/s]
@@ -68,9 +68,10 @@ struct ControllerOptions {
   bool calibrated_arm = false;                 ///< --calibrated-arm
   double yaw_range_deg = 180;                  ///< --yaw-range: half-width of the yaw action
   double joint_slew = 0;                       ///< --joint-slew [rad/s] (0: off)
+  double goal_motion = -1;                     ///< --goal-motion K (< 0: off)
 
   /// Copies the options into a learning::ReachTaskParams<Scalar> (goal_trim, heading_frame,
-  /// controller_knows_arm, yaw_action_range_rad, joint_slew_rate_rad_s).
+  /// controller_knows_arm, yaw_action_range_rad, joint_slew_rate_rad_s, goal_motion).
   template <class TaskParams>
   void apply(TaskParams& tp) const {
     using S = decltype(tp.goal_trim.position_gain_per_s);
@@ -81,6 +82,8 @@ struct ControllerOptions {
     tp.controller_knows_arm = calibrated_arm;
     if (yaw_range_deg < 180) tp.yaw_action_range_rad = S(yaw_range_deg * kRad);  // else: pi
     tp.joint_slew_rate_rad_s = S(joint_slew);
+    tp.goal_motion.relative_velocity = goal_motion >= 0;
+    tp.goal_motion.acceleration_gain = S(goal_motion >= 0 ? goal_motion : 0.0);
   }
   /// The settings for a JSON report: name, value pairs (nullptr for a heading that is off).
   template <class Json>
@@ -91,12 +94,13 @@ struct ControllerOptions {
     j["calibrated_arm"] = calibrated_arm;
     j["yaw_range_deg"] = yaw_range_deg;
     j["joint_slew_rad_s"] = joint_slew;
+    j["goal_motion_gain"] = goal_motion >= 0 ? Json(goal_motion) : Json(nullptr);
   }
 };
 
 /// --goal-trim [--goal-trim-gains, --goal-trim-active, --goal-trim-max], --heading-frame DEG
-/// [--yaw-range DEG], --joint-slew RAD_S and --calibrated-arm; `each` names what the settings
-/// apply to in the help ("episode", "flight").
+/// [--yaw-range DEG], --joint-slew RAD_S, --goal-motion K and --calibrated-arm; `each` names
+/// what the settings apply to in the help ("episode", "flight").
 inline void add_controller_options(CLI::App& app, ControllerOptions& c,
                                    const std::string& each = "episode") {
   CLI::Option* on = app.add_flag("--goal-trim", c.goal_trim,
@@ -139,6 +143,12 @@ inline void add_controller_options(CLI::App& app, ControllerOptions& c,
                  "the joint reference follows the policy's joint angles at most RAD_S rad/s, "
                  "like a servo's profile velocity (default 0: off, the paper's controller)")
       ->check(CLI::Range(0.0, 100.0))
+      ->check(kFiniteNumber);
+  app.add_option("--goal-motion", c.goal_motion,
+                 "the policy sees the flight from a frame moving with the goal (its base velocity "
+                 "relative to a moving goal's) and K times the goal's acceleration is added to "
+                 "its own (K in [0, 2]; default: off, the paper's controller)")
+      ->check(CLI::Range(0.0, 2.0))
       ->check(kFiniteNumber);
   app.add_flag("--calibrated-arm", c.calibrated_arm,
                "the controllers' kinematics know each " + each +

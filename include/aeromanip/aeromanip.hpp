@@ -27,6 +27,7 @@
 #include "aeromanip/kinematics/inertia.hpp"
 #include "aeromanip/kinematics/platform.hpp"
 #include "aeromanip/pipeline/flight_controller.hpp"
+#include "aeromanip/pipeline/goal_motion.hpp"
 #include "aeromanip/pipeline/goal_trim.hpp"
 #include "aeromanip/pipeline/heading_frame.hpp"
 #include "aeromanip/pipeline/measurement.hpp"

@@ -802,3 +802,36 @@ TEST_CASE("reach task: turning goals turn at their drawn rate, their speed kept"
   bad.goal_turn_rate_max_rad_s = -0.5;
   CHECK(bad.validate() != nullptr);
 }
+
+TEST_CASE("reach task: with goal motion the controllers see each goal's velocity", "[reach]") {
+  learning::ReachTaskParams<double> p;
+  p.goal_speed_max_m_s = 1.0;
+  p.goal_turn_rate_max_rad_s = 3.0;
+  p.goal_motion.relative_velocity = true;
+  p.goal_motion.acceleration_gain = 1.0;
+  const int envs = 4;
+  Task task(p, envs);
+  CHECK(task.controller_params().goal_motion.relative_velocity);
+  CHECK(task.controller_params().goal_motion.acceleration_gain == 1.0);
+  Mat obs;
+  task.reset(5, obs);
+  auto out = make_step(envs);
+  for (int t = 0; t < 20; ++t) {
+    task.step(Mat::Zero(10, envs), out);
+    for (int e = 0; e < envs; ++e) {
+      // The motion handed over with the observation for the next action: the goal's velocity
+      // and, on its circle, the centripetal acceleration w z x v.
+      const auto& s = task.slot(e);
+      const double w = s.goal_turn_rate_rad_s;
+      const Eigen::Vector3d v = s.goal_velocity_W;
+      CHECK(s.fc.goal_motion().v_WG == v);
+      CHECK((s.fc.goal_motion().a_WG - Eigen::Vector3d(-w * v.y(), w * v.x(), 0.0)).norm() < 1e-15);
+      // The observation's velocity block is the base's velocity relative to the goal's, / 10.
+      const Eigen::Vector3d v_WB = sim::measurement_from_readings(s.env.readings()).v_WB;
+      CHECK((out.obs.col(e).segment<3>(9) * 10.0 - (v_WB - v)).norm() < 1e-12);
+    }
+  }
+  learning::ReachTaskParams<double> bad;
+  bad.goal_motion.acceleration_gain = -1.0;
+  CHECK(std::string(bad.validate()).find("acceleration_gain") != std::string::npos);
+}

@@ -1,6 +1,7 @@
 // What the policy is given beyond the paper's controller: the goal trim (integral action on the
-// policy's own error), the heading frame (the world turned about the vertical) and a calibrated
-// kinematic arm. Each is off by default; these tests check them against closed forms and
+// policy's own error), the heading frame (the world turned about the vertical), a calibrated
+// kinematic arm and the goal-motion frame (the flight seen from a frame moving with the goal).
+// Each is off by default; these tests check them against closed forms and
 // against independent replicas, and that they change nothing while off.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/geometry/so3.hpp"
 #include "aeromanip/pipeline/flight_controller.hpp"
+#include "aeromanip/pipeline/goal_motion.hpp"
 #include "aeromanip/pipeline/goal_trim.hpp"
 #include "aeromanip/pipeline/heading_frame.hpp"
 #include "support/alloc_counter.hpp"
@@ -362,4 +364,128 @@ TEMPLATE_TEST_CASE("calibrated arm: the observation's end effector follows the g
   broken.joints[0].axis = Vector3<S>(S(2), 0, 0);
   REQUIRE(!fc.set_kinematic_arm(broken));
   REQUIRE(fc.observe(m, G).o == ref.o);
+}
+
+TEMPLATE_TEST_CASE("goal motion: a goal at constant velocity is a goal at rest in its frame",
+                   "[pipeline][goal_motion]", float, double) {
+  using S = TestType;
+  using Inner = DelayEstimatorController<S, 3>;
+  using FC = FlightController<Inner, LinearTanhPolicy<S>>;
+  // Both controllers in the heading frame (the velocity is turned after it is made relative);
+  // only `a` moves with its goal.
+  auto rest = FC::default_params(default_platform<S>());
+  rest.heading_frame.enabled = true;
+  rest.heading_frame.goal_heading_rad = S(0.8);
+  auto moving = rest;
+  moving.goal_motion.relative_velocity = true;
+  LinearTanhPolicy<S> pa, pb;
+  FC a(moving, pa), b(rest, pb);
+  a.arm();
+  b.arm();
+  // The same flight seen from a frame moving at u: every position shifted by u t, the base
+  // velocity by u; the goal moves with that frame.
+  const Vector3<S> u(S(0.7), S(-0.4), S(0.2));
+  REQUIRE(a.set_goal_motion(u, Vector3<S>::Zero()));
+  REQUIRE(b.set_goal_motion(u, Vector3<S>(S(3), S(1), S(0))));  // ignored: b's option is off
+  // Float: positions up to ~1.6 m carry 1e-7 relative rounding into the differences; tol()
+  // (1.2e-4 float, 2.2e-13 double) bounds that and the policy's amplification with margin.
+  const S eps = tol<S>() * S(10);
+  aeromanip_test::AllocationGuard guard;
+  for (int k = 0; k < 60; ++k) {
+    const S time = S(k) / S(300);
+    const auto m = measurement<S>(time);
+    auto mm = m;
+    mm.p_WB += u * time;
+    mm.v_WB += u;
+    const SE3<S> G = goal<S>(time);
+    const SE3<S> Gm(G.rotation(), Vector3<S>(G.translation() + u * time));
+    const auto& oa = a.step(mm, Gm);
+    const auto& ob = b.step(m, G);
+    if (k % 3 == 0) REQUIRE((pa.last - pb.last).cwiseAbs().maxCoeff() < eps);  // same input
+    REQUIRE((oa.rotor_thrust_N - ob.rotor_thrust_N).cwiseAbs().maxCoeff() < eps * S(10));
+    REQUIRE((oa.joint_torque_Nm - ob.joint_torque_Nm).cwiseAbs().maxCoeff() < eps * S(10));
+    REQUIRE(a.telemetry().acceleration_feedforward_W.isZero());  // gain 0
+  }
+  if (aeromanip_test::allocation_counting_enabled()) REQUIRE(guard.count() == 0);
+  // The velocity block is (v_WB - u) turned into the heading frame, / 10.
+  const auto m = measurement<S>(S(0.2));
+  const auto o = a.policy_observation(m, goal<S>(S(0.2)));
+  REQUIRE(o.valid);
+  using L = ObservationLayout<3>;
+  const Vector3<S> expect = a.heading_turn().apply(Vector3<S>(m.v_WB - u)) / S(10);
+  REQUIRE((o.o.template segment<3>(L::kBaseVelocity) - expect).norm() < tol<S>());
+}
+
+TEMPLATE_TEST_CASE("goal motion: the goal's acceleration is added before Mellinger",
+                   "[pipeline][goal_motion]", float, double) {
+  using S = TestType;
+  using FC = FlightController<DelayEstimatorController<S, 3>, ExternalPolicy<S, 3>>;
+  auto params = FC::default_params(default_platform<S>());
+  params.heading_frame.enabled = true;  // the policy's acceleration is turned back first
+  params.heading_frame.goal_heading_rad = S(-1.1);
+  params.goal_motion.acceleration_gain = S(0.7);
+  FC fc(params);
+  fc.arm();
+  const Vector3<S> a_G(S(1.2), S(-2.0), S(0.5));
+  REQUIRE(fc.set_goal_motion(Vector3<S>(S(0.3), 0, 0), a_G));
+  const auto m = measurement<S>(S(0.4));
+  const SE3<S> G = goal<S>(S(0.4));
+  typename FC::RawAction raw;
+  raw << S(0.4), S(-0.2), S(0.1), S(0.1), S(0), S(-0.1), S(0.25), S(0.1), S(-0.1), S(0);
+  REQUIRE(fc.policy_observation(m, G).valid);
+  fc.step_with_action(m, raw);
+  const auto& tel = fc.telemetry();
+  // The action stays the policy's (turned back to {W}); what Mellinger decomposed is it plus
+  // k a_G, computed here independently.
+  const HeadingTurn<S> t = fc.heading_turn();
+  const Vector3<S> a_policy = t.inverse(decode_action(params.action, raw).a_d_W_m_s2);
+  REQUIRE((tel.action.a_d_W_m_s2 - a_policy).norm() < tol<S>());
+  REQUIRE((tel.acceleration_feedforward_W - S(0.7) * a_G).norm() < tol<S>());
+  const auto ref = mellinger_decompose(Vector3<S>(a_policy + S(0.7) * a_G), tel.action.psi_d_rad,
+                                       params.mellinger);
+  REQUIRE((tel.thrust.R_WB_d - ref.R_WB_d).cwiseAbs().maxCoeff() < tol<S>());
+  REQUIRE(std::abs(tel.thrust.thrust_N - ref.thrust_N) < tol<S>() * ref.thrust_N);
+  // The observation's velocity is the paper's: relative_velocity is off.
+  using L = ObservationLayout<3>;
+  const auto o = fc.policy_observation(m, G);
+  REQUIRE((o.o.template segment<3>(L::kBaseVelocity) - t.apply(m.v_WB) / S(10)).norm() < tol<S>());
+}
+
+TEMPLATE_TEST_CASE("goal motion: off changes nothing, and bad input is refused", "[pipeline]",
+                   float, double) {
+  using S = TestType;
+  using FC = FlightController<DelayEstimatorController<S, 3>, LinearTanhPolicy<S>>;
+  const auto params = FC::default_params(default_platform<S>());
+  REQUIRE(!params.goal_motion.enabled());
+  LinearTanhPolicy<S> pa, pb;
+  FC a(params, pa), b(params, pb);
+  a.arm();
+  b.arm();
+  REQUIRE(a.set_goal_motion(Vector3<S>(S(1), S(2), S(3)), Vector3<S>(S(-4), S(5), S(6))));
+  for (int k = 0; k < 30; ++k) {
+    const auto m = measurement<S>(S(k) / S(300));
+    const SE3<S> G = goal<S>(S(k) / S(300));
+    const auto& oa = a.step(m, G);
+    const auto& ob = b.step(m, G);
+    REQUIRE(oa.rotor_thrust_N == ob.rotor_thrust_N);
+    REQUIRE(oa.joint_torque_Nm == ob.joint_torque_Nm);
+    REQUIRE(pa.last == pb.last);
+  }
+  // Non-finite motion: refused, and the goal is then at rest (the paper's observation).
+  const S nan = std::numeric_limits<S>::quiet_NaN();
+  REQUIRE(!a.set_goal_motion(Vector3<S>(nan, 0, 0), Vector3<S>::Zero()));
+  REQUIRE(a.goal_motion().v_WG.isZero());
+  REQUIRE(a.goal_motion().a_WG.isZero());
+  REQUIRE(!a.set_goal_motion(Vector3<S>::Zero(), Vector3<S>(0, S(INFINITY), 0)));
+  REQUIRE(a.goal_motion().is_finite());
+  // A bad gain is caught at configuration time.
+  for (const S g : {S(-0.1), S(2.5), nan}) {
+    auto bad = params;
+    bad.goal_motion.acceleration_gain = g;
+    REQUIRE(bad.validate() != nullptr);
+  }
+  auto ok = params;
+  ok.goal_motion.relative_velocity = true;
+  ok.goal_motion.acceleration_gain = S(1);
+  REQUIRE(ok.validate() == nullptr);
 }

@@ -118,16 +118,22 @@ struct ReachTaskParams {
   /// controller). Without it a policy can learn to command the ends of the joint ranges in turn,
   /// using the inner loop's saturated joint torques as a switch.
   Scalar joint_slew_rate_rad_s = Scalar(0);
+  /// The flight controllers' goal-motion frame (pipeline/goal_motion.hpp; disabled by default:
+  /// the paper's controller). Each environment hands its controller the moving goal's velocity
+  /// and, for turning goals, its centripetal acceleration (omega z x v_G) before every
+  /// observation; the reflections at the goal box's walls are not announced.
+  GoalMotionParams<Scalar> goal_motion;
 
-  /// Copies the controller settings above (goal trim, heading frame, yaw range, joint slew) into
-  /// a flight controller's parameters, whatever its outer policy type (the task's, the fault
-  /// campaign's).
+  /// Copies the controller settings above (goal trim, heading frame, yaw range, joint slew, goal
+  /// motion) into a flight controller's parameters, whatever its outer policy type (the task's,
+  /// the fault campaign's).
   template <class ControllerParams>
   void configure(ControllerParams& cp) const {
     cp.goal_trim = goal_trim;
     cp.heading_frame = heading_frame;
     set_yaw_action_range(cp.action, yaw_action_range_rad);
     cp.joint_slew_rate_rad_s = joint_slew_rate_rad_s;
+    cp.goal_motion = goal_motion;
   }
 
   /// nullptr when consistent, otherwise what is wrong.
@@ -150,6 +156,7 @@ struct ReachTaskParams {
       return "reach task: goal_turn_rate_max_rad_s needs goal_speed_max_m_s > 0";
     if (const char* m = goal_trim.validate()) return m;
     if (const char* m = heading_frame.validate()) return m;
+    if (const char* m = goal_motion.validate()) return m;
     if (!is_finite(yaw_action_range_rad) || !(yaw_action_range_rad > Scalar(0)) ||
         yaw_action_range_rad > kPi<Scalar>)
       return "reach task: yaw_action_range_rad must be in (0, pi]";
@@ -406,6 +413,9 @@ class ReachTask {
   // the controller's goal trim when that is enabled).
   template <typename Col>
   void observe(Slot& s, Col&& col) noexcept {
+    const Vector3<Scalar> a_WG(-s.goal_turn_rate_rad_s * s.goal_velocity_W.y(),
+                               s.goal_turn_rate_rad_s * s.goal_velocity_W.x(), Scalar(0));
+    s.fc.set_goal_motion(s.goal_velocity_W, a_WG);
     const Observation<Scalar, N> o =
         s.fc.policy_observation(sim::measurement_from_readings(s.env.readings()), s.goal.T_WG);
     if (o.valid) {

@@ -29,10 +29,16 @@
 //                                        (pipeline/goal_trim.hpp), whose integrator it advances
 //                                        by one policy period, in the heading frame when that is
 //                                        enabled (pipeline/heading_frame.hpp: the policy's
-//                                        actions are then turned back); with both off (the
-//                                        default) it is observe() - call it once per policy tick
+//                                        actions are then turned back), with the base velocity
+//                                        relative to the goal's when params.goal_motion says so;
+//                                        with all three off (the default) it is observe() - call
+//                                        it once per policy tick
 //   set_kinematic_arm(arm)               the arm model of the observation's kinematics (a
 //                                        calibrated arm); the platform's nominal one by default
+//   set_goal_motion(v_G, a_G)            the goal's velocity and acceleration, used when
+//                                        params.goal_motion is enabled (pipeline/goal_motion.hpp:
+//                                        the policy sees the flight from a frame moving with the
+//                                        goal); held until changed
 // step(m, g) is literally: if due, raw = policy(policy_observation(m, g));
 // step_with_action(m, raw).
 // Joint reference slew (Params::joint_slew_rate_rad_s > 0; off by default, the paper's
@@ -72,6 +78,7 @@
 #include "aeromanip/geometry/so3.hpp"
 #include "aeromanip/kinematics/forward_kinematics.hpp"
 #include "aeromanip/kinematics/platform.hpp"
+#include "aeromanip/pipeline/goal_motion.hpp"
 #include "aeromanip/pipeline/goal_trim.hpp"
 #include "aeromanip/pipeline/heading_frame.hpp"
 #include "aeromanip/pipeline/measurement.hpp"
@@ -216,6 +223,10 @@ struct FlightControllerParams {
   /// servo's profile velocity: a policy then cannot use the joint-angle command as a torque
   /// switch (commanding the ends of the range in turn, the joints at their torque limits).
   Scalar joint_slew_rate_rad_s = Scalar(0);
+  /// The goal's motion (set_goal_motion) seen from a frame that moves with the goal
+  /// (pipeline/goal_motion.hpp): disabled by default, the paper's controller, which observes the
+  /// base velocity in {W} and commands the policy's acceleration as it is.
+  GoalMotionParams<Scalar> goal_motion;
 
   /// Inner ticks per policy tick (inner_rate_Hz / policy_rate_Hz rounded).
   int policy_divisor() const noexcept {
@@ -237,6 +248,7 @@ struct FlightControllerParams {
     if (const char* m = allocation.validate()) return m;
     if (const char* m = goal_trim.validate()) return m;
     if (const char* m = heading_frame.validate()) return m;
+    if (const char* m = goal_motion.validate()) return m;
     if (!is_finite(joint_slew_rate_rad_s) || joint_slew_rate_rad_s < Scalar(0))
       return "flight controller: joint_slew_rate_rad_s must be finite and >= 0 (0: off)";
     if (!is_finite(inner_rate_Hz) || !(inner_rate_Hz > Scalar(0)))
@@ -328,6 +340,9 @@ class FlightController {
     Observation<Scalar, N> observation;  ///< of the last policy tick
     /// The goal of the last policy_observation(), in {W}: the trimmed one the policy was given.
     SE3<Scalar> policy_goal;
+    /// What was added to the policy's acceleration before Mellinger on the last policy tick (k
+    /// a_G of params.goal_motion; zero when that is disabled) [m/s^2].
+    Vector3<Scalar> acceleration_feedforward_W = Vector3<Scalar>::Zero();
     RawAction raw_action = RawAction::Zero();  ///< last raw action received
     DecodedAction<Scalar, N> action;           ///< the action being tracked
     ThrustDecomposition<Scalar> thrust;        ///< Mellinger, of the last policy tick
@@ -400,16 +415,20 @@ class FlightController {
 
   /// The observation the policy is given on a policy tick (see the header comment): observe()
   /// of the goal shifted by the goal trim (after one period of its integrator), in the heading
-  /// frame when that is enabled; with both disabled, exactly observe(). Call once per policy
+  /// frame when that is enabled, with the base velocity relative to the goal's
+  /// (set_goal_motion) when params().goal_motion.relative_velocity; with all three disabled,
+  /// exactly observe(). Call once per policy
   /// tick (step() does): with the heading frame on, the next policy tick's action is turned
   /// back by the turn of this call.
   Observation<Scalar, N> policy_observation(const Measurement& m,
                                             const SE3<Scalar>& T_WG) noexcept {
     tel_.policy_goal = T_WG;
-    if (!p_.goal_trim.enabled && !p_.heading_frame.enabled) return observe(m, T_WG);
+    if (!p_.goal_trim.enabled && !p_.heading_frame.enabled && !p_.goal_motion.relative_velocity)
+      return observe(m, T_WG);
     if (!m.usable() || !T_WG.is_finite()) return Observation<Scalar, N>{};
     PolicyState<Scalar, N> s = m.policy_state();
     if (!s.is_finite()) return Observation<Scalar, N>{};
+    if (p_.goal_motion.relative_velocity) s.v_WB -= motion_.v_WG;
     const ArmFrames<Scalar, N> f = forward_kinematics(kin_arm_, s.T_WB, s.theta_rad);
     if (!f.valid) return Observation<Scalar, N>{};
     const SE3<Scalar> goal = trim_.update(f.T_WE, T_WG, dt_policy_);  // T_WG when disabled
@@ -435,6 +454,20 @@ class FlightController {
   }
   /// The arm model of the observation's forward kinematics.
   const ArmModel<Scalar, N>& kinematic_arm() const noexcept { return kin_arm_; }
+  /// The goal's velocity and acceleration in {W}, used when params().goal_motion is enabled
+  /// (ignored otherwise): the next policy ticks observe the base velocity relative to v_WG and
+  /// add acceleration_gain x a_WG to the policy's acceleration. Held until changed, across arm()
+  /// and disarm(). Non-finite input sets both to zero (a goal at rest: the paper's observation)
+  /// and returns false.
+  bool set_goal_motion(const Vector3<Scalar>& v_WG, const Vector3<Scalar>& a_WG) noexcept {
+    motion_.v_WG = v_WG;
+    motion_.a_WG = a_WG;
+    if (motion_.is_finite()) return true;
+    motion_ = GoalMotion<Scalar>{};
+    return false;
+  }
+  /// The goal motion in use (zero unless set_goal_motion() was given one).
+  const GoalMotion<Scalar>& goal_motion() const noexcept { return motion_; }
   /// The goal trim (its offsets; zero unless params().goal_trim.enabled).
   const GoalTrim<Scalar>& goal_trim() const noexcept { return trim_; }
   /// Zero the goal trim (arm() does too). The trim is held, not forgotten, while the error is
@@ -497,8 +530,15 @@ class FlightController {
         }
       }
       if (have_action_) {
-        tel_.thrust =
-            mellinger_decompose(tel_.action.a_d_W_m_s2, tel_.action.psi_d_rad, p_.mellinger);
+        if (p_.goal_motion.acceleration_gain > Scalar(0)) {
+          tel_.acceleration_feedforward_W = p_.goal_motion.acceleration_gain * motion_.a_WG;
+          tel_.thrust = mellinger_decompose(
+              Vector3<Scalar>(tel_.action.a_d_W_m_s2 + tel_.acceleration_feedforward_W),
+              tel_.action.psi_d_rad, p_.mellinger);
+        } else {
+          tel_.thrust =
+              mellinger_decompose(tel_.action.a_d_W_m_s2, tel_.action.psi_d_rad, p_.mellinger);
+        }
         tel_.reference.R_WB_d = tel_.thrust.R_WB_d;
         tel_.reference.omega_B_d = tel_.action.omega_d_B_rad_s;
         tel_.reference.theta_d = tel_.action.theta_d_rad;
@@ -668,6 +708,7 @@ class FlightController {
   Px4SetpointScaling<Scalar> px4_;
   GoalTrim<Scalar> trim_;
   HeadingTurn<Scalar> turn_;     ///< of the last policy_observation() (heading frame)
+  GoalMotion<Scalar> motion_;    ///< set_goal_motion()
   ArmModel<Scalar, N> kin_arm_;  ///< the observation's kinematic model (set_kinematic_arm)
   int divisor_ = 3;              ///< inner ticks per policy tick
   Scalar dt_ = Scalar(1) / Scalar(300);
