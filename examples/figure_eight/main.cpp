@@ -52,6 +52,7 @@ struct Options {
   std::vector<std::string> yaw_overrides;      ///< NAME=DEG (--yaw-range)
   std::vector<std::string> slew_overrides;     ///< NAME=RAD_S (--joint-slew)
   bool calibrated_arm = false;
+  double goal_motion_gain = -1;  ///< --goal-motion K; < 0 = the file's
 };
 
 /// The controller parameters of inner loop `name` (tde-literal: the paper's raw estimator) with
@@ -72,6 +73,8 @@ typename aeromanip::FlightController<Inner, Actor>::Params loop_params(const Sce
       aeromanip::set_yaw_action_range(p.action, float(c.yaw_range_deg[l] * kPi / 180.0));
     p.joint_slew_rate_rad_s = float(c.joint_slew_rad_s[l]);
   }
+  p.goal_motion.relative_velocity = c.goal_relative_velocity;
+  p.goal_motion.acceleration_gain = float(c.goal_acceleration_gain);
   return p;
 }
 
@@ -368,6 +371,10 @@ int run(const Options& o) {
   if (o.preview_s >= 0) sc.trajectory.preview_s = o.preview_s;
   if (o.goal_trim) sc.controller.goal_trim = true;
   if (o.calibrated_arm) sc.controller.calibrated_arm = true;
+  if (o.goal_motion_gain >= 0) {
+    sc.controller.goal_relative_velocity = true;
+    sc.controller.goal_acceleration_gain = o.goal_motion_gain;
+  }
   // NAME=VALUE overrides of a per-loop setting: NAME one of the scenario's inner loops, VALUE
   // in [lo, hi].
   const auto override_values = [&sc](const std::vector<std::string>& ovs, const char* option,
@@ -436,13 +443,18 @@ int run(const Options& o) {
     for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
       if (sc.controller.joint_slew_rad_s[l] > 0.0)
         slews += " " + sc.inner_loops[l] + " " + fixed(sc.controller.joint_slew_rad_s[l], 1);
+    std::string motion;
+    if (sc.controller.goal_relative_velocity || sc.controller.goal_acceleration_gain > 0.0)
+      motion = std::string("; goal motion (") +
+               (sc.controller.goal_relative_velocity ? "relative velocity, " : "") +
+               "acceleration gain " + fixed(sc.controller.goal_acceleration_gain, 2) + ")";
     if (sc.controller.goal_trim || sc.controller.calibrated_arm || !frames.empty() ||
-        !slews.empty())
-      std::printf("figure_eight: controllers beyond the paper's:%s%s%s%s%s%s\n",
+        !slews.empty() || !motion.empty())
+      std::printf("figure_eight: controllers beyond the paper's:%s%s%s%s%s%s%s\n",
                   sc.controller.goal_trim ? " goal trim;" : "",
                   frames.empty() ? "" : " heading frame [deg]", frames.c_str(),
                   slews.empty() ? "" : "; joint slew [rad/s]", slews.c_str(),
-                  sc.controller.calibrated_arm ? "; calibrated arm" : "");
+                  sc.controller.calibrated_arm ? "; calibrated arm" : "", motion.c_str());
   }
   if (sc.trajectory.preview_s > 0)
     std::printf(
@@ -683,7 +695,9 @@ int run(const Options& o) {
                        {"goal_trim_gains", sc.controller.trim_gains},
                        {"goal_trim_active", sc.controller.trim_active},
                        {"goal_trim_max", sc.controller.trim_max},
-                       {"calibrated_arm", sc.controller.calibrated_arm}}},
+                       {"calibrated_arm", sc.controller.calibrated_arm},
+                       {"goal_relative_velocity", sc.controller.goal_relative_velocity},
+                       {"goal_acceleration_gain", sc.controller.goal_acceleration_gain}}},
                      {"success",
                       {{"max_error_m", sc.max_error_m},
                        {"grasp_tolerance_m", sc.payload.tolerance_m},
@@ -741,6 +755,12 @@ int main(int argc, char** argv) {
   app.add_flag("--calibrated-arm", o.calibrated_arm,
                "override controller.calibrated_arm: on (the controllers' kinematics know each "
                "trial's randomised arm)");
+  app.add_option("--goal-motion", o.goal_motion_gain,
+                 "override controller.goal_motion: the policies see the flight from a frame "
+                 "moving with the path's goal (relative velocity) and K times the goal's "
+                 "acceleration is added to theirs (K in [0, 2]; not the paper's controller)")
+      ->check(CLI::Range(0.0, 2.0))
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--json", o.json, "write the table as JSON to FILE");
   app.add_option("--out", o.out,
                  "write per-trial CSV time series (DIR/trials/), trials.csv and gnuplot plots "

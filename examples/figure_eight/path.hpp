@@ -49,6 +49,15 @@ class Lemniscate {
   Eigen::Vector3d position(double s) const { return point(parameter(s)); }
   /// Unit tangent at arc length s.
   Eigen::Vector3d tangent(double s) const { return derivative(parameter(s)).normalized(); }
+  /// Curvature vector d^2 r / ds^2 at arc length s (kappa times the unit normal; a point moving
+  /// along the path at speed v has the acceleration v^2 times this).
+  Eigen::Vector3d curvature_vector(double s) const {
+    const double u = parameter(s);
+    const Eigen::Vector3d d1 = derivative(u);
+    const Eigen::Vector3d d2 = second_derivative(u);
+    const double n2 = d1.squaredNorm();
+    return (d2 - d2.dot(d1) / n2 * d1) / n2;
+  }
 
   /// The curve parameter u of arc length s (reduced to one lap).
   double parameter(double s) const {
@@ -78,6 +87,11 @@ class Lemniscate {
   Eigen::Vector3d derivative(double u) const {
     const Eigen::Vector2d d = shape_derivative(u);
     return R_ * in_plane(t_.half_width_m * d.x(), t_.half_height_m * d.y());
+  }
+  /// d^2 r / du^2 (a central difference of dr/du: step 1e-5, truncation about 1e-11 relative).
+  Eigen::Vector3d second_derivative(double u) const {
+    const double h = 1e-5;
+    return (derivative(u + h) - derivative(u - h)) / (2.0 * h);
   }
 
  private:

@@ -326,7 +326,7 @@ bool read_controller(Reader& r, const json& root, Scenario& s) {
   const std::string p = "controller";
   if (!r.object(*v, p,
                 {"goal_trim", "heading_frame_deg", "yaw_range_deg", "joint_slew_rad_s",
-                 "calibrated_arm"}))
+                 "calibrated_arm", "goal_motion"}))
     return false;
   // {loop: number} (or null: none named) into out, in inner_loops order.
   const auto per_loop = [&r, &s, &v, &p](const char* field, double lo, double hi,
@@ -384,6 +384,25 @@ bool read_controller(Reader& r, const json& root, Scenario& s) {
   if (const json* a = r.member(*v, p, "calibrated_arm", false)) {
     if (!a->is_boolean()) return r.fail(p + ".calibrated_arm", "true or false");
     c.calibrated_arm = a->get<bool>();
+  }
+  if (const json* g = r.member(*v, p, "goal_motion", false)) {
+    const std::string pg = p + ".goal_motion";
+    if (g->is_object()) {
+      if (!r.object(*g, pg, {"relative_velocity", "acceleration_gain"})) return false;
+      if (const json* rv = r.member(*g, pg, "relative_velocity", true)) {
+        if (!rv->is_boolean()) return r.fail(pg + ".relative_velocity", "true or false");
+        c.goal_relative_velocity = rv->get<bool>();
+      } else {
+        return false;
+      }
+      if (!r.number(*g, pg, "acceleration_gain", 0.0, 2.0, false, c.goal_acceleration_gain,
+                    "a gain (0: none)"))
+        return false;
+    } else if (!g->is_null()) {
+      return r.fail(pg,
+                    "null or an object {\"relative_velocity\": true or false, "
+                    "\"acceleration_gain\": k in [0, 2]}");
+    }
   }
   return !r.failed;
 }

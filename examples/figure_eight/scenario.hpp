@@ -88,6 +88,12 @@ struct ControllerSpec {
   /// tde-literal takes tde's unless it names its own.
   std::vector<double> joint_slew_rad_s;
   bool calibrated_arm = false;  ///< the kinematics know each trial's randomised arm
+  /// The goal-motion frame (pipeline/goal_motion.hpp), the same for every inner loop: the
+  /// policies see the base velocity relative to the path's goal velocity...
+  bool goal_relative_velocity = false;
+  /// ... and goal_acceleration_gain x the path's goal acceleration is added to their
+  /// acceleration (0: none).
+  double goal_acceleration_gain = 0.0;
 };
 
 /// One payload x speed cell of the table.

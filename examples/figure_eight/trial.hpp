@@ -262,10 +262,18 @@ TrialResult fly_trial(const TrialSetup& setup,
     const SE3<float> T_WG = goal_pose(sc, path, s);
     // What the controller is given: the same goal, or the one preview_s ahead on the path.
     const double preview = sc.trajectory.preview_s;
+    const double s_cmd_raw = v * (t - sc.settle_s + std::max(preview, 0.0));
     const SE3<float> T_WG_cmd =
-        preview > 0.0
-            ? goal_pose(sc, path, std::min(std::max(v * (t - sc.settle_s + preview), 0.0), length))
-            : T_WG;
+        preview > 0.0 ? goal_pose(sc, path, std::min(std::max(s_cmd_raw, 0.0), length)) : T_WG;
+    // The commanded goal's motion (used by controllers with params.goal_motion enabled): at
+    // rest before it starts and after it stops, otherwise v along the path and v^2 times its
+    // curvature vector.
+    if (s_cmd_raw > 0.0 && s_cmd_raw < length) {
+      fc.set_goal_motion((v * path.tangent(s_cmd_raw)).cast<float>(),
+                         (v * v * path.curvature_vector(s_cmd_raw)).cast<float>());
+    } else {
+      fc.set_goal_motion(Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero());
+    }
     const Eigen::Vector3d p_E = plant.ee_position();
     const double err = (p_E - T_WG.translation().cast<double>()).norm();
 

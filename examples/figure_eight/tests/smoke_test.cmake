@@ -86,6 +86,33 @@ foreach(i RANGE ${last})
     endif()
   endif()
 endforeach()
+# The goal-motion frame (every policy sees the flight from a frame moving with the goal, whose
+# acceleration is fed forward): the loops that fly the path trail less than without it.
+execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --goal-motion 1
+                        --json ${OUT}/goal_motion.json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE gout ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT gout MATCHES "goal motion \\(relative velocity, acceleration gain 1.00\\)")
+  message(FATAL_ERROR "figure_eight --goal-motion 1 exited with ${rc}\n${gout}${err}")
+endif()
+file(READ ${OUT}/goal_motion.json jg)
+string(JSON gv GET "${jg}" controller goal_relative_velocity)
+string(JSON gk GET "${jg}" controller goal_acceleration_gain)
+if(NOT gv STREQUAL "ON" OR NOT gk EQUAL 1)
+  message(FATAL_ERROR "goal motion reported as ${gv}, gain ${gk}")
+endif()
+foreach(i RANGE ${last})
+  string(JSON rmse GET "${j}" results ${i} rmse_m)
+  string(JSON rmse_g GET "${jg}" results ${i} rmse_m)
+  string(JSON who GET "${j}" results ${i} inner_loop)
+  if(NOT who STREQUAL "tde-literal" AND NOT rmse STREQUAL "" AND NOT rmse STREQUAL "null"
+     AND NOT rmse_g STREQUAL "" AND NOT rmse_g STREQUAL "null")
+    string(JSON lag GET "${j}" results ${i} lag_mean_m)
+    string(JSON lag_g GET "${jg}" results ${i} lag_mean_m)
+    if(NOT lag_g LESS lag)
+      message(FATAL_ERROR "results[${i}]: mean lag ${lag_g} with goal motion, ${lag} without")
+    endif()
+  endif()
+endforeach()
 # The results do not depend on the thread count (nor on which worker flew which trial before).
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 3 --threads 1 --json ${OUT}/t1.json
                 RESULT_VARIABLE rc1 OUTPUT_QUIET ERROR_QUIET)

@@ -93,6 +93,19 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   CHECK(c.heading_frame_deg[1] == -150.0);  // indi
   CHECK(c.heading_frame_deg[2] == 150.0);   // tde
   CHECK(c.heading_frame_deg[3] == 150.0);   // tde-literal follows tde
+  CHECK_FALSE(c.goal_relative_velocity);
+
+  // The goal-motion variant: paper_heading.json with the goal-motion frame, gain 1.
+  const ScenarioResult g = load_scenario(kDir + "/paper_goal_motion.json");
+  INFO(g.error.message());
+  REQUIRE(g.ok);
+  REQUIRE(g.scenario.conditions.size() == 4);
+  CHECK(g.scenario.seed == s.seed);
+  CHECK(g.scenario.policy_paths == h.scenario.policy_paths);
+  CHECK(g.scenario.controller.heading_frame_deg == c.heading_frame_deg);
+  CHECK(g.scenario.controller.calibrated_arm);
+  CHECK(g.scenario.controller.goal_relative_velocity);
+  CHECK(g.scenario.controller.goal_acceleration_gain == 1.0);
 }
 
 TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight]") {
@@ -123,11 +136,13 @@ TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight
   REQUIRE(s.controller.joint_slew_rad_s.size() == 2);
   CHECK(s.controller.joint_slew_rad_s[0] == 0.0);  // off: the paper's controller
   CHECK(s.controller.joint_slew_rad_s[1] == 0.0);
+  CHECK_FALSE(s.controller.goal_relative_velocity);  // the goal-motion frame off
+  CHECK(s.controller.goal_acceleration_gain == 0.0);
 }
 
 TEST_CASE(
     "The controller section: goal trim, heading frame, yaw range and joint slew per inner loop, "
-    "calibrated arm",
+    "calibrated arm, goal motion",
     "[apps][figure_eight]") {
   const std::string base = R"({"trajectory": {"shape": "gerono", "centre_m": [0, 0, 1.5],
     "half_width_m": 1.0, "half_height_m": 0.5}, "payload": {"pick_up_fraction": 0.25,
@@ -138,7 +153,8 @@ TEST_CASE(
     const ScenarioResult r = parse_scenario(base + R"({"goal_trim": {"gains": [0.5, 0.7],
         "active": [0.3, 25], "max": [0.1, 15]}, "heading_frame_deg": {"tde": 150, "pid": -180},
         "yaw_range_deg": {"tde": 90}, "joint_slew_rad_s": {"pid": 4, "tde": 8},
-        "calibrated_arm": true}})",
+        "calibrated_arm": true, "goal_motion": {"relative_velocity": true,
+        "acceleration_gain": 1.5}}})",
                                             "x/s.json");
     INFO(r.error.message());
     REQUIRE(r.ok);
@@ -161,6 +177,18 @@ TEST_CASE(
     CHECK(c.joint_slew_rad_s[0] == 8.0);
     CHECK(c.joint_slew_rad_s[1] == 4.0);
     CHECK(c.joint_slew_rad_s[2] == 8.0);  // tde-literal follows tde
+    CHECK(c.goal_relative_velocity);
+    CHECK(c.goal_acceleration_gain == 1.5);
+  }
+  SECTION("goal motion: the gain is optional, null keeps it off") {
+    const ScenarioResult v =
+        parse_scenario(base + R"({"goal_motion": {"relative_velocity": true}}})", "x/s.json");
+    REQUIRE(v.ok);
+    CHECK(v.scenario.controller.goal_relative_velocity);
+    CHECK(v.scenario.controller.goal_acceleration_gain == 0.0);
+    const ScenarioResult n = parse_scenario(base + R"({"goal_motion": null}})", "x/s.json");
+    REQUIRE(n.ok);
+    CHECK_FALSE(n.scenario.controller.goal_relative_velocity);
   }
   SECTION("true switches the trim on with its defaults, null and false keep it off") {
     const ScenarioResult on = parse_scenario(base + R"({"goal_trim": true}})", "x/s.json");
@@ -192,6 +220,16 @@ TEST_CASE(
           "controller.joint_slew_rad_s.tde");
     CHECK(rejected(base + R"({"joint_slew_rad_s": {"pid": "fast"}}})").field ==
           "controller.joint_slew_rad_s.pid");
+    CHECK(rejected(base + R"({"goal_motion": {"acceleration_gain": 1}}})").field ==
+          "controller.goal_motion.relative_velocity");
+    CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": 1}}})").field ==
+          "controller.goal_motion.relative_velocity");
+    CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": true,
+        "acceleration_gain": 2.5}}})")
+              .field == "controller.goal_motion.acceleration_gain");
+    CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": true, "gain": 1}}})").field ==
+          "controller.goal_motion.gain");
+    CHECK(rejected(base + R"({"goal_motion": true}})").field == "controller.goal_motion");
     // Narrower than the full turn needs the loop's heading frame (pid has none here).
     CHECK(rejected(base + R"({"heading_frame_deg": {"tde": 0}, "yaw_range_deg": {"pid": 90}}})")
               .field == "controller.yaw_range_deg.pid");
@@ -369,5 +407,41 @@ TEST_CASE("A lemniscate sampled at s = v t moves at the nominal speed and closes
       }
       CHECK(max_a == Approx(1.2).epsilon(1e-6));
       CHECK(max_b == Approx(0.45).epsilon(1e-6));
+      // The curvature vector against second central differences of position(s) (step 1e-3 m:
+      // truncation h^2 / 12 |d^4 r / ds^4|, below 1e-4 /m for these curvatures; the positions'
+      // 1e-9 m interpolation error adds 1e-9 / h^2 = 1e-3 /m at most), and normal to the path.
+      double worst_fd = 0, worst_dot = 0;
+      const double h = 1e-3;
+      for (double s = h; s < path.total_length_m() - h; s += 0.0173) {
+        const Eigen::Vector3d k = path.curvature_vector(s);
+        const Eigen::Vector3d fd =
+            (path.position(s + h) - 2.0 * path.position(s) + path.position(s - h)) / (h * h);
+        worst_fd = std::max(worst_fd, (k - fd).norm());
+        worst_dot = std::max(worst_dot, std::abs(k.dot(path.tangent(s))));
+      }
+      CHECK(worst_fd < 2e-3);
+      CHECK(worst_dot < 1e-6);
     }
+  // The paper scenario's Gerono curve r(u) = (a sin u, b sin 2u), a = 1 m, b = 0.5 m: its
+  // curvature from the closed-form derivatives, |x' y'' - y' x''| / |r'|^3, is a / (4 b^2) = 1 /m
+  // at the lobe tips (u = pi / 2) and peaks at 4.79 /m near u = 0.90 rad; the path's curvature
+  // vectors sampled along s have the same largest norm (both grids are fine enough for 1e-4).
+  TrajectorySpec t;
+  t.half_width_m = 1.0;
+  t.half_height_m = 0.5;
+  const Lemniscate path(t);
+  const double a = t.half_width_m, b = t.half_height_m;
+  const auto kappa = [a, b](double u) {
+    const double x1 = a * std::cos(u), y1 = 2 * b * std::cos(2 * u);
+    const double x2 = -a * std::sin(u), y2 = -4 * b * std::sin(2 * u);
+    return std::abs(x1 * y2 - y1 * x2) / std::pow(x1 * x1 + y1 * y1, 1.5);
+  };
+  CHECK(kappa(M_PI / 2) == Approx(a / (4 * b * b)).epsilon(1e-12));
+  double kmax_u = 0, kmax_s = 0;
+  for (int i = 0; i < 200000; ++i) {
+    kmax_u = std::max(kmax_u, kappa(2 * M_PI * i / 200000));
+    kmax_s = std::max(kmax_s, path.curvature_vector(path.lap_length_m() * i / 200000).norm());
+  }
+  CHECK(kmax_u == Approx(4.7903).epsilon(1e-4));
+  CHECK(kmax_s == Approx(kmax_u).epsilon(1e-4));
 }
