@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <utility>
 
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/geometry/so3.hpp"
@@ -79,6 +80,27 @@ SE3<S> goal(S t) {
 template <typename S>
 S heading_of(const Matrix3<S>& R) {
   return std::atan2(R(1, 0), R(0, 0));
+}
+
+// Flies controller a through the flight measurement(t), goal(t) and b through the same flight
+// mapped by map(t, m, G) -> {m', G'} for 60 ticks: on policy ticks both policies must be given
+// the same input, and on every tick both vehicles must get the same rotor thrusts and joint
+// torques (within eps and 10 eps); extra() adds a test's own checks after each tick.
+template <typename S, class FC, class Map, class Extra>
+void fly_alike(FC& a, const LinearTanhPolicy<S>& pa, FC& b, const LinearTanhPolicy<S>& pb, Map map,
+               S eps, Extra extra) {
+  for (int k = 0; k < 60; ++k) {
+    const S time = S(k) / S(300);
+    const auto m = measurement<S>(time);
+    const SE3<S> G = goal<S>(time);
+    const auto mapped = map(time, m, G);
+    const auto& oa = a.step(m, G);
+    const auto& ob = b.step(mapped.first, mapped.second);
+    if (k % 3 == 0) REQUIRE((pa.last - pb.last).cwiseAbs().maxCoeff() < eps);  // same input
+    REQUIRE((oa.rotor_thrust_N - ob.rotor_thrust_N).cwiseAbs().maxCoeff() < eps * S(10));
+    REQUIRE((oa.joint_torque_Nm - ob.joint_torque_Nm).cwiseAbs().maxCoeff() < eps * S(10));
+    extra();
+  }
 }
 
 }  // namespace
@@ -228,17 +250,12 @@ TEMPLATE_TEST_CASE("heading frame: a flight and the same flight in a turned worl
   // Float: the turn rounds each input to ~1e-7 relative and the policy's weights amplify it a
   // little; tol() (1.2e-4 float, 2.2e-13 double) bounds that with margin.
   const S eps = tol<S>() * S(10);
-  for (int k = 0; k < 60; ++k) {
-    const S time = S(k) / S(300);
-    const auto m = measurement<S>(time);
-    const SE3<S> G = goal<S>(time);
-    const auto& oa = a.step(m, G);
-    const auto& ob = b.step(turned(m, alpha), t.apply(G));
-    if (k % 3 == 0) REQUIRE((pa.last - pb.last).cwiseAbs().maxCoeff() < eps);  // same input
-    // The vehicle does the same thing in its own frame: rotor thrusts, joint torques.
-    REQUIRE((oa.rotor_thrust_N - ob.rotor_thrust_N).cwiseAbs().maxCoeff() < eps * S(10));
-    REQUIRE((oa.joint_torque_Nm - ob.joint_torque_Nm).cwiseAbs().maxCoeff() < eps * S(10));
-    // The world-frame commands differ by the turn.
+  // The vehicle does the same thing in its own frame (rotor thrusts, joint torques), and the
+  // world-frame commands differ by the turn.
+  const auto turn = [&](S, const FlightMeasurement<S, 3>& m, const SE3<S>& G) {
+    return std::make_pair(turned(m, alpha), t.apply(G));
+  };
+  fly_alike(a, pa, b, pb, turn, eps, [&] {
     const auto& da = a.telemetry().action;
     const auto& db = b.telemetry().action;
     REQUIRE((t.apply(da.a_d_W_m_s2) - db.a_d_W_m_s2).norm() < eps * S(10));
@@ -246,7 +263,7 @@ TEMPLATE_TEST_CASE("heading frame: a flight and the same flight in a turned worl
     REQUIRE(
         (t.apply(a.goal_trim().position_offset_W()) - b.goal_trim().position_offset_W()).norm() <
         eps);
-  }
+  });
 }
 
 TEMPLATE_TEST_CASE("heading frame: the observation is the world-frame one of the turned flight",
@@ -372,47 +389,40 @@ TEMPLATE_TEST_CASE("goal motion: a goal at constant velocity is a goal at rest i
   using Inner = DelayEstimatorController<S, 3>;
   using FC = FlightController<Inner, LinearTanhPolicy<S>>;
   // Both controllers in the heading frame (the velocity is turned after it is made relative);
-  // only `a` moves with its goal.
+  // only `b` moves with its goal.
   auto rest = FC::default_params(default_platform<S>());
   rest.heading_frame.enabled = true;
   rest.heading_frame.goal_heading_rad = S(0.8);
   auto moving = rest;
   moving.goal_motion.relative_velocity = true;
   LinearTanhPolicy<S> pa, pb;
-  FC a(moving, pa), b(rest, pb);
+  FC a(rest, pa), b(moving, pb);
   a.arm();
   b.arm();
-  // The same flight seen from a frame moving at u: every position shifted by u t, the base
-  // velocity by u; the goal moves with that frame.
+  // The same flight carried along at velocity u: every position shifted by u t, the base
+  // velocity by u, the goal moving with them.
   const Vector3<S> u(S(0.7), S(-0.4), S(0.2));
-  REQUIRE(a.set_goal_motion(u, Vector3<S>::Zero()));
-  REQUIRE(b.set_goal_motion(u, Vector3<S>(S(3), S(1), S(0))));  // ignored: b's option is off
+  REQUIRE(b.set_goal_motion(u, Vector3<S>::Zero()));
+  REQUIRE(a.set_goal_motion(u, Vector3<S>(S(3), S(1), S(0))));  // ignored: a's option is off
+  const auto shift = [&](S time, const FlightMeasurement<S, 3>& m, const SE3<S>& G) {
+    FlightMeasurement<S, 3> mm = m;
+    mm.p_WB += u * time;
+    mm.v_WB += u;
+    return std::make_pair(mm, SE3<S>(G.rotation(), Vector3<S>(G.translation() + u * time)));
+  };
   // Float: positions up to ~1.6 m carry 1e-7 relative rounding into the differences; tol()
   // (1.2e-4 float, 2.2e-13 double) bounds that and the policy's amplification with margin.
   const S eps = tol<S>() * S(10);
   aeromanip_test::AllocationGuard guard;
-  for (int k = 0; k < 60; ++k) {
-    const S time = S(k) / S(300);
-    const auto m = measurement<S>(time);
-    auto mm = m;
-    mm.p_WB += u * time;
-    mm.v_WB += u;
-    const SE3<S> G = goal<S>(time);
-    const SE3<S> Gm(G.rotation(), Vector3<S>(G.translation() + u * time));
-    const auto& oa = a.step(mm, Gm);
-    const auto& ob = b.step(m, G);
-    if (k % 3 == 0) REQUIRE((pa.last - pb.last).cwiseAbs().maxCoeff() < eps);  // same input
-    REQUIRE((oa.rotor_thrust_N - ob.rotor_thrust_N).cwiseAbs().maxCoeff() < eps * S(10));
-    REQUIRE((oa.joint_torque_Nm - ob.joint_torque_Nm).cwiseAbs().maxCoeff() < eps * S(10));
-    REQUIRE(a.telemetry().acceleration_feedforward_W.isZero());  // gain 0
-  }
+  fly_alike(a, pa, b, pb, shift, eps,
+            [&] { REQUIRE(b.telemetry().acceleration_feedforward_W.isZero()); });  // gain 0
   if (aeromanip_test::allocation_counting_enabled()) REQUIRE(guard.count() == 0);
   // The velocity block is (v_WB - u) turned into the heading frame, / 10.
   const auto m = measurement<S>(S(0.2));
-  const auto o = a.policy_observation(m, goal<S>(S(0.2)));
+  const auto o = b.policy_observation(m, goal<S>(S(0.2)));
   REQUIRE(o.valid);
   using L = ObservationLayout<3>;
-  const Vector3<S> expect = a.heading_turn().apply(Vector3<S>(m.v_WB - u)) / S(10);
+  const Vector3<S> expect = b.heading_turn().apply(Vector3<S>(m.v_WB - u)) / S(10);
   REQUIRE((o.o.template segment<3>(L::kBaseVelocity) - expect).norm() < tol<S>());
 }
 

@@ -71,21 +71,24 @@ string(JSON p0 GET "${j}" preview_s)
 if(NOT pv EQUAL 0.4 OR NOT p0 EQUAL 0)
   message(FATAL_ERROR "preview_s reported as ${pv} (with --preview 0.4) and ${p0} (without)")
 endif()
-foreach(i RANGE ${last})
-  string(JSON rmse GET "${j}" results ${i} rmse_m)
-  string(JSON rmse_p GET "${jp}" results ${i} rmse_m)
-  string(JSON who GET "${j}" results ${i} inner_loop)
-  # tde-literal diverges (docs/figure_eight.md): its flights do not track, so its lag is no
-  # measure of tracking; the loops that fly the path must trail less with the preview.
-  if(NOT who STREQUAL "tde-literal" AND NOT rmse STREQUAL "" AND NOT rmse STREQUAL "null"
-     AND NOT rmse_p STREQUAL "" AND NOT rmse_p STREQUAL "null")
-    string(JSON lag GET "${j}" results ${i} lag_mean_m)
-    string(JSON lag_p GET "${jp}" results ${i} lag_mean_m)
-    if(NOT lag_p LESS lag)
-      message(FATAL_ERROR "results[${i}]: mean lag ${lag_p} with the preview, ${lag} without")
+# Every cell flown in both runs trails less in `other` than in `base` (JSON texts). tde-literal
+# diverges (docs/figure_eight.md): its flights do not track, so its lag is no measure of tracking.
+function(require_less_lag base other what)
+  foreach(i RANGE ${last})
+    string(JSON rmse GET "${base}" results ${i} rmse_m)
+    string(JSON rmse_o GET "${other}" results ${i} rmse_m)
+    string(JSON who GET "${base}" results ${i} inner_loop)
+    if(NOT who STREQUAL "tde-literal" AND NOT rmse STREQUAL "" AND NOT rmse STREQUAL "null"
+       AND NOT rmse_o STREQUAL "" AND NOT rmse_o STREQUAL "null")
+      string(JSON lag GET "${base}" results ${i} lag_mean_m)
+      string(JSON lag_o GET "${other}" results ${i} lag_mean_m)
+      if(NOT lag_o LESS lag)
+        message(FATAL_ERROR "results[${i}]: mean lag ${lag_o} ${what}, ${lag} without")
+      endif()
     endif()
-  endif()
-endforeach()
+  endforeach()
+endfunction()
+require_less_lag("${j}" "${jp}" "with the preview")
 # The goal-motion frame (every policy sees the flight from a frame moving with the goal, whose
 # acceleration is fed forward): the loops that fly the path trail less than without it.
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --goal-motion 1
@@ -100,19 +103,7 @@ string(JSON gk GET "${jg}" controller goal_acceleration_gain)
 if(NOT gv STREQUAL "ON" OR NOT gk EQUAL 1)
   message(FATAL_ERROR "goal motion reported as ${gv}, gain ${gk}")
 endif()
-foreach(i RANGE ${last})
-  string(JSON rmse GET "${j}" results ${i} rmse_m)
-  string(JSON rmse_g GET "${jg}" results ${i} rmse_m)
-  string(JSON who GET "${j}" results ${i} inner_loop)
-  if(NOT who STREQUAL "tde-literal" AND NOT rmse STREQUAL "" AND NOT rmse STREQUAL "null"
-     AND NOT rmse_g STREQUAL "" AND NOT rmse_g STREQUAL "null")
-    string(JSON lag GET "${j}" results ${i} lag_mean_m)
-    string(JSON lag_g GET "${jg}" results ${i} lag_mean_m)
-    if(NOT lag_g LESS lag)
-      message(FATAL_ERROR "results[${i}]: mean lag ${lag_g} with goal motion, ${lag} without")
-    endif()
-  endif()
-endforeach()
+require_less_lag("${j}" "${jg}" "with goal motion")
 # The results do not depend on the thread count (nor on which worker flew which trial before).
 execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 3 --threads 1 --json ${OUT}/t1.json
                 RESULT_VARIABLE rc1 OUTPUT_QUIET ERROR_QUIET)
