@@ -37,15 +37,22 @@ foreach(i RANGE ${last})
     endif()
   endif()
 endforeach()
+# One trial per cell with the extra options ARGN, written to `json`: the app must exit 0 and
+# print a line matching `pattern`; the JSON text goes to `out`.
+function(run_quick out json pattern)
+  execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 ${ARGN} --json ${json}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE stdout ERROR_VARIABLE stderr)
+  if(NOT rc EQUAL 0 OR NOT stdout MATCHES "${pattern}")
+    list(JOIN ARGN " " options)
+    message(FATAL_ERROR "figure_eight ${options}: exit ${rc}, or no line matching \"${pattern}\""
+                        "\n${stdout}${stderr}")
+  endif()
+  file(READ ${json} text)
+  set(${out} "${text}" PARENT_SCOPE)
+endfunction()
 # A preview of the path (the controller given the goal 0.4 s ahead) cuts the mean
 # lag of every cell that tracks the path (the errors stay measured against the true goal).
-execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --preview 0.4
-                        --json ${OUT}/preview.json
-                RESULT_VARIABLE rc OUTPUT_VARIABLE pout ERROR_VARIABLE err)
-if(NOT rc EQUAL 0 OR NOT pout MATCHES "given the goal 0.40 s ahead")
-  message(FATAL_ERROR "figure_eight --preview 0.4 exited with ${rc}\n${pout}${err}")
-endif()
-file(READ ${OUT}/preview.json jp)
+run_quick(jp ${OUT}/preview.json "given the goal 0.40 s ahead" --preview 0.4)
 # --policy tde overrides the tde policy, and tde-literal, which names none of its own in
 # quick.json, follows it.
 get_filename_component(policies ${SCENARIO} DIRECTORY)
@@ -91,13 +98,8 @@ endfunction()
 require_less_lag("${j}" "${jp}" "with the preview")
 # The goal-motion frame (every policy sees the flight from a frame moving with the goal, whose
 # acceleration is fed forward): the loops that fly the path trail less than without it.
-execute_process(COMMAND ${APP} --scenario ${SCENARIO} --trials 1 --goal-motion 1
-                        --json ${OUT}/goal_motion.json
-                RESULT_VARIABLE rc OUTPUT_VARIABLE gout ERROR_VARIABLE err)
-if(NOT rc EQUAL 0 OR NOT gout MATCHES "goal motion \\(relative velocity, acceleration gain 1.00\\)")
-  message(FATAL_ERROR "figure_eight --goal-motion 1 exited with ${rc}\n${gout}${err}")
-endif()
-file(READ ${OUT}/goal_motion.json jg)
+run_quick(jg ${OUT}/goal_motion.json
+          "goal motion \\(relative velocity, acceleration gain 1.00\\)" --goal-motion 1)
 string(JSON gv GET "${jg}" controller goal_relative_velocity)
 string(JSON gk GET "${jg}" controller goal_acceleration_gain)
 if(NOT gv STREQUAL "ON" OR NOT gk EQUAL 1)
