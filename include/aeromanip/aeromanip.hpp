@@ -22,6 +22,7 @@
 #include "aeromanip/geometry/rotation.hpp"
 #include "aeromanip/geometry/se3.hpp"
 #include "aeromanip/geometry/so3.hpp"
+#include "aeromanip/geometry/symmetric_eigen.hpp"
 #include "aeromanip/kinematics/arm_model.hpp"
 #include "aeromanip/kinematics/forward_kinematics.hpp"
 #include "aeromanip/kinematics/inertia.hpp"

@@ -35,7 +35,7 @@
 // No heap, no exceptions, no clocks.
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <array>
 #include <cmath>
 
@@ -48,6 +48,7 @@
 #include "aeromanip/filters/differentiator.hpp"
 #include "aeromanip/filters/low_pass.hpp"
 #include "aeromanip/geometry/euler.hpp"
+#include "aeromanip/geometry/symmetric_eigen.hpp"
 
 namespace aeromanip {
 
@@ -107,8 +108,8 @@ inline CoupledMbarStability<Scalar> check_mbar_stability_coupled(
   const Eigen::Matrix<Scalar, K, 1> s = Mbar.cwiseSqrt();
   const Eigen::Matrix<Scalar, K, K> Minv = M.inverse();
   const Eigen::Matrix<Scalar, K, K> A = s.asDiagonal() * Minv * s.asDiagonal();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Scalar, K, K>> es(A, Eigen::EigenvaluesOnly);
-  const Scalar lo = es.eigenvalues()(0), hi = es.eigenvalues()(K - 1);
+  const Eigen::Matrix<Scalar, K, 1> ev = symmetric_eigenvalues<Scalar, K>(A);
+  const Scalar lo = ev(0), hi = ev(K - 1);
   return {lo > Scalar(0) && hi < Scalar(2), lo, hi};
 }
 

@@ -8,7 +8,6 @@
 // Conventions: {B} FLU; eta = [roll, pitch, yaw, theta_1..theta_N] (ZYX Euler angles).
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
@@ -18,6 +17,7 @@
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/se3.hpp"
 #include "aeromanip/geometry/so3.hpp"
+#include "aeromanip/geometry/symmetric_eigen.hpp"
 #include "aeromanip/kinematics/forward_kinematics.hpp"
 #include "aeromanip/kinematics/inertia.hpp"
 #include "aeromanip/kinematics/platform.hpp"
@@ -257,9 +257,9 @@ inline IncrementalInertiaDesign<Scalar, N> design_incremental_inertia(
     const Vector s = D.cwiseSqrt();
     visit([&](const Matrix& M) {
       const Matrix A = s.asDiagonal() * M.inverse() * s.asDiagonal();
-      Eigen::SelfAdjointEigenSolver<Matrix> es(A, Eigen::EigenvaluesOnly);
-      *lo = std::min(*lo, es.eigenvalues()(0));
-      *hi = std::max(*hi, es.eigenvalues()(3 + N - 1));
+      const Vector ev = symmetric_eigenvalues<Scalar, 3 + N>(A);
+      *lo = std::min(*lo, ev(0));
+      *hi = std::max(*hi, ev(3 + N - 1));
     });
   };
   const auto with_joint_scale = [&](Scalar k) {

@@ -16,11 +16,11 @@
 // unchanged mass gives (I = sum m_k r_k^2). The mount transform on the base is not scaled.
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <array>
 
 #include "aeromanip/core/config.hpp"
 #include "aeromanip/geometry/se3.hpp"
+#include "aeromanip/geometry/symmetric_eigen.hpp"
 
 namespace aeromanip {
 
@@ -39,8 +39,7 @@ struct LinkInertia {
     const Matrix3<Scalar>& I = inertia_com_kgm2;
     const Scalar scale = I.cwiseAbs().maxCoeff() + std::numeric_limits<Scalar>::min();
     if (!((I - I.transpose()).cwiseAbs().maxCoeff() <= Scalar(1e-6) * scale)) return false;
-    Eigen::SelfAdjointEigenSolver<Matrix3<Scalar>> es(I, Eigen::EigenvaluesOnly);
-    const Vector3<Scalar> ev = es.eigenvalues();
+    const Vector3<Scalar> ev = symmetric_eigenvalues<Scalar, 3>(I);
     if (!(ev(0) > Scalar(0))) return false;
     const Scalar slack = Scalar(1e-6) * ev(2);
     return ev(0) + ev(1) >= ev(2) - slack;
