@@ -14,7 +14,11 @@ function(aeromanip_add_test name)
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE aeromanip_test_support Catch2::Catch2WithMain ${ARG_LIBS})
   set(labels unit ${ARG_LABELS})
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" TEST_LIST ${name}_TESTS DISCOVERY_TIMEOUT 60)
+  # --warn NoTests: a discovered name that matches no test case fails instead of passing with no
+  # test run. Test names must not contain ';' or an unbalanced '[' or ']': CMake's list splitting
+  # would cut the name, or join every later name of the executable into one that matches nothing.
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" TEST_LIST ${name}_TESTS DISCOVERY_TIMEOUT 60
+                       EXTRA_ARGS --warn NoTests)
   # The labels are not given to catch_discover_tests(PROPERTIES ...): it flattens the properties
   # into one list, so LABELS "unit;sim" would arrive as LABELS unit plus a property named sim. A test include file of our own, read by ctest after the one that defines
   # the discovered tests (and the list ${name}_TESTS), sets the whole list instead.

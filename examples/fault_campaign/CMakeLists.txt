@@ -13,7 +13,7 @@ if(AEROMANIP_BUILD_TESTS)
   target_include_directories(test_fault_campaign PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_fault_campaign PRIVATE aeromanip_test_support Catch2::Catch2WithMain)
   catch_discover_tests(test_fault_campaign TEST_PREFIX "test_fault_campaign:"
-                       PROPERTIES LABELS "apps" DISCOVERY_TIMEOUT 60)
+                       PROPERTIES LABELS "apps" DISCOVERY_TIMEOUT 60 EXTRA_ARGS --warn NoTests)
   # Smoke run (smoke_test.cmake): 2 seeds, 2 faults, every inner loop on the development policy
   # of docs/learning.md.
   add_test(NAME apps:fault_campaign:smoke

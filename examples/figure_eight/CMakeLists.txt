@@ -27,7 +27,7 @@ if(AEROMANIP_BUILD_TESTS)
   target_compile_definitions(test_figure_eight PRIVATE
     FIGURE_EIGHT_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
   catch_discover_tests(test_figure_eight TEST_PREFIX "figure_eight:" PROPERTIES LABELS "apps"
-                       DISCOVERY_TIMEOUT 60)
+                       DISCOVERY_TIMEOUT 60 EXTRA_ARGS --warn NoTests)
 
   add_test(NAME apps:help:figure_eight
            COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:figure_eight> -P

@@ -93,7 +93,7 @@ TEMPLATE_TEST_CASE("euler_zyx_from_rotation reproduces R everywhere, including t
   }
 }
 
-TEMPLATE_TEST_CASE("wrap_angle maps to (-pi, pi]", "[euler]", float, double) {
+TEMPLATE_TEST_CASE("wrap_angle maps to -pi < x <= pi", "[euler]", float, double) {
   using S = TestType;
   CHECK(wrap_angle(kPi<S>) == Approx(kPi<S>));
   CHECK(wrap_angle(-kPi<S>) == Approx(kPi<S>));

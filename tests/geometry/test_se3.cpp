@@ -101,7 +101,8 @@ TEMPLATE_TEST_CASE("pose_error", "[se3]", float, double) {
   CHECK(zero.angle == Approx(S(0)).margin(8 * std::numeric_limits<S>::epsilon()));
 }
 
-TEMPLATE_TEST_CASE("SE3 operations do not allocate; finiteness check", "[se3]", float, double) {
+TEMPLATE_TEST_CASE("SE3 operations do not allocate, and the finiteness check", "[se3]", float,
+                   double) {
   using S = TestType;
   const SE3<S> A = random_pose<S>(), B = random_pose<S>();
   aeromanip_test::AllocationGuard guard;

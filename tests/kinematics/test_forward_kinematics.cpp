@@ -181,7 +181,7 @@ TEST_CASE("Jacobians match central differences (default, 2- and 5-joint arms)", 
   }
 }
 
-TEMPLATE_TEST_CASE("end_effector_twist = J_E_q q_dot + J_E_base [v_WB; omega_B]", "[fk]", float,
+TEMPLATE_TEST_CASE("end_effector_twist = J_E_q q_dot + J_E_base (v_WB, omega_B)", "[fk]", float,
                    double) {
   using S = TestType;
   const ArmModel<S, 3> arm = default_arm<S>();

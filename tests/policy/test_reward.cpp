@@ -268,8 +268,8 @@ TEMPLATE_TEST_CASE("reward: first step takes previous = current", "[policy][rewa
       Approx(-2.5284822353142307 - 0.7250769876880727 - 0.7247436967564533).epsilon(rtol<S>() * 5));
 }
 
-TEMPLATE_TEST_CASE("reward: yaw difference wraps; normalised-action mode", "[policy][reward]",
-                   float, double) {
+TEMPLATE_TEST_CASE("reward: yaw difference wraps, and the normalised-action mode",
+                   "[policy][reward]", float, double) {
   using S = TestType;
   RewardParams<S> p;
   WorkedExample<S> ex;
