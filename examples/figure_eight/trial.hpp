@@ -248,6 +248,8 @@ TrialResult fly_trial(const TrialSetup& setup,
   const bool with_payload = setup.condition.payload_kg > 0;
   const GustSpec& gust = sc.disturbances.gust;
   const long long delay_ticks = std::llround(sc.disturbances.latency_ms * 1e-3 * kInnerRateHz);
+  const bool goal_motion_used =
+      params.goal_motion.relative_velocity || params.goal_motion.acceleration_gain > 0.0f;
   std::deque<FlightMeasurement<float, 3>> delayed;
 
   GraspState grasp = GraspState::kBefore;
@@ -265,14 +267,15 @@ TrialResult fly_trial(const TrialSetup& setup,
     const double s_cmd_raw = v * (t - sc.settle_s + std::max(preview, 0.0));
     const SE3<float> T_WG_cmd =
         preview > 0.0 ? goal_pose(sc, path, std::min(std::max(s_cmd_raw, 0.0), length)) : T_WG;
-    // The commanded goal's motion (used by controllers with params.goal_motion enabled): at
-    // rest before it starts and after it stops, otherwise v along the path and v^2 times its
+    // The commanded goal's motion, for controllers with params.goal_motion enabled: at rest
+    // before it starts and after it stops, otherwise v along the path and v^2 times its
     // curvature vector.
-    if (s_cmd_raw > 0.0 && s_cmd_raw < length) {
-      fc.set_goal_motion((v * path.tangent(s_cmd_raw)).cast<float>(),
-                         (v * v * path.curvature_vector(s_cmd_raw)).cast<float>());
-    } else {
-      fc.set_goal_motion(Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero());
+    if (goal_motion_used) {
+      const bool on_path = s_cmd_raw > 0.0 && s_cmd_raw < length;
+      fc.set_goal_motion(
+          on_path ? (v * path.tangent(s_cmd_raw)).cast<float>() : Eigen::Vector3f::Zero(),
+          on_path ? (v * v * path.curvature_vector(s_cmd_raw)).cast<float>()
+                  : Eigen::Vector3f::Zero());
     }
     const Eigen::Vector3d p_E = plant.ee_position();
     const double err = (p_E - T_WG.translation().cast<double>()).norm();

@@ -417,9 +417,8 @@ class FlightController {
   /// of the goal shifted by the goal trim (after one period of its integrator), in the heading
   /// frame when that is enabled, with the base velocity relative to the goal's
   /// (set_goal_motion) when params().goal_motion.relative_velocity; with all three disabled,
-  /// exactly observe(). Call once per policy
-  /// tick (step() does): with the heading frame on, the next policy tick's action is turned
-  /// back by the turn of this call.
+  /// exactly observe(). Call once per policy tick (step() does): with the heading frame on, the
+  /// next policy tick's action is turned back by the turn of this call.
   Observation<Scalar, N> policy_observation(const Measurement& m,
                                             const SE3<Scalar>& T_WG) noexcept {
     tel_.policy_goal = T_WG;
@@ -530,15 +529,12 @@ class FlightController {
         }
       }
       if (have_action_) {
-        if (p_.goal_motion.acceleration_gain > Scalar(0)) {
+        Vector3<Scalar> a_cmd = tel_.action.a_d_W_m_s2;
+        if (p_.goal_motion.acceleration_gain > Scalar(0)) {  // gated: off is the paper's, exactly
           tel_.acceleration_feedforward_W = p_.goal_motion.acceleration_gain * motion_.a_WG;
-          tel_.thrust = mellinger_decompose(
-              Vector3<Scalar>(tel_.action.a_d_W_m_s2 + tel_.acceleration_feedforward_W),
-              tel_.action.psi_d_rad, p_.mellinger);
-        } else {
-          tel_.thrust =
-              mellinger_decompose(tel_.action.a_d_W_m_s2, tel_.action.psi_d_rad, p_.mellinger);
+          a_cmd += tel_.acceleration_feedforward_W;
         }
+        tel_.thrust = mellinger_decompose(a_cmd, tel_.action.psi_d_rad, p_.mellinger);
         tel_.reference.R_WB_d = tel_.thrust.R_WB_d;
         tel_.reference.omega_B_d = tel_.action.omega_d_B_rad_s;
         tel_.reference.theta_d = tel_.action.theta_d_rad;
