@@ -109,6 +109,22 @@ TEMPLATE_TEST_CASE("Mellinger edge cases", "[mellinger]", float, double) {
     REQUIRE_FALSE(e.valid);
     REQUIRE(e.R_WB_d.isApprox(Matrix3<S>::Identity()));
   }
+  SECTION("absurdly large finite input: a rotation, the collective saturated, direction kept") {
+    // Without the scaling, float's |f|^2 overflows from about 1e19 N: a degenerate attitude
+    // (determinant 0) at 1e20 m/s^2 and NaN near the largest float.
+    const S big[] = {S(1e7), S(1e20), std::numeric_limits<S>::max() / S(2)};
+    const auto ref = mellinger_decompose(Vector3<S>(S(1e6), S(-1e6), S(1e6)), S(0.3), p);
+    for (const S a : big) {
+      INFO("a = " << a);
+      const auto d = mellinger_decompose(Vector3<S>(a, -a, a), S(0.3), p);
+      REQUIRE(d.valid);
+      REQUIRE(d.R_WB_d.allFinite());
+      REQUIRE(is_rotation(d.R_WB_d, tol<S>()));
+      REQUIRE(d.saturated);
+      REQUIRE(d.thrust_N == p.thrust_max_N);
+      REQUIRE((d.R_WB_d - ref.R_WB_d).cwiseAbs().maxCoeff() < tol<S>());
+    }
+  }
   SECTION("invalid params are rejected at configuration time") {
     MellingerParams<S> q = p;
     q.max_tilt_rad = kPi<S>;

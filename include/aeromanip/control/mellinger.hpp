@@ -23,6 +23,10 @@
 //    for max_tilt near 90 deg): use y_C = (-sin psi, cos psi, 0) and x_B,d = y_C x z_B,d / |.|,
 //    which is well conditioned there because |z x x_C|^2 + |z x y_C|^2 >= 1 (yaw_degenerate).
 //  - non-finite input: level attitude at yaw_d (or 0), hover thrust m g, valid = false.
+//  - absurdly large finite input (a component above kMaxDecomposedAcceleration, 1e6 m/s^2, far
+//    beyond any collective): scaled down to it, direction kept, so that |f_d|^2 cannot overflow
+//    (in float it would from |f_d| ~ 1e19 N and give a degenerate attitude); the collective then
+//    saturates as for any demand beyond thrust_max_N.
 // Attitude errors (M&K eq. 8-9): e_R = 1/2 vee(R_d^T R - R^T R_d), e_omega = omega_B -
 // R^T R_d omega_d. All pure functions; no heap, no exceptions.
 
@@ -101,6 +105,11 @@ struct ThrustDecomposition {
   }
 };
 
+/// Largest acceleration component mellinger_decompose() uses as given [m/s^2]; larger demands are
+/// scaled down to it, direction kept (see the header comment).
+template <typename Scalar>
+constexpr Scalar kMaxDecomposedAcceleration = Scalar(1e6);
+
 /// |z_B,d x x_C| below which the yaw construction switches to y_C.
 template <typename Scalar>
 constexpr Scalar kYawSingularity = Scalar(1e-2);
@@ -123,7 +132,12 @@ inline ThrustDecomposition<Scalar> mellinger_decompose(const Vector3<Scalar>& a_
     out.valid = false;
     return out;
   }
-  Vector3<Scalar> f = m * (a_W_d + kGravity<Scalar> * Vector3<Scalar>::UnitZ());
+  const Scalar a_max = a_W_d.cwiseAbs().maxCoeff();
+  const Vector3<Scalar> a =
+      a_max > kMaxDecomposedAcceleration<Scalar>
+          ? Vector3<Scalar>(a_W_d * (kMaxDecomposedAcceleration<Scalar> / a_max))
+          : a_W_d;
+  Vector3<Scalar> f = m * (a + kGravity<Scalar> * Vector3<Scalar>::UnitZ());
   if (!(f.z() >= p.thrust_min_N)) {
     f.z() = p.thrust_min_N;
     out.min_thrust = true;
