@@ -272,10 +272,12 @@ TrialResult fly_trial(const TrialSetup& setup,
     // curvature vector.
     if (goal_motion_used) {
       const bool on_path = s_cmd_raw > 0.0 && s_cmd_raw < length;
-      fc.set_goal_motion(
-          on_path ? (v * path.tangent(s_cmd_raw)).cast<float>() : Eigen::Vector3f::Zero(),
-          on_path ? (v * v * path.curvature_vector(s_cmd_raw)).cast<float>()
-                  : Eigen::Vector3f::Zero());
+      Eigen::Vector3f v_G = Eigen::Vector3f::Zero(), a_G = Eigen::Vector3f::Zero();
+      if (on_path) {
+        v_G = (v * path.tangent(s_cmd_raw)).cast<float>();
+        a_G = (v * v * path.curvature_vector(s_cmd_raw)).cast<float>();
+      }
+      fc.set_goal_motion(v_G, a_G);
     }
     const Eigen::Vector3d p_E = plant.ee_position();
     const double err = (p_E - T_WG.translation().cast<double>()).norm();
