@@ -43,7 +43,7 @@ struct Options {
   std::string inner_loop = "tde";
   std::vector<int> actor_hidden, critic_hidden;
   int envs = 0, horizon = 0, minibatch = 0, epochs = 0;
-  double lr = 0, kl_threshold = 0, gamma = 0, tau = 0, e_clip = 0, entropy_coef = -1;
+  double lr = 0, lr_max = 0, kl_threshold = 0, gamma = 0, tau = 0, e_clip = 0, entropy_coef = -1;
   double sigma_init = std::nan("");
   double sigma_max = std::nan(""), sigma_max_end = std::nan("");  // exploration cap schedule
   int sigma_anneal = 0;
@@ -64,6 +64,7 @@ struct Options {
   bool keep_evaluated = false;
   std::uint64_t eval_seed = 0xe7a1;
   bool no_randomization = false;
+  bool privileged_critic = false;  // asymmetric critic (not the paper's)
 };
 
 // The presets: "paper" (the paper's sizes, ppo.hpp's defaults) and "cpu" (smaller networks and
@@ -86,6 +87,7 @@ void apply_preset(Options& o, learning::PpoConfig& c, int& envs) {
   if (o.epochs > 0) c.mini_epochs = o.epochs;
   if (o.lr > 0) c.adam.lr = o.lr;
   if (o.kl_threshold > 0) c.schedule.kl_threshold = o.kl_threshold;
+  if (o.lr_max > 0) c.schedule.max_lr = o.lr_max;
   if (o.gamma > 0) c.gamma = o.gamma;
   if (o.tau > 0) c.tau = o.tau;
   if (o.e_clip > 0) c.loss.e_clip = o.e_clip;
@@ -120,6 +122,11 @@ int train(const Options& o) {
   Options opt = o;
   apply_preset(opt, cfg, envs);
   if (cfg.minibatch_size > cfg.horizon * envs) cfg.minibatch_size = cfg.horizon * envs;
+  if (cfg.adam.lr > cfg.schedule.max_lr) {
+    std::fprintf(stderr, "train_ppo: --lr %g exceeds --lr-max %g\n", cfg.adam.lr,
+                 cfg.schedule.max_lr);
+    return 2;
+  }
 
   learning::ReachTaskParams<Scalar> tp;
   tp.threads = o.threads;
@@ -160,6 +167,14 @@ int train(const Options& o) {
     std::printf("train_ppo: position reward %g exp(-%g d^2) + %g exp(-%g d^2) (not the paper's)\n",
                 o.reward_pos[0], o.reward_pos[1], o.reward_pos[2], o.reward_pos[3]);
   Task task(tp, envs);
+  if (o.privileged_critic) {
+    cfg.privileged_size = task.privileged_size();
+    std::printf(
+        "train_ppo: asymmetric critic: it also sees each episode's domain-randomisation draw "
+        "(%d inputs: payload mass, link-length, motor time-constant, joint stiffness and "
+        "damping factors; not the paper's)\n",
+        cfg.privileged_size);
+  }
   learning::PpoTrainer<Scalar> trainer;
   if (!trainer.init(cfg, task.observation_size(), task.action_size(), task.num_envs())) {
     std::fprintf(stderr,
@@ -186,17 +201,19 @@ int train(const Options& o) {
 
   std::printf(
       "train_ppo: inner loop %s, actor %s, critic %s, %d envs x horizon %d = %lld "
-      "samples/iteration, minibatch %d, %d epochs, lr %.3g, KL %.3g, seed %llu, "
-      "%d thread(s)\n",
+      "samples/iteration, minibatch %d, %d epochs, lr %.3g (adaptive, at most %.3g), KL %.3g, "
+      "seed %llu, %d thread(s)\n",
       o.inner_loop.c_str(), sizes_string(cfg.actor_hidden).c_str(),
       sizes_string(cfg.critic_hidden).c_str(), envs, cfg.horizon, batch, cfg.minibatch_size,
-      cfg.mini_epochs, cfg.adam.lr, cfg.schedule.kl_threshold,
+      cfg.mini_epochs, cfg.adam.lr, cfg.schedule.max_lr, cfg.schedule.kl_threshold,
       static_cast<unsigned long long>(o.seed), o.threads);
 
   // Probe: a few policy steps of the batched task with the networks' rollout forward, and the
   // forward + backward of one minibatch, scaled to one iteration.
   {
     learning::BatchMatrix<Scalar> obs, act;
+    learning::BatchMatrix<Scalar> critic_in =
+        learning::BatchMatrix<Scalar>::Zero(trainer.critic().inputs(), envs);
     learning::EnvStep<Scalar> st;
     task.reset(o.seed ^ 0x5deece66dULL, obs);
     act.setZero(task.action_size(), envs);
@@ -204,7 +221,8 @@ int train(const Options& o) {
     const auto t0 = Clock::now();
     for (int k = 0; k < probe_steps; ++k) {
       act = trainer.actor().forward(trainer.actor_parameters(), obs);
-      (void)trainer.critic().forward(trainer.critic_parameters(), obs);
+      critic_in.topRows(task.observation_size()) = obs;
+      (void)trainer.critic().forward(trainer.critic_parameters(), critic_in);
       act = act.cwiseMax(Scalar(-1)).cwiseMin(Scalar(1));
       task.step(act, st);
       obs = st.obs;
@@ -213,6 +231,8 @@ int train(const Options& o) {
     const int M = cfg.minibatch_size;
     learning::BatchMatrix<Scalar> x =
         learning::BatchMatrix<Scalar>::Random(task.observation_size(), M);
+    learning::BatchMatrix<Scalar> xc =
+        learning::BatchMatrix<Scalar>::Random(trainer.critic().inputs(), M);
     learning::BatchMatrix<Scalar> dmu =
         learning::BatchMatrix<Scalar>::Random(task.action_size(), M);
     learning::BatchMatrix<Scalar> dv = learning::BatchMatrix<Scalar>::Random(1, M);
@@ -221,8 +241,8 @@ int train(const Options& o) {
     const auto t1 = Clock::now();
     (void)trainer.actor().forward(trainer.actor_parameters(), x);
     trainer.actor().backward(trainer.actor_parameters(), x, dmu, ga.data());
-    (void)trainer.critic().forward(trainer.critic_parameters(), x);
-    trainer.critic().backward(trainer.critic_parameters(), x, dv, gc.data());
+    (void)trainer.critic().forward(trainer.critic_parameters(), xc);
+    trainer.critic().backward(trainer.critic_parameters(), xc, dv, gc.data());
     const double t_mb = seconds_since(t1);
     const double per_it =
         cfg.horizon * t_step + double(cfg.mini_epochs) * double(batch / cfg.minibatch_size) * t_mb;
@@ -415,6 +435,7 @@ int train(const Options& o) {
         {"preset", o.preset},
         {"actor_hidden", cfg.actor_hidden},
         {"critic_hidden", cfg.critic_hidden},
+        {"privileged_critic_inputs", cfg.privileged_size},
         {"num_envs", envs},
         {"horizon", cfg.horizon},
         {"minibatch_size", cfg.minibatch_size},
@@ -437,6 +458,7 @@ int train(const Options& o) {
          std::isfinite(last_success) ? nlohmann::json(last_success) : nlohmann::json(nullptr)},
         {"kl", last.kl},
         {"lr", last.lr},
+        {"lr_max", cfg.schedule.max_lr},
         {"sigma_mean",
          [&] {
            double m = 0.0;
@@ -517,6 +539,11 @@ int main(int argc, char** argv) {
   app.add_option("--kl-threshold", o.kl_threshold, "adaptive-lr KL threshold (default 0.008)")
       ->check(CLI::PositiveNumber)
       ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--lr-max", o.lr_max,
+                 "upper bound of the adaptive learning rate (default 1e-2, rl_games'; the initial "
+                 "--lr must not exceed it)")
+      ->check(CLI::Range(1e-6, 1.0))
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--gamma", o.gamma, "discount (default 0.99)")
       ->check(CLI::Range(0.0, 1.0))
       ->check(aeromanip_apps::kFiniteNumber);
@@ -581,6 +608,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-randomization", o.no_randomization,
                "nominal plant and initial state (no domain randomisation)");
+  app.add_flag("--privileged-critic", o.privileged_critic,
+               "asymmetric critic: the critic also sees each episode's domain-randomisation draw "
+               "(payload mass, link-length, motor and joint factors), the policy does not (not the "
+               "paper's)");
   CLI11_PARSE(app, argc, argv);
 
   std::error_code ec;

@@ -4,9 +4,9 @@
 # vectors), the evaluation log (a header and a row per iteration) and the best evaluated policy;
 # a third iteration resumed from the checkpoint appends its row to the log. The first run caps
 # the exploration (0.5 moving to 0.2), swaps the position reward, moves the goals and flies the
-# heading frame, the goal trim, the calibrated arm, a yaw range of +-90 deg and a joint slew of
-# 8 rad/s: the JSON's action stds must respect the cap of its last iteration, and the settings
-# must be reported.
+# heading frame, the goal trim, the calibrated arm, a yaw range of +-90 deg, a joint slew of
+# 8 rad/s and the asymmetric critic: the JSON's action stds must respect the cap of its last
+# iteration, and the settings must be reported. A resume without the asymmetric critic is refused.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
@@ -16,6 +16,7 @@ execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden
                         --sigma-max-end 0.2 --sigma-anneal 2 --reward-pos 10,100,2,2
                         --goal-speed-max 0.5 --goal-turn-rate-max 2 --heading-frame -30
                         --goal-trim --calibrated-arm --yaw-range 90 --joint-slew 8
+                        --privileged-critic
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
@@ -34,7 +35,8 @@ if(NOT out MATCHES "action std capped at 0.5, moving to 0.2 over 2 iterations" O
    NOT out MATCHES "heading frame, goal heading -30 deg" OR NOT out MATCHES "goal trim on" OR
    NOT out MATCHES "kinematics know each episode's arm" OR
    NOT out MATCHES "yaw action in \\[-90, 90\\] deg of the heading frame" OR
-   NOT out MATCHES "joint reference slewed at 8 rad/s")
+   NOT out MATCHES "joint reference slewed at 8 rad/s" OR
+   NOT out MATCHES "asymmetric critic: .*9 inputs")
   message(FATAL_ERROR "train_ppo did not report the exploration cap, the position reward, "
                       "the moving goals or the controller settings")
 endif()
@@ -45,9 +47,12 @@ string(JSON turn GET "${j}" goal_turn_rate_max_rad_s)
 string(JSON heading GET "${j}" heading_frame_deg)
 string(JSON trim GET "${j}" goal_trim)
 string(JSON slew GET "${j}" joint_slew_rad_s)
-if(NOT turn EQUAL 2 OR NOT heading EQUAL -30 OR NOT trim STREQUAL "ON" OR NOT slew EQUAL 8)
+string(JSON priv GET "${j}" privileged_critic_inputs)
+if(NOT turn EQUAL 2 OR NOT heading EQUAL -30 OR NOT trim STREQUAL "ON" OR NOT slew EQUAL 8 OR
+   NOT priv EQUAL 9)
   message(FATAL_ERROR "result.json reports a goal turn rate of ${turn} (expected 2), heading "
-                      "${heading} (-30), goal trim ${trim} (ON), joint slew ${slew} (8)")
+                      "${heading} (-30), goal trim ${trim} (ON), joint slew ${slew} (8), "
+                      "privileged critic inputs ${priv} (9)")
 endif()
 # the cap of the second (last) iteration: 0.5 (0.2 / 0.5)^(1/2) = 0.316, on every action std
 string(JSON nstd LENGTH "${j}" action_std)
@@ -68,8 +73,16 @@ if(NOT out MATCHES "probe: .* expected")
   message(FATAL_ERROR "train_ppo printed no expected wall time")
 endif()
 execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
-                        --horizon 8 --minibatch 32 --iterations 1 --seed 3 --out ${OUT}
+                        --horizon 8 --minibatch 32 --iterations 1 --seed 3 --out ${OUT}/blind
                         --eval-envs 4 --resume ${OUT}/checkpoint.bin
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT err MATCHES "asymmetric critic")
+  message(FATAL_ERROR "train_ppo resumed an asymmetric-critic checkpoint without the "
+                      "asymmetric critic (exit ${rc})\n${out}${err}")
+endif()
+execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
+                        --horizon 8 --minibatch 32 --iterations 1 --seed 3 --out ${OUT}
+                        --eval-envs 4 --resume ${OUT}/checkpoint.bin --privileged-critic
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT out MATCHES "resumed from .* at iteration 2")
   message(FATAL_ERROR "train_ppo --resume exited with ${rc}\n${out}${err}")
@@ -88,10 +101,11 @@ if(TOOL)
   endif()
   message(STATUS "${out}")
 endif()
-# A NaN exploration cap, an anneal without its end, a turn rate without a goal speed and a
-# negative or NaN joint slew are refused before anything runs.
+# A NaN exploration cap, an anneal without its end, a turn rate without a goal speed, a
+# negative or NaN joint slew, a NaN learning-rate bound and an initial rate above it are refused
+# before anything runs.
 foreach(bad "--sigma-max;nan" "--sigma-max;0.3;--sigma-anneal;2" "--goal-turn-rate-max;1"
-        "--joint-slew;-1" "--joint-slew;nan")
+        "--joint-slew;-1" "--joint-slew;nan" "--lr-max;nan" "--lr;1e-3;--lr-max;1e-4")
   execute_process(COMMAND ${APP} --preset cpu --actor-hidden 8 --critic-hidden 8 --envs 4
                           --horizon 4 --minibatch 16 --iterations 1 --out ${OUT}/bad ${bad}
                   RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)

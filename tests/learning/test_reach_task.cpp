@@ -490,6 +490,58 @@ TEST_CASE("reach task: PPO iterates on it, and a checkpoint restores the trainer
   std::remove(path.c_str());
 }
 
+TEST_CASE("reach task: the privileged rows are each episode's randomisation draw", "[reach]") {
+  learning::ReachTaskParams<float> p;
+  p.reward.max_episode_steps = 3;  // episodes restart within the test
+  using T = learning::ReachTask<DelayEstimatorController<float, 3>>;
+  T task(p, 6);
+  REQUIRE(task.privileged_size() == 9);
+  learning::BatchMatrix<float> obs, priv;
+  learning::EnvStep<float> st;
+  task.reset(3, obs);
+  const auto check_rows = [&]() {
+    task.privileged_observation(priv);
+    REQUIRE(priv.rows() == 9);
+    REQUIRE(priv.cols() == 6);
+    for (int e = 0; e < 6; ++e) {
+      const auto& r = task.slot(e).env.plant().sample();
+      CHECK(priv(0, e) == (r.payload_attached ? r.payload_mass_kg : 0.f));
+      CHECK(priv(1, e) == r.link_length_scale);
+      CHECK(priv(2, e) == r.motor_tau_scale);
+      for (int j = 0; j < 3; ++j) {
+        CHECK(priv(3 + j, e) == r.stiffness_scale[std::size_t(j)]);
+        CHECK(priv(6 + j, e) == r.damping_scale[std::size_t(j)]);
+      }
+    }
+  };
+  check_rows();
+  const learning::BatchMatrix<float> first = priv;
+  // The randomisation is on: the draws differ between environments.
+  CHECK(first.row(1).maxCoeff() > first.row(1).minCoeff());
+  const learning::BatchMatrix<float> hover = learning::BatchMatrix<float>::Zero(10, 6);
+  for (int k = 0; k < 3; ++k) task.step(hover, st);
+  REQUIRE(st.truncated.cast<int>().sum() + st.terminated.cast<int>().sum() == 6);
+  check_rows();  // the rows of the episodes that started in the last step
+  CHECK(priv != first);
+  // An asymmetric-critic trainer iterates on the task and keeps the policy's input at 33.
+  learning::PpoConfig c;
+  c.actor_hidden = {16};
+  c.critic_hidden = {16};
+  c.horizon = 4;
+  c.minibatch_size = 24;
+  c.privileged_size = task.privileged_size();
+  learning::PpoTrainer<float> tr;
+  REQUIRE(tr.init(c, task.observation_size(), task.action_size(), task.num_envs()));
+  CHECK(tr.actor().inputs() == 33);
+  CHECK(tr.critic().inputs() == 42);
+  tr.reset(task, 4);
+  const auto s = tr.iterate(task);
+  CHECK(std::isfinite(s.critic_loss));
+  CHECK(tr.parameters().allFinite());
+  CHECK(tr.batch_privileged().allFinite());
+  CHECK(tr.batch_privileged().row(1).minCoeff() > 0.f);  // link-length factors were collected
+}
+
 TEST_CASE("reach task: staggered first episodes end at spread steps and are not counted",
           "[reach]") {
   learning::ReachTaskParams<double> p;

@@ -5,14 +5,17 @@
 // Stored: the sizes (observation, action, parameter count, scalar size) to refuse a checkpoint
 // of another configuration; the iteration and sample counters and the current learning rate;
 // every trainable parameter [actor | log_std | critic]; Adam's moments and step counter; the
-// observation and value statistics (mean, var, count). Not stored: the sampling generator and
+// observation and value statistics (mean, var, count); with an asymmetric critic the size and
+// statistics of its privileged inputs. Not stored: the sampling generator and
 // the environments' states; a resumed run restarts its environments (reset with a new seed) and
 // draws new exploration noise, so it is a continuation, not a bit-identical replay.
 //
 // Format (little-endian, as the machine writes it): "AEROCKPT", u32 version 1, u32 scalar bytes,
 // i32 O, i32 A, u64 parameter count, i64 iteration, i64 samples, f64 lr, i64 adam step,
 // then Scalar[P] parameters, Scalar[P] m, Scalar[P] v, and per statistics (observation: O,
-// value: 1) f64 count, f64[n] mean, f64[n] var.
+// value: 1) f64 count, f64[n] mean, f64[n] var. Version 2 (written only for an asymmetric critic,
+// PpoConfig::privileged_size = K > 0) has i32 K right after A and the privileged statistics
+// (n = K) after the value's; a trainer without privileged inputs writes version 1.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -74,19 +77,22 @@ template <typename Scalar>
 bool save_checkpoint(const std::string& path, PpoTrainer<Scalar>& t) {
   detail::CheckpointFile c(path, "wb");
   if (!c.f) return false;
-  const std::uint32_t version = 1, scalar_bytes = sizeof(Scalar);
+  const std::int32_t K = t.privileged_size();
+  const std::uint32_t version = K > 0 ? 2 : 1, scalar_bytes = sizeof(Scalar);
   const std::int32_t O = t.observation_size(), A = t.action_size();
   const std::uint64_t P = std::uint64_t(t.parameters().size());
   const std::int64_t it = t.iteration(), samples = t.samples(), step = t.optimizer().step_count();
   const double lr = t.learning_rate();
   const Adam<Scalar>& opt = t.optimizer();
   return c.put(detail::kCheckpointMagic, 8) && c.put(&version, 1) && c.put(&scalar_bytes, 1) &&
-         c.put(&O, 1) && c.put(&A, 1) && c.put(&P, 1) && c.put(&it, 1) && c.put(&samples, 1) &&
-         c.put(&lr, 1) && c.put(&step, 1) && c.put(t.parameters().data(), std::size_t(P)) &&
+         c.put(&O, 1) && c.put(&A, 1) && (K == 0 || c.put(&K, 1)) && c.put(&P, 1) &&
+         c.put(&it, 1) && c.put(&samples, 1) && c.put(&lr, 1) && c.put(&step, 1) &&
+         c.put(t.parameters().data(), std::size_t(P)) &&
          c.put(opt.first_moment().data(), std::size_t(P)) &&
          c.put(opt.second_moment().data(), std::size_t(P)) &&
          detail::put_stats(c, t.observation_statistics()) &&
-         detail::put_stats(c, t.value_statistics()) && std::fflush(c.f) == 0;
+         detail::put_stats(c, t.value_statistics()) &&
+         (K == 0 || detail::put_stats(c, t.privileged_statistics())) && std::fflush(c.f) == 0;
 }
 
 /// Restores a checkpoint into an initialised trainer of the same configuration. nullptr on
@@ -98,17 +104,24 @@ const char* load_checkpoint(const std::string& path, PpoTrainer<Scalar>& t) {
   if (!c.f) return "cannot open the checkpoint";
   char magic[8];
   std::uint32_t version = 0, scalar_bytes = 0;
-  std::int32_t O = 0, A = 0;
+  std::int32_t O = 0, A = 0, K = 0;
   std::uint64_t P = 0;
   std::int64_t it = 0, samples = 0, step = 0;
   double lr = 0;
   if (!c.get(magic, 8) || std::memcmp(magic, detail::kCheckpointMagic, 8) != 0)
     return "not a checkpoint (magic)";
-  if (!c.get(&version, 1) || version != 1) return "unsupported checkpoint version";
+  if (!c.get(&version, 1) || (version != 1 && version != 2))
+    return "unsupported checkpoint version";
   if (!c.get(&scalar_bytes, 1) || scalar_bytes != sizeof(Scalar))
     return "checkpoint scalar type differs";
-  if (!c.get(&O, 1) || !c.get(&A, 1) || !c.get(&P, 1) || O != t.observation_size() ||
-      A != t.action_size() || P != std::uint64_t(t.parameters().size()))
+  if (!c.get(&O, 1) || !c.get(&A, 1) || (version == 2 && !c.get(&K, 1)))
+    return "checkpoint truncated";
+  if (K != t.privileged_size())
+    return K > 0 ? "checkpoint has an asymmetric critic (privileged inputs), the trainer not or "
+                   "with another size"
+                 : "checkpoint has no privileged critic inputs, the trainer has";
+  if (!c.get(&P, 1) || O != t.observation_size() || A != t.action_size() ||
+      P != std::uint64_t(t.parameters().size()))
     return "checkpoint sizes differ from the trainer's configuration";
   if (!c.get(&it, 1) || !c.get(&samples, 1) || !c.get(&lr, 1) || !c.get(&step, 1) || it < 0 ||
       samples < 0 || step < 0 || !(lr > 0.0))
@@ -120,13 +133,16 @@ const char* load_checkpoint(const std::string& path, PpoTrainer<Scalar>& t) {
       !c.get(v.data(), std::size_t(P)))
     return "checkpoint truncated";
   if (!params.allFinite() || !m.allFinite() || !v.allFinite()) return "checkpoint not finite";
-  RunningMeanStd obs = t.observation_statistics(), val = t.value_statistics();
-  if (!detail::get_stats(c, obs) || !detail::get_stats(c, val))
+  RunningMeanStd obs = t.observation_statistics(), val = t.value_statistics(),
+                 priv = t.privileged_statistics();
+  if (!detail::get_stats(c, obs) || !detail::get_stats(c, val) ||
+      (K > 0 && !detail::get_stats(c, priv)))
     return "checkpoint statistics truncated or invalid";
   t.parameters() = params;
   t.optimizer().set_state(m, v, long(step));
   t.observation_statistics() = obs;
   t.value_statistics() = val;
+  if (K > 0) t.privileged_statistics() = priv;
   t.set_progress(long(it), static_cast<long long>(samples), lr);
   return nullptr;
 }

@@ -6,6 +6,9 @@
 //   int num_envs() const; int observation_size() const; int action_size() const;
 //   void reset(std::uint64_t seed, BatchMatrix<Scalar>& obs);            // obs: O x E
 //   void step(const BatchMatrix<Scalar>& actions, EnvStep<Scalar>& out); // actions: A x E
+// and, only for an asymmetric critic (PpoConfig::privileged_size = P > 0),
+//   void privileged_observation(BatchMatrix<Scalar>& out) const;         // out: P x E
+// which describes the states whose observations the last reset() or step() returned.
 // `actions` are the sampled actions clamped to [-1, 1] (rl_games clip_actions); the environment
 // maps them to its physical range. `out.obs` is the observation after the step (the first of the
 // next episode where one ended), `terminated` marks a terminal state, `truncated` a time limit.
@@ -22,6 +25,11 @@
 //     clipping, one Adam step over actor, log-std and critic together; the stored mu / sigma of
 //     the minibatch become the current ones (rl_games update_mu_sigma) and the learning rate is
 //     adapted with the minibatch KL.
+// Asymmetric critic (privileged_size > 0, not the paper's): the critic's input is the actor's
+// normalised observation with the P privileged rows below it, normalised by their own running
+// statistics (updated like the observation's); the actor never sees them, so the exported policy
+// is unchanged in form. Actor, log-std and critic still share one Adam step and one gradient-norm
+// clip (rl_games' separate central-value network with its own optimiser is not replicated).
 // Memory: init() sizes every buffer; collect() and update() reuse them (no buffer is resized;
 // Eigen's GEMM may still take packing workspace for large products, docs/learning.md).
 // Deterministic: same seed, same build and thread count give bit-identical iterations.
@@ -31,6 +39,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "aeromanip/learning/adam.hpp"
@@ -98,13 +108,19 @@ struct PpoConfig {
   double log_std_max = std::numeric_limits<double>::infinity();
   /// Seed of the initialisation, the action noise and the first environment reset.
   std::uint64_t seed = 1;
+  /// Privileged inputs of an asymmetric critic: the environment's privileged_observation() rows
+  /// (quantities the actor cannot observe, e.g. its domain-randomisation draw) are appended to
+  /// the critic's input. >= 0; 0 (default): the critic sees the actor's observation, as rl_games
+  /// and the paper.
+  int privileged_size = 0;
 
   /// horizon, minibatch_size, mini_epochs in range; gamma and tau in [0, 1]; the sub-settings
   /// valid; grad_norm > 0; finite sigma_init; log_std_max not NaN.
   bool valid() const noexcept {
     return horizon >= 1 && minibatch_size >= 2 && mini_epochs >= 1 && gamma >= 0.0 &&
            gamma <= 1.0 && tau >= 0.0 && tau <= 1.0 && adam.valid() && schedule.valid() &&
-           loss.valid() && grad_norm > 0.0 && std::isfinite(sigma_init) && !std::isnan(log_std_max);
+           loss.valid() && grad_norm > 0.0 && std::isfinite(sigma_init) &&
+           !std::isnan(log_std_max) && privileged_size >= 0;
   }
 };
 
@@ -128,6 +144,16 @@ struct PpoIterationStats {
   double grad_norm = 0;      ///< mean pre-clipping norm over all minibatches
   double lr = 0;             ///< learning rate after the update
 };
+
+namespace detail {
+template <class Env, class M, class = void>
+struct has_privileged_observation : std::false_type {};
+template <class Env, class M>
+struct has_privileged_observation<
+    Env, M,
+    std::void_t<decltype(std::declval<const Env&>().privileged_observation(std::declval<M&>()))>>
+    : std::true_type {};
+}  // namespace detail
 
 /// The PPO driver of this header's comment: Gaussian actor, critic and log-std in one parameter
 /// array, rollout buffers, collection over a batched environment and the minibatch update.
@@ -157,8 +183,9 @@ class PpoTrainer {
     E_ = num_envs;
     T_ = c.horizon;
     N_ = int(batch);
+    P_ = c.privileged_size;
     const int max_batch = std::max(E_, c.minibatch_size);
-    std::vector<int> as{O_}, cs{O_};
+    std::vector<int> as{O_}, cs{O_ + P_};
     as.insert(as.end(), c.actor_hidden.begin(), c.actor_hidden.end());
     cs.insert(cs.end(), c.critic_hidden.begin(), c.critic_hidden.end());
     as.push_back(A_);
@@ -181,6 +208,15 @@ class PpoTrainer {
     lr_ = c.adam.lr;
     obs_rms_.init(O_);
     value_rms_.init(1);
+    if (P_ > 0) {
+      priv_rms_.init(P_);
+    } else {
+      priv_rms_ = RunningMeanStd{};
+    }
+    priv_.setZero(P_, E_);
+    b_priv_.setZero(P_, N_);
+    xc_env_.setZero(P_ > 0 ? O_ + P_ : 0, E_);
+    xc_mb_.setZero(P_ > 0 ? O_ + P_ : 0, c.minibatch_size);
     rng_.seed_with(c.seed);
     step_.obs.setZero(O_, E_);
     step_.reward.setZero(E_);
@@ -222,6 +258,8 @@ class PpoTrainer {
   const PpoConfig& config() const noexcept { return cfg_; }
   /// Observation size O.
   int observation_size() const noexcept { return O_; }
+  /// Privileged rows P of the critic's input (0: the critic sees the observation alone).
+  int privileged_size() const noexcept { return P_; }
   /// Action size A.
   int action_size() const noexcept { return A_; }
   /// Number of environments E.
@@ -268,6 +306,10 @@ class PpoTrainer {
   RunningMeanStd& value_statistics() noexcept { return value_rms_; }
   /// Running value statistics (read-only).
   const RunningMeanStd& value_statistics() const noexcept { return value_rms_; }
+  /// Running statistics of the critic's privileged inputs (size P; empty when P = 0).
+  RunningMeanStd& privileged_statistics() noexcept { return priv_rms_; }
+  /// Running statistics of the privileged inputs (read-only).
+  const RunningMeanStd& privileged_statistics() const noexcept { return priv_rms_; }
   /// The optimiser (for checkpoints).
   Adam<Scalar>& optimizer() noexcept { return adam_; }
   /// Current learning rate (after the schedule).
@@ -312,6 +354,7 @@ class PpoTrainer {
   template <class Env>
   void reset(Env& env, std::uint64_t seed) {
     env.reset(seed, obs_);
+    fetch_privileged(env);
     ep_return_.setZero();
     ep_length_.setZero();
     have_obs_ = true;
@@ -340,13 +383,14 @@ class PpoTrainer {
     for (int t = 0; t < T_; ++t) {
       normalize_obs(obs_, x_env_);
       const auto mu = actor_.forward(actor_parameters(), x_env_);
-      const auto v = critic_.forward(critic_parameters(), x_env_);
+      const auto v = critic_.forward(critic_parameters(), critic_input(x_env_, priv_, xc_env_));
       value_to_env_scale(v, v_env_);
       gaussian_sample<Scalar>(mu, log_std(), rng_, act_env_);
       gaussian_neglogp<Scalar>(act_env_, mu, log_std(), nl_env_);
       for (int e = 0; e < E_; ++e) {
         const Eigen::Index k = Eigen::Index(e) * T_ + t;  // env-major, as rl_games flattens
         b_obs_.col(k) = obs_.col(e);
+        if (P_ > 0) b_priv_.col(k) = priv_.col(e);
         b_act_.col(k) = act_env_.col(e);
         b_mu_.col(k) = mu.col(e);
         for (int a = 0; a < A_; ++a) {
@@ -359,6 +403,7 @@ class PpoTrainer {
       clipped_env_ = act_env_.cwiseMax(Scalar(-1)).cwiseMin(Scalar(1));
       env.step(clipped_env_, step_);
       obs_ = step_.obs;
+      fetch_privileged(env);
       for (int e = 0; e < E_; ++e) {
         const Eigen::Index k = Eigen::Index(e) * T_ + t;
         const bool trunc = step_.truncated(e) != 0;
@@ -380,7 +425,8 @@ class PpoTrainer {
     }
     samples_ += N_;
     normalize_obs(obs_, x_env_);
-    value_to_env_scale(critic_.forward(critic_parameters(), x_env_), v_env_);
+    value_to_env_scale(critic_.forward(critic_parameters(), critic_input(x_env_, priv_, xc_env_)),
+                       v_env_);
     last_v_ = v_env_.row(0).transpose();
     Eigen::Map<RowMatrix> rew(b_rew_.data(), E_, T_), val(b_val_.data(), E_, T_);
     Eigen::Map<RowMatrix> adv(b_adv_.data(), E_, T_), ret(b_ret_.data(), E_, T_);
@@ -417,7 +463,10 @@ class PpoTrainer {
       for (int mb = 0; mb < n_mb; ++mb) {
         const Eigen::Index k0 = Eigen::Index(mb) * M;
         const auto obs = b_obs_.middleCols(k0, M);
-        if (cfg_.normalize_input) obs_rms_.update(obs);
+        if (cfg_.normalize_input) {
+          obs_rms_.update(obs);
+          if (P_ > 0) priv_rms_.update(b_priv_.middleCols(k0, M));
+        }
         normalize_obs(obs, x_mb_);
         const PpoLosses l = minibatch_step(k0, M, gn_sum);
         sum.actor += l.actor;
@@ -448,6 +497,8 @@ class PpoTrainer {
   const Vector& batch_returns() const noexcept { return b_ret_; }
   /// Critic values of the collected states (environment reward scale).
   const Vector& batch_values() const noexcept { return b_val_; }
+  /// Privileged inputs of the collected states (P x batch, env-major like the observations).
+  const Matrix& batch_privileged() const noexcept { return b_priv_; }
 
  private:
   template <typename DX, typename DO>
@@ -456,6 +507,31 @@ class PpoTrainer {
       obs_rms_.normalize(obs, out);
     } else {
       out = obs;
+    }
+  }
+
+  // The critic's input for normalised observations x: x itself without privileged inputs,
+  // otherwise xc = [x; normalised privileged rows of `priv`'s first x.cols() columns].
+  const Matrix& critic_input(const Matrix& x, const Matrix& priv, Matrix& xc) const {
+    if (P_ == 0) return x;
+    const Eigen::Index n = x.cols();
+    xc.topRows(O_) = x;
+    auto rows = xc.bottomRows(P_);
+    if (cfg_.normalize_input) {
+      priv_rms_.normalize(priv.leftCols(n), rows);
+    } else {
+      rows = priv.leftCols(n);
+    }
+    return xc;
+  }
+
+  template <class Env>
+  void fetch_privileged(Env& env) {
+    if constexpr (detail::has_privileged_observation<Env, Matrix>::value) {
+      if (P_ > 0) env.privileged_observation(priv_);
+    } else {
+      // An environment without privileged_observation() cannot feed an asymmetric critic.
+      AEROMANIP_ASSERT(P_ == 0);
     }
   }
 
@@ -472,13 +548,25 @@ class PpoTrainer {
   // normalised observations); stores the current mu / sigma as the minibatch's old ones.
   PpoLosses minibatch_step(Eigen::Index k0, int M, double& gn_sum) {
     const auto mu = actor_.forward(actor_parameters(), x_mb_);
-    const auto v = critic_.forward(critic_parameters(), x_mb_);
+    const Matrix* xc = &x_mb_;
+    if (P_ > 0) {
+      // b_priv_'s minibatch columns, normalised below the observation rows.
+      xc_mb_.topRows(O_) = x_mb_;
+      auto rows = xc_mb_.bottomRows(P_);
+      if (cfg_.normalize_input) {
+        priv_rms_.normalize(b_priv_.middleCols(k0, M), rows);
+      } else {
+        rows = b_priv_.middleCols(k0, M);
+      }
+      xc = &xc_mb_;
+    }
+    const auto v = critic_.forward(critic_parameters(), *xc);
     const PpoLosses l = ppo_loss<Scalar>(
         cfg_.loss, mu, log_std(), v, b_act_.middleCols(k0, M), b_nlp_.segment(k0, M),
         b_val_n_.segment(k0, M), b_adv_.segment(k0, M), b_ret_n_.segment(k0, M),
         b_mu_.middleCols(k0, M), b_sigma_.middleCols(k0, M), d_mu_, d_ls_, d_v_);
     actor_.backward(actor_parameters(), x_mb_, d_mu_, grads_.data() + actor_offset_);
-    critic_.backward(critic_parameters(), x_mb_, d_v_, grads_.data() + critic_offset_);
+    critic_.backward(critic_parameters(), *xc, d_v_, grads_.data() + critic_offset_);
     grads_.segment(Eigen::Index(log_std_offset_), A_) = d_ls_;
     if (cfg_.truncate_grads) {
       gn_sum += clip_gradient_norm(grads_.data(), std::size_t(grads_.size()), cfg_.grad_norm);
@@ -502,14 +590,14 @@ class PpoTrainer {
   }
 
   PpoConfig cfg_;
-  int O_ = 0, A_ = 0, E_ = 0, T_ = 0, N_ = 0;
+  int O_ = 0, A_ = 0, E_ = 0, T_ = 0, N_ = 0, P_ = 0;
   BatchedMlp<Scalar> actor_, critic_;
   std::size_t actor_offset_ = 0, log_std_offset_ = 0, critic_offset_ = 0;
   double log_std_max_ = std::numeric_limits<double>::infinity();
   Vector params_, grads_;
   Adam<Scalar> adam_;
   double lr_ = 0;
-  RunningMeanStd obs_rms_, value_rms_;
+  RunningMeanStd obs_rms_, value_rms_, priv_rms_;
   sim::Rng rng_;
   EnvStep<Scalar> step_;
   Matrix obs_, x_env_, act_env_, clipped_env_, v_env_;
@@ -518,6 +606,7 @@ class PpoTrainer {
   Vector b_nlp_, b_val_, b_rew_, b_adv_, b_ret_, b_val_n_, b_ret_n_;
   Flags b_done_, b_trunc_;
   Matrix x_mb_, d_mu_, d_v_;
+  Matrix priv_, b_priv_, xc_env_, xc_mb_;  // privileged inputs (P rows; empty when P = 0)
   Vector d_ls_;
   Eigen::VectorXd ep_return_, ep_length_;
   long iteration_ = 0;

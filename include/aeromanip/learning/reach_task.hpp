@@ -28,6 +28,10 @@
 //   the paper's task) FlightController::policy_observation(measurement_from_readings(sensors),
 //   goal) (FlightController::observe unless the goal trim is enabled).
 // An observation the controller calls invalid (unusable measurement) is written as zeros.
+// privileged_observation(out), for an asymmetric critic (PpoConfig::privileged_size =
+// kPrivilegedSize): per environment the current episode's domain-randomisation draw, which the
+// policy cannot observe (rows: payload mass in the gripper [kg], 0 without a payload; link-length
+// factor; motor time-constant factor; the joints' stiffness factors; their damping factors).
 // Success bookkeeping: an episode that reaches the time limit is a success when the mean
 // end-effector position error over its last second of policy steps is below
 // success_position_m and the mean orientation error below success_angle_rad (the evaluation's
@@ -220,6 +224,9 @@ class ReachTask {
   static constexpr int kObservationSize = ObservationLayout<N>::kSize;
   /// Action size A (10).
   static constexpr int kActionSize = ActionLayout<N>::kSize;
+  /// Rows of privileged_observation(): payload mass, link-length factor, motor time-constant
+  /// factor, N stiffness factors, N damping factors.
+  static constexpr int kPrivilegedSize = 3 + 2 * N;
 
   /// One environment's whole state.
   struct Slot {
@@ -277,6 +284,27 @@ class ReachTask {
   int observation_size() const noexcept { return kObservationSize; }
   /// Action size A.
   int action_size() const noexcept { return kActionSize; }
+  /// Rows of privileged_observation().
+  int privileged_size() const noexcept { return kPrivilegedSize; }
+
+  /// The current episode's domain-randomisation draw per environment (kPrivilegedSize x E; see
+  /// the header comment): privileged inputs for an asymmetric critic, never the policy's. out is
+  /// resized only when its size differs.
+  void privileged_observation(Matrix& out) const {
+    if (out.rows() != kPrivilegedSize || out.cols() != num_envs())
+      out.resize(kPrivilegedSize, num_envs());
+    for (int e = 0; e < num_envs(); ++e) {
+      const auto& r = slots_[std::size_t(e)]->env.plant().sample();
+      auto c = out.col(e);
+      c(0) = r.payload_attached ? r.payload_mass_kg : Scalar(0);
+      c(1) = r.link_length_scale;
+      c(2) = r.motor_tau_scale;
+      for (int j = 0; j < N; ++j) {
+        c(3 + j) = r.stiffness_scale[std::size_t(j)];
+        c(3 + N + j) = r.damping_scale[std::size_t(j)];
+      }
+    }
+  }
 
   /// Every environment starts an episode; obs (O x E) receives the first observations.
   void reset(std::uint64_t seed, Matrix& obs) {
