@@ -107,6 +107,54 @@ double log_std_cap(const Options& o, int it) {
   return a + (std::log(o.sigma_max_end) - a) * f;
 }
 
+// The rollout's and the update's element-wise work (Eigen's exp in the ELU, the observation and
+// loss passes) is compiled for the build's instruction set only; the GEMMs (OpenBLAS) pick their
+// kernels at run time either way. A baseline x86-64 build on a CPU with AVX2 leaves most of it
+// on the table: say so once (docs/learning.md measures the native preset).
+void hint_instruction_set() {
+#if defined(__x86_64__) && !defined(__AVX2__) && (defined(__GNUC__) || defined(__clang__))
+  if (__builtin_cpu_supports("avx2"))
+    std::printf(
+        "train_ppo: this build targets baseline x86-64 and the CPU has AVX2%s: a build with "
+        "-march=native (cmake --preset native) trains faster (1.4x the samples/s measured, "
+        "docs/learning.md)\n",
+        __builtin_cpu_supports("avx512f") ? " and AVX-512" : "");
+#endif
+}
+
+// The best row of an existing eval_log.csv by the selection rule (highest success rate, ties: lower
+// median position error), so that a resumed run keeps OUT/policy_best.amlp unless it beats it.
+// false when the file has no readable row.
+bool best_logged_evaluation(const std::string& path, double& success, double& p50,
+                            long& iteration) {
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line)) return false;  // header
+  bool any = false;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::size_t a = 0;
+    while (true) {
+      const std::size_t b = line.find(',', a);
+      f.push_back(line.substr(a, b == std::string::npos ? std::string::npos : b - a));
+      if (b == std::string::npos) break;
+      a = b + 1;
+    }
+    if (f.size() < 7) continue;
+    char* end = nullptr;
+    const long it = std::strtol(f[0].c_str(), &end, 10);
+    const double s = std::strtod(f[4].c_str(), nullptr), q = std::strtod(f[6].c_str(), nullptr);
+    if (end == f[0].c_str() || !std::isfinite(s)) continue;
+    if (!any || s > success || (s == success && q < p50)) {
+      success = s;
+      p50 = q;
+      iteration = it;
+      any = true;
+    }
+  }
+  return any;
+}
+
 std::string sizes_string(const std::vector<int>& v) {
   std::string s = "[";
   for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
@@ -120,6 +168,7 @@ int train(const Options& o) {
   learning::PpoConfig cfg;
   int envs = 0;
   Options opt = o;
+  hint_instruction_set();
   apply_preset(opt, cfg, envs);
   if (cfg.minibatch_size > cfg.horizon * envs) cfg.minibatch_size = cfg.horizon * envs;
   if (cfg.adam.lr > cfg.schedule.max_lr) {
@@ -324,6 +373,15 @@ int train(const Options& o) {
   }
   double best_success = -1, best_p50 = 0, last_eval_success = std::nan("");
   long best_iteration = -1;
+  // A resumed run continues the selection of the run it continues: the best evaluation logged
+  // so far (whose policy is OUT/policy_best.amlp) stays the best unless an evaluation beats it.
+  if (eval_csv && !o.resume.empty() && std::filesystem::exists(o.out + "/policy_best.amlp") &&
+      best_logged_evaluation(eval_path, best_success, best_p50, best_iteration)) {
+    std::printf(
+        "train_ppo: best evaluation so far %.1f%% at iteration %ld (%s/policy_best.amlp is kept "
+        "unless an evaluation beats it)\n",
+        100 * best_success, best_iteration, o.out.c_str());
+  }
   const auto evaluate = [&](double wall) {
     learning::BatchMatrix<Scalar> mu;
     const learning::ReachEvaluation r = learning::evaluate_reach(

@@ -6,7 +6,8 @@
 # the exploration (0.5 moving to 0.2), swaps the position reward, moves the goals and flies the
 # heading frame, the goal trim, the calibrated arm, a yaw range of +-90 deg, a joint slew of
 # 8 rad/s and the asymmetric critic: the JSON's action stds must respect the cap of its last
-# iteration, and the settings must be reported. A resume without the asymmetric critic is refused.
+# iteration, and the settings must be reported. A resume without the asymmetric critic is refused;
+# the resumed run (evaluated once more) keeps the first run's best policy unless it beats it.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
@@ -80,12 +81,44 @@ if(rc EQUAL 0 OR NOT err MATCHES "asymmetric critic")
   message(FATAL_ERROR "train_ppo resumed an asymmetric-critic checkpoint without the "
                       "asymmetric critic (exit ${rc})\n${out}${err}")
 endif()
+string(JSON best1 GET "${j}" best_eval_iteration)
+file(READ ${OUT}/policy_best.amlp best_before HEX)
 execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden 16,16 --envs 8
                         --horizon 8 --minibatch 32 --iterations 1 --seed 3 --out ${OUT}
-                        --eval-envs 4 --resume ${OUT}/checkpoint.bin --privileged-critic
+                        --eval-every 1 --eval-envs 4 --resume ${OUT}/checkpoint.bin
+                        --privileged-critic --json ${OUT}/resumed.json
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT out MATCHES "resumed from .* at iteration 2")
   message(FATAL_ERROR "train_ppo --resume exited with ${rc}\n${out}${err}")
+endif()
+if(NOT out MATCHES "best evaluation so far [0-9.]+% at iteration ${best1} ")
+  message(FATAL_ERROR "the resumed run did not take over the best evaluation (iteration "
+                      "${best1})\n${out}")
+endif()
+file(READ ${OUT}/resumed.json jr)
+string(JSON best2 GET "${jr}" best_eval_iteration)
+file(READ ${OUT}/policy_best.amlp best_after HEX)
+# Did iteration 3 beat the first run's best by the rule (success, then lower median error)?
+file(STRINGS ${OUT}/eval_log.csv erows)
+list(GET erows ${best1} row_best)  # row k of the file (after the header) is iteration k
+list(GET erows 3 row_new)
+string(REPLACE "," ";" row_best "${row_best}")
+string(REPLACE "," ";" row_new "${row_new}")
+list(GET row_best 4 s_best)
+list(GET row_best 6 q_best)
+list(GET row_new 4 s_new)
+list(GET row_new 6 q_new)
+set(beaten OFF)
+if(s_new GREATER s_best OR (s_new EQUAL s_best AND q_new LESS q_best))
+  set(beaten ON)
+endif()
+if(beaten AND (NOT best2 EQUAL 3 OR best_after STREQUAL best_before))
+  message(FATAL_ERROR "the resumed evaluation beat iteration ${best1} but policy_best.amlp is "
+                      "from ${best2}")
+endif()
+if(NOT beaten AND (NOT best2 EQUAL best1 OR NOT best_after STREQUAL best_before))
+  message(FATAL_ERROR "the resumed run replaced the best policy (iteration ${best1}) by "
+                      "iteration ${best2}, which does not beat it")
 endif()
 file(STRINGS ${OUT}/train_log.csv lines)
 list(LENGTH lines n)
