@@ -65,6 +65,7 @@ struct Options {
   std::uint64_t eval_seed = 0xe7a1;
   bool no_randomization = false;
   bool privileged_critic = false;  // asymmetric critic (not the paper's)
+  int freeze_input_stats = -1;  // freeze the observation statistics from this iteration of the run
 };
 
 // The presets: "paper" (the paper's sizes, ppo.hpp's defaults) and "cpu" (smaller networks and
@@ -426,6 +427,11 @@ int train(const Options& o) {
   for (int it = 0; it < o.iterations; ++it) {
     const auto ti = Clock::now();
     trainer.set_log_std_max(log_std_cap(o, it));
+    if (it == o.freeze_input_stats) {
+      trainer.set_input_statistics_frozen(true);
+      std::printf("train_ppo: observation statistics frozen from iteration %ld on\n",
+                  trainer.iteration() + 1);
+    }
     last = trainer.iterate(task);
     const double dt = seconds_since(ti), wall = seconds_since(t_start);
     long long episodes, successes;
@@ -517,6 +523,8 @@ int train(const Options& o) {
         {"kl", last.kl},
         {"lr", last.lr},
         {"lr_max", cfg.schedule.max_lr},
+        {"freeze_obs_stats_after", o.freeze_input_stats >= 0 ? nlohmann::json(o.freeze_input_stats)
+                                                             : nlohmann::json(nullptr)},
         {"sigma_mean",
          [&] {
            double m = 0.0;
@@ -666,6 +674,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-randomization", o.no_randomization,
                "nominal plant and initial state (no domain randomisation)");
+  app.add_option("--freeze-obs-stats", o.freeze_input_stats,
+                 "stop updating the observation normaliser after N iterations of this run (an "
+                 "experiment; rl_games updates it throughout)")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--privileged-critic", o.privileged_critic,
                "asymmetric critic: the critic also sees each episode's domain-randomisation draw "
                "(payload mass, link-length, motor and joint factors), the policy does not (not the "

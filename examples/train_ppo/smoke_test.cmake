@@ -5,8 +5,9 @@
 # a third iteration resumed from the checkpoint appends its row to the log. The first run caps
 # the exploration (0.5 moving to 0.2), swaps the position reward, moves the goals and flies the
 # heading frame, the goal trim, the calibrated arm, a yaw range of +-90 deg, a joint slew of
-# 8 rad/s and the asymmetric critic: the JSON's action stds must respect the cap of its last
-# iteration, and the settings must be reported. A resume without the asymmetric critic is refused;
+# 8 rad/s, the asymmetric critic and observation statistics frozen after one iteration: the
+# JSON's action stds must respect the cap of its last iteration, and the settings must be
+# reported. A resume without the asymmetric critic is refused;
 # the resumed run (evaluated once more) keeps the first run's best policy unless it beats it.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
@@ -17,7 +18,7 @@ execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden
                         --sigma-max-end 0.2 --sigma-anneal 2 --reward-pos 10,100,2,2
                         --goal-speed-max 0.5 --goal-turn-rate-max 2 --heading-frame -30
                         --goal-trim --calibrated-arm --yaw-range 90 --joint-slew 8
-                        --privileged-critic
+                        --privileged-critic --freeze-obs-stats 1
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
@@ -37,7 +38,8 @@ if(NOT out MATCHES "action std capped at 0.5, moving to 0.2 over 2 iterations" O
    NOT out MATCHES "kinematics know each episode's arm" OR
    NOT out MATCHES "yaw action in \\[-90, 90\\] deg of the heading frame" OR
    NOT out MATCHES "joint reference slewed at 8 rad/s" OR
-   NOT out MATCHES "asymmetric critic: .*9 inputs")
+   NOT out MATCHES "asymmetric critic: .*9 inputs" OR
+   NOT out MATCHES "observation statistics frozen from iteration 2 on")
   message(FATAL_ERROR "train_ppo did not report the exploration cap, the position reward, "
                       "the moving goals or the controller settings")
 endif()

@@ -163,3 +163,29 @@ TEST_CASE("PPO asymmetric critic: the privileged rows reach the critic with thei
     std::remove(path0.c_str());
   }
 }
+
+TEST_CASE("PPO: frozen input statistics stay as they are until released", "[learning][ppo]") {
+  HiddenLevelEnv env(kEnvs);
+  PpoTrainer<float> tr;
+  REQUIRE(tr.init(level_config(1), 1, 1, kEnvs));
+  tr.reset(env, 9);
+  (void)tr.iterate(env);
+  CHECK_FALSE(tr.input_statistics_frozen());
+  tr.set_input_statistics_frozen(true);
+  CHECK(tr.input_statistics_frozen());
+  const RunningMeanStd obs = tr.observation_statistics(), priv = tr.privileged_statistics(),
+                       val = tr.value_statistics();
+  const PpoTrainer<float>::Vector before = tr.parameters();
+  for (int i = 0; i < 2; ++i) (void)tr.iterate(env);
+  CHECK(tr.parameters() != before);  // training goes on
+  CHECK(tr.observation_statistics().count() == obs.count());
+  CHECK(tr.observation_statistics().mean() == obs.mean());
+  CHECK(tr.observation_statistics().var() == obs.var());
+  CHECK(tr.privileged_statistics().count() == priv.count());
+  CHECK(tr.privileged_statistics().mean() == priv.mean());
+  CHECK(tr.value_statistics().count() > val.count());  // the value statistics are not inputs
+  tr.set_input_statistics_frozen(false);
+  (void)tr.iterate(env);
+  CHECK(tr.observation_statistics().count() > obs.count());
+  CHECK(tr.privileged_statistics().count() > priv.count());
+}

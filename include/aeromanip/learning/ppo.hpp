@@ -339,6 +339,14 @@ class PpoTrainer {
   /// The current upper bound of the log-std (+inf: none).
   double log_std_max() const noexcept { return log_std_max_; }
 
+  /// Freezes (true) or resumes (false) the running statistics of the inputs (observation and
+  /// privileged rows) from the next update on (between iterations): frozen, update() normalises
+  /// with them but no longer merges the minibatches into them. Not rl_games' (its statistics
+  /// follow the data throughout); not saved in checkpoints.
+  void set_input_statistics_frozen(bool frozen) noexcept { inputs_frozen_ = frozen; }
+  /// True while the input statistics are frozen.
+  bool input_statistics_frozen() const noexcept { return inputs_frozen_; }
+
   /// Deterministic action mu (before any clamp) for raw observations (O x n, n <= the max
   /// batch), with the current statistics (not updated): what the exported evaluator computes.
   template <typename Derived>
@@ -463,7 +471,7 @@ class PpoTrainer {
       for (int mb = 0; mb < n_mb; ++mb) {
         const Eigen::Index k0 = Eigen::Index(mb) * M;
         const auto obs = b_obs_.middleCols(k0, M);
-        if (cfg_.normalize_input) {
+        if (cfg_.normalize_input && !inputs_frozen_) {
           obs_rms_.update(obs);
           if (P_ > 0) priv_rms_.update(b_priv_.middleCols(k0, M));
         }
@@ -612,6 +620,7 @@ class PpoTrainer {
   long iteration_ = 0;
   long long samples_ = 0;
   bool have_obs_ = false;
+  bool inputs_frozen_ = false;
 };
 
 }  // namespace learning
