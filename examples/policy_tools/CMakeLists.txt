@@ -2,6 +2,12 @@
 # libonnx-dev + libprotobuf; the header-only library never depends on them).
 add_executable(policy_tools main.cpp)
 target_link_libraries(policy_tools PRIVATE aeromanip aeromanip_warnings aeromanip_app_deps)
+# The files it writes (the goldens it re-evaluates in double) must not depend on the instruction
+# set it was built for: no fused multiply-add contraction, so a -march=native build writes the
+# same bytes as a generic one (the cli test compares them with committed fixtures).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(policy_tools PRIVATE -ffp-contract=off)
+endif()
 # ONNXConfig's onnx_proto links protobuf::libprotobuf, so protobuf must be found first.
 find_package(Protobuf QUIET)
 if(Protobuf_FOUND AND TARGET protobuf::libprotobuf)

@@ -85,8 +85,11 @@ TEMPLATE_TEST_CASE("geodesic_angle keeps relative accuracy for tiny angles", "[r
       CHECK(geodesic_angle(a, b) == Approx(delta).margin(16 * eps));
     }
   }
+  // Zero up to the rounding of conj(a) * a: exactly 0 when the product is evaluated without
+  // fused multiply-adds, a few eps with them (-march=native contracts a*b - c*d into an fma).
   const Quaternion<S> a = aeromanip_test::random_quaternion<S>();
-  CHECK(geodesic_angle(a, a) == S(0));
+  CHECK(geodesic_angle(a, a) <= 16 * eps);
+  CHECK(geodesic_angle(a, a) >= S(0));
 }
 
 TEMPLATE_TEST_CASE("geodesic_angle of invalid input is NaN", "[rotation]", float, double) {
