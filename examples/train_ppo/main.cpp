@@ -43,6 +43,7 @@ struct Options {
   std::string inner_loop = "tde";
   std::vector<int> actor_hidden, critic_hidden;
   int envs = 0, horizon = 0, minibatch = 0, epochs = 0;
+  double bounds_coef = -1, soft_bound = -1;  // the bounds loss (default rl_games' 1e-4, 1.1)
   double lr = 0, lr_max = 0, kl_threshold = 0, gamma = 0, tau = 0, e_clip = 0, entropy_coef = -1;
   double sigma_init = std::nan("");
   double sigma_max = std::nan(""), sigma_max_end = std::nan("");  // exploration cap schedule
@@ -93,6 +94,8 @@ void apply_preset(Options& o, learning::PpoConfig& c, int& envs) {
   if (o.tau > 0) c.tau = o.tau;
   if (o.e_clip > 0) c.loss.e_clip = o.e_clip;
   if (o.entropy_coef >= 0) c.loss.entropy_coef = o.entropy_coef;
+  if (o.bounds_coef >= 0) c.loss.bounds_loss_coef = o.bounds_coef;
+  if (o.soft_bound >= 0) c.loss.soft_bound = o.soft_bound;
   if (std::isfinite(o.sigma_init)) c.sigma_init = o.sigma_init;
   c.seed = o.seed;
 }
@@ -213,6 +216,10 @@ int train(const Options& o) {
   if (o.controller.joint_slew > 0)
     std::printf("train_ppo: joint reference slewed at %g rad/s (not the paper's controller)\n",
                 o.controller.joint_slew);
+  if (o.bounds_coef >= 0 || o.soft_bound >= 0)
+    std::printf(
+        "train_ppo: bounds loss %g sum max(|mu| - %g, 0)^2 (rl_games' default: 1e-4, 1.1)\n",
+        cfg.loss.bounds_loss_coef, cfg.loss.soft_bound);
   if (o.reward_pos.size() == 4)
     std::printf("train_ppo: position reward %g exp(-%g d^2) + %g exp(-%g d^2) (not the paper's)\n",
                 o.reward_pos[0], o.reward_pos[1], o.reward_pos[2], o.reward_pos[3]);
@@ -523,6 +530,8 @@ int train(const Options& o) {
         {"kl", last.kl},
         {"lr", last.lr},
         {"lr_max", cfg.schedule.max_lr},
+        {"bounds_loss_coef", cfg.loss.bounds_loss_coef},
+        {"soft_bound", cfg.loss.soft_bound},
         {"freeze_obs_stats_after", o.freeze_input_stats >= 0 ? nlohmann::json(o.freeze_input_stats)
                                                              : nlohmann::json(nullptr)},
         {"sigma_mean",
@@ -674,6 +683,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-randomization", o.no_randomization,
                "nominal plant and initial state (no domain randomisation)");
+  app.add_option("--bounds-coef", o.bounds_coef,
+                 "coefficient of the bounds loss on the mean action (default 1e-4, rl_games')")
+      ->check(CLI::NonNegativeNumber)
+      ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--soft-bound", o.soft_bound,
+                 "soft bound of the bounds loss (default 1.1, rl_games'; 0 makes it an L2 penalty "
+                 "on the mean action)")
+      ->check(CLI::NonNegativeNumber)
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--freeze-obs-stats", o.freeze_input_stats,
                  "stop updating the observation normaliser after N iterations of this run (an "
                  "experiment; rl_games updates it throughout)")

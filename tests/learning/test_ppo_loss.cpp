@@ -171,9 +171,20 @@ TEST_CASE("PPO loss gradient equals central differences in double", "[learning][
   // h = 1e-6, |L| ~ 1 and third derivatives O(10) that is ~2e-11 + 1e-10. A kink of max / clamp
   // within h of the point would break the difference: the data keeps every ratio and value
   // difference at least 1e-4 from its clip bound (checked below), far beyond h * |gradient|.
+  // The third case makes the bounds term an L2 penalty on mu (soft bound 0, coefficient 0.05):
+  // smooth, and large enough to dominate the actor's gradient where the surrogate is flat.
   Case<double> c("ppo_f64.bin");
-  for (const bool clip_value : {true, false}) {
+  struct Setting {
+    bool clip_value;
+    double soft_bound, bounds_coef;
+  };
+  const double bound = c.lp.soft_bound, coef = c.lp.bounds_loss_coef;  // the fixture's
+  for (const Setting st :
+       {Setting{true, bound, coef}, Setting{false, bound, coef}, Setting{true, 0.0, 0.05}}) {
+    const bool clip_value = st.clip_value;
     c.lp.clip_value = clip_value;
+    c.lp.soft_bound = st.soft_bound;
+    c.lp.bounds_loss_coef = st.bounds_coef;
     BatchVector<double> grad;
     BatchMatrix<double> mu, v;
     c.evaluate(c.params, &grad, &mu, &v);
@@ -201,7 +212,8 @@ TEST_CASE("PPO loss gradient equals central differences in double", "[learning][
       const double e = std::abs(fd - grad(i)) / (1.0 + std::abs(grad(i)));
       worst = std::max(worst, e);
     }
-    INFO("clip_value " << clip_value << ": worst relative difference " << worst);
+    INFO("clip_value " << clip_value << ", soft bound " << st.soft_bound
+                       << ": worst relative difference " << worst);
     CHECK(worst < 1e-8);
   }
 }

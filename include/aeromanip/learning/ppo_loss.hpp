@@ -8,6 +8,8 @@
 //   entropy = sum_a (0.5 + 0.5 log 2 pi + log_std_a)
 //   bounds  = sum_a max(mu_a - 1.1, 0)^2 + min(mu_a + 1.1, 0)^2                (soft bound 1.1)
 //   loss    = actor + 0.5 critic_coef critic - entropy_coef entropy + bounds_coef bounds
+// (a soft bound of 0 makes the bounds term sum_a mu_a^2, an L2 penalty on the mean action: not
+// rl_games' default, an experiment).
 // v, v_old and R are in the critic's (normalised) value space; e is the same clip parameter for
 // the surrogate and the value (as rl_games). The gradients follow PyTorch autograd exactly,
 // including its subgradient conventions: torch.max splits the gradient in half at ties, clamp
@@ -38,12 +40,12 @@ struct PpoLossParams {
   double critic_coef = 2.0;        ///< rl_games critic_coef (the loss uses 0.5 * critic_coef)
   double entropy_coef = 0.0;       ///< rl_games entropy_coef
   double bounds_loss_coef = 1e-4;  ///< rl_games bounds_loss_coef (bound_loss_type "bound")
-  double soft_bound = 1.1;         ///< rl_games' soft bound on mu
+  double soft_bound = 1.1;         ///< rl_games' soft bound on mu (>= 0; 0: L2 on mu)
   /// A deliberate error for tests (kNone in training).
   PpoFault fault = PpoFault::kNone;
-  /// Non-negative clip parameter and coefficients, positive soft bound.
+  /// Non-negative clip parameter, coefficients and soft bound.
   bool valid() const noexcept {
-    return e_clip >= 0.0 && critic_coef >= 0.0 && bounds_loss_coef >= 0.0 && soft_bound > 0.0;
+    return e_clip >= 0.0 && critic_coef >= 0.0 && bounds_loss_coef >= 0.0 && soft_bound >= 0.0;
   }
 };
 
