@@ -5,10 +5,10 @@
 # a third iteration resumed from the checkpoint appends its row to the log. The first run caps
 # the exploration (0.5 moving to 0.2), swaps the position reward, moves the goals and flies the
 # heading frame, the goal trim, the calibrated arm, a yaw range of +-90 deg, a joint slew of
-# 8 rad/s, the asymmetric critic and observation statistics frozen after one iteration: the
-# JSON's action stds must respect the cap of its last iteration, and the settings must be
-# reported. A resume without the asymmetric critic is refused;
-# the resumed run (evaluated once more) keeps the first run's best policy unless it beats it.
+# 8 rad/s, the asymmetric critic, observation statistics frozen after one iteration and an L2
+# penalty on the mean action: the JSON's action stds must respect the cap of its last iteration,
+# and the settings must be reported. A resume without the asymmetric critic is refused; the
+# resumed run (evaluated once more) keeps the first run's best policy unless it beats it.
 #   cmake -DAPP=<train_ppo> -DTOOL=<policy_tools or empty> -DOUT=<dir> -P smoke_test.cmake
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_checks.cmake)
 file(REMOVE_RECURSE ${OUT})
@@ -18,7 +18,8 @@ execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden
                         --sigma-max-end 0.2 --sigma-anneal 2 --reward-pos 10,100,2,2
                         --goal-speed-max 0.5 --goal-turn-rate-max 2 --heading-frame -30
                         --goal-trim --calibrated-arm --yaw-range 90 --joint-slew 8
-                        --privileged-critic --freeze-obs-stats 1
+                        --privileged-critic --freeze-obs-stats 1 --soft-bound 0
+                        --bounds-coef 0.01
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
@@ -39,7 +40,8 @@ if(NOT out MATCHES "action std capped at 0.5, moving to 0.2 over 2 iterations" O
    NOT out MATCHES "yaw action in \\[-90, 90\\] deg of the heading frame" OR
    NOT out MATCHES "joint reference slewed at 8 rad/s" OR
    NOT out MATCHES "asymmetric critic: .*9 inputs" OR
-   NOT out MATCHES "observation statistics frozen from iteration 2 on")
+   NOT out MATCHES "observation statistics frozen from iteration 2 on" OR
+   NOT out MATCHES "bounds loss 0.01 sum max\\(\\|mu\\| - 0, 0\\)")
   message(FATAL_ERROR "train_ppo did not report the exploration cap, the position reward, "
                       "the moving goals or the controller settings")
 endif()
@@ -137,10 +139,12 @@ if(TOOL)
   message(STATUS "${out}")
 endif()
 # A NaN exploration cap, an anneal without its end, a turn rate without a goal speed, a
-# negative or NaN joint slew, a NaN learning-rate bound and an initial rate above it are refused
-# before anything runs.
+# negative or NaN joint slew, a NaN learning-rate bound, an initial rate above it, a negative soft
+# bound, a NaN bounds coefficient and a negative freeze iteration are refused before anything
+# runs.
 foreach(bad "--sigma-max;nan" "--sigma-max;0.3;--sigma-anneal;2" "--goal-turn-rate-max;1"
-        "--joint-slew;-1" "--joint-slew;nan" "--lr-max;nan" "--lr;1e-3;--lr-max;1e-4")
+        "--joint-slew;-1" "--joint-slew;nan" "--lr-max;nan" "--lr;1e-3;--lr-max;1e-4"
+        "--soft-bound;-1" "--bounds-coef;nan" "--freeze-obs-stats;-1")
   execute_process(COMMAND ${APP} --preset cpu --actor-hidden 8 --critic-hidden 8 --envs 4
                           --horizon 4 --minibatch 16 --iterations 1 --out ${OUT}/bad ${bad}
                   RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
