@@ -240,6 +240,10 @@ int train(const Options& o) {
                  cfg.minibatch_size, cfg.horizon, envs);
     return 2;
   }
+  if (const char* why = trainer.check_environment(task)) {
+    std::fprintf(stderr, "train_ppo: %s\n", why);
+    return 2;
+  }
   const long long batch = trainer.batch_size();
   if (!o.resume.empty()) {
     if (const char* why = learning::load_checkpoint(o.resume, trainer)) {

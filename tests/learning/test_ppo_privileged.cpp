@@ -140,6 +140,24 @@ TEST_CASE("PPO asymmetric critic: the privileged rows reach the critic with thei
   CHECK(with.privileged_statistics().size() == 1);
   CHECK(std::abs(with.privileged_statistics().mean()(0) - 0.5) < 0.05);
 
+  SECTION("check_environment tells which environments fit") {
+    CHECK(with.check_environment(env_p) == nullptr);
+    CHECK(without.check_environment(env_0) == nullptr);
+    PpoTrainer<float> wide;  // two privileged rows for an environment that reports one
+    REQUIRE(wide.init(level_config(2), 1, 1, kEnvs));
+    CHECK(wide.check_environment(env_p) != nullptr);
+    HiddenLevelEnv fewer(kEnvs / 2);
+    CHECK(with.check_environment(fewer) != nullptr);
+    // An environment without privileged_observation() cannot feed an asymmetric critic.
+    struct Blind {
+      int num_envs() const { return kEnvs; }
+      int observation_size() const { return 1; }
+      int action_size() const { return 1; }
+    } blind_env;
+    CHECK(with.check_environment(blind_env) != nullptr);
+    CHECK(without.check_environment(blind_env) == nullptr);
+  }
+
   SECTION("a checkpoint carries the privileged statistics, and sizes must agree") {
     const std::string path = "test_ppo_privileged_checkpoint.bin";
     const std::string path0 = "test_ppo_privileged_checkpoint0.bin";
@@ -159,6 +177,23 @@ TEST_CASE("PPO asymmetric critic: the privileged rows reach the critic with thei
     CHECK(load_checkpoint(path, blind) != nullptr);  // privileged checkpoint, trainer without
     CHECK(load_checkpoint(path0, blind) == nullptr);
     CHECK(load_checkpoint(path0, back) != nullptr);  // the other way round
+    // A truncated version-2 file (cut inside the privileged statistics, and inside the header)
+    // is refused.
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    REQUIRE(f != nullptr);
+    std::vector<char> bytes(1 << 20);
+    const std::size_t n = std::fread(bytes.data(), 1, bytes.size(), f);
+    std::fclose(f);
+    REQUIRE(n > 64);
+    for (const std::size_t keep : {n - 4, std::size_t(30)}) {
+      f = std::fopen(path.c_str(), "wb");
+      REQUIRE(f != nullptr);
+      REQUIRE(std::fwrite(bytes.data(), 1, keep, f) == keep);
+      std::fclose(f);
+      PpoTrainer<float> cut;
+      REQUIRE(cut.init(level_config(1), 1, 1, kEnvs));
+      CHECK(load_checkpoint(path, cut) != nullptr);
+    }
     std::remove(path.c_str());
     std::remove(path0.c_str());
   }

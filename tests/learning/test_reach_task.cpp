@@ -534,6 +534,12 @@ TEST_CASE("reach task: the privileged rows are each episode's randomisation draw
   REQUIRE(tr.init(c, task.observation_size(), task.action_size(), task.num_envs()));
   CHECK(tr.actor().inputs() == 33);
   CHECK(tr.critic().inputs() == 42);
+  CHECK(tr.check_environment(task) == nullptr);
+  learning::PpoConfig c5 = c;
+  c5.privileged_size = 5;  // not the task's 9 rows
+  learning::PpoTrainer<float> wrong;
+  REQUIRE(wrong.init(c5, task.observation_size(), task.action_size(), task.num_envs()));
+  CHECK(wrong.check_environment(task) != nullptr);
   tr.reset(task, 4);
   const auto s = tr.iterate(task);
   CHECK(std::isfinite(s.critic_loss));

@@ -8,7 +8,10 @@
 //   void step(const BatchMatrix<Scalar>& actions, EnvStep<Scalar>& out); // actions: A x E
 // and, only for an asymmetric critic (PpoConfig::privileged_size = P > 0),
 //   void privileged_observation(BatchMatrix<Scalar>& out) const;         // out: P x E
-// which describes the states whose observations the last reset() or step() returned.
+// which describes the states whose observations the last reset() or step() returned (finite
+// values, like the observations); `out` is passed sized P x E and the environment fills every
+// entry (it may resize it to its own row count). check_environment() tells at init time whether
+// an environment fits the trainer.
 // `actions` are the sampled actions clamped to [-1, 1] (rl_games clip_actions); the environment
 // maps them to its physical range. `out.obs` is the observation after the step (the first of the
 // next episode where one ended), `terminated` marks a terminal state, `truncated` a time limit.
@@ -358,6 +361,30 @@ class PpoTrainer {
     mu = actor_.forward(actor_parameters(), x);
   }
 
+  /// nullptr when `env` fits the initialised trainer (init time): its observation, action and
+  /// environment counts, and for an asymmetric critic a privileged_observation() that fills P x
+  /// E entries with finite values; otherwise what does not fit. A trainer fed an environment that
+  /// does not fit is undefined (an asymmetric critic then sees zeros in place of privileged rows of
+  /// the wrong size).
+  template <class Env>
+  const char* check_environment(const Env& env) const {
+    if (env.observation_size() != O_ || env.action_size() != A_ || env.num_envs() != E_)
+      return "the environment's observation, action or environment count differs from the "
+             "trainer's";
+    if constexpr (detail::has_privileged_observation<Env, Matrix>::value) {
+      if (P_ > 0) {
+        Matrix p = Matrix::Constant(P_, E_, std::numeric_limits<Scalar>::quiet_NaN());
+        env.privileged_observation(p);
+        if (p.rows() != P_ || p.cols() != E_ || !p.allFinite())
+          return "the environment's privileged_observation() does not fill "
+                 "PpoConfig::privileged_size finite rows per environment";
+      }
+    } else if (P_ > 0) {
+      return "the environment has no privileged_observation() for the asymmetric critic";
+    }
+    return nullptr;
+  }
+
   /// Reset the environments with `seed` (call once before the first iteration).
   template <class Env>
   void reset(Env& env, std::uint64_t seed) {
@@ -518,17 +545,19 @@ class PpoTrainer {
     }
   }
 
-  // The critic's input for normalised observations x: x itself without privileged inputs,
-  // otherwise xc = [x; normalised privileged rows of `priv`'s first x.cols() columns].
-  const Matrix& critic_input(const Matrix& x, const Matrix& priv, Matrix& xc) const {
+  // The critic's input for normalised observations x (O x n) and the privileged rows of the
+  // same samples (P x n): x itself without privileged inputs, otherwise xc = [x; normalised
+  // priv] (xc sized for at least n columns; its first n are written and used).
+  template <typename DP>
+  const Matrix& critic_input(const Matrix& x, const Eigen::MatrixBase<DP>& priv, Matrix& xc) const {
     if (P_ == 0) return x;
-    const Eigen::Index n = x.cols();
+    AEROMANIP_ASSERT(xc.cols() == x.cols() && priv.cols() == x.cols());
     xc.topRows(O_) = x;
     auto rows = xc.bottomRows(P_);
     if (cfg_.normalize_input) {
-      priv_rms_.normalize(priv.leftCols(n), rows);
+      priv_rms_.normalize(priv, rows);
     } else {
-      rows = priv.leftCols(n);
+      rows = priv;
     }
     return xc;
   }
@@ -536,7 +565,11 @@ class PpoTrainer {
   template <class Env>
   void fetch_privileged(Env& env) {
     if constexpr (detail::has_privileged_observation<Env, Matrix>::value) {
-      if (P_ > 0) env.privileged_observation(priv_);
+      if (P_ > 0) {
+        env.privileged_observation(priv_);
+        // An environment that check_environment() would refuse: keep the buffers' shape.
+        if (priv_.rows() != P_ || priv_.cols() != E_) priv_.setZero(P_, E_);
+      }
     } else {
       // An environment without privileged_observation() cannot feed an asymmetric critic.
       AEROMANIP_ASSERT(P_ == 0);
@@ -556,25 +589,14 @@ class PpoTrainer {
   // normalised observations); stores the current mu / sigma as the minibatch's old ones.
   PpoLosses minibatch_step(Eigen::Index k0, int M, double& gn_sum) {
     const auto mu = actor_.forward(actor_parameters(), x_mb_);
-    const Matrix* xc = &x_mb_;
-    if (P_ > 0) {
-      // b_priv_'s minibatch columns, normalised below the observation rows.
-      xc_mb_.topRows(O_) = x_mb_;
-      auto rows = xc_mb_.bottomRows(P_);
-      if (cfg_.normalize_input) {
-        priv_rms_.normalize(b_priv_.middleCols(k0, M), rows);
-      } else {
-        rows = b_priv_.middleCols(k0, M);
-      }
-      xc = &xc_mb_;
-    }
-    const auto v = critic_.forward(critic_parameters(), *xc);
+    const Matrix& xc = critic_input(x_mb_, b_priv_.middleCols(k0, M), xc_mb_);
+    const auto v = critic_.forward(critic_parameters(), xc);
     const PpoLosses l = ppo_loss<Scalar>(
         cfg_.loss, mu, log_std(), v, b_act_.middleCols(k0, M), b_nlp_.segment(k0, M),
         b_val_n_.segment(k0, M), b_adv_.segment(k0, M), b_ret_n_.segment(k0, M),
         b_mu_.middleCols(k0, M), b_sigma_.middleCols(k0, M), d_mu_, d_ls_, d_v_);
     actor_.backward(actor_parameters(), x_mb_, d_mu_, grads_.data() + actor_offset_);
-    critic_.backward(critic_parameters(), *xc, d_v_, grads_.data() + critic_offset_);
+    critic_.backward(critic_parameters(), xc, d_v_, grads_.data() + critic_offset_);
     grads_.segment(Eigen::Index(log_std_offset_), A_) = d_ls_;
     if (cfg_.truncate_grads) {
       gn_sum += clip_gradient_norm(grads_.data(), std::size_t(grads_.size()), cfg_.grad_norm);
