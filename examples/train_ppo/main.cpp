@@ -12,6 +12,7 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -126,6 +127,13 @@ void hint_instruction_set() {
 #endif
 }
 
+// A log a resumed run appends to (an empty file gets a header, like a new one).
+bool nonempty_file(const std::string& path) {
+  std::error_code ec;
+  const auto n = std::filesystem::file_size(path, ec);
+  return !ec && n > 0;
+}
+
 // The best row of an existing eval_log.csv by the selection rule (highest success rate, ties: lower
 // median position error), so that a resumed run keeps OUT/policy_best.amlp unless it beats it.
 // false when the file has no readable row.
@@ -137,14 +145,9 @@ bool best_logged_evaluation(const std::string& path, double& success, double& p5
   bool any = false;
   while (std::getline(in, line)) {
     std::vector<std::string> f;
-    std::size_t a = 0;
-    while (true) {
-      const std::size_t b = line.find(',', a);
-      f.push_back(line.substr(a, b == std::string::npos ? std::string::npos : b - a));
-      if (b == std::string::npos) break;
-      a = b + 1;
-    }
-    if (f.size() < 7) continue;
+    std::istringstream row(line);
+    for (std::string field; std::getline(row, field, ',');) f.push_back(field);
+    if (f.size() < 7) continue;  // a row cut short (a run stopped while writing it)
     char* end = nullptr;
     const long it = std::strtol(f[0].c_str(), &end, 10);
     const double s = std::strtod(f[4].c_str(), nullptr), q = std::strtod(f[6].c_str(), nullptr);
@@ -318,7 +321,7 @@ int train(const Options& o) {
 
   const std::string csv_path = o.out + "/train_log.csv";
   // A resumed run appends to the log of the run it continues (same --out).
-  const bool append = !o.resume.empty() && std::filesystem::exists(csv_path);
+  const bool append = !o.resume.empty() && nonempty_file(csv_path);
   std::FILE* csv = std::fopen(csv_path.c_str(), append ? "a" : "w");
   if (!csv) {
     std::fprintf(stderr, "train_ppo: cannot open %s (does --out exist?)\n", csv_path.c_str());
@@ -372,7 +375,7 @@ int train(const Options& o) {
     ep.goal_speed_max_m_s = 0;  // the evaluation is the paper's task: static goals
     ep.goal_turn_rate_max_rad_s = 0;
     eval_task = std::make_unique<Task>(ep, o.eval_envs);
-    const bool eval_append = !o.resume.empty() && std::filesystem::exists(eval_path);
+    const bool eval_append = !o.resume.empty() && nonempty_file(eval_path);
     eval_csv = std::fopen(eval_path.c_str(), eval_append ? "a" : "w");
     if (!eval_csv) {
       std::fprintf(stderr, "train_ppo: cannot open %s\n", eval_path.c_str());
