@@ -49,8 +49,10 @@ struct Options {
   double sigma_init = std::nan("");
   double sigma_max = std::nan(""), sigma_max_end = std::nan("");  // exploration cap schedule
   int sigma_anneal = 0;
-  double goal_speed_max = 0;      // moving goals in training (0: the paper's static goals)
-  double goal_turn_rate_max = 0;  // turning moving goals (0: straight paths)
+  double lr_max_end = std::nan("");  // learning-rate cap schedule: the cap at the end
+  std::vector<int> lr_anneal;        // first and last iteration of the cap's move (this run's)
+  double goal_speed_max = 0;         // moving goals in training (0: the paper's static goals)
+  double goal_turn_rate_max = 0;     // turning moving goals (0: straight paths)
   aeromanip_apps::ControllerOptions controller;  // beyond the paper's (off by default)
   std::vector<double> reward_pos;  // r1, r2, r3, r4 of the position reward (default: the paper's)
   int iterations = 10;
@@ -110,6 +112,18 @@ double log_std_cap(const Options& o, int it) {
   if (!std::isfinite(o.sigma_max_end) || o.sigma_anneal <= 0) return a;
   const double f = std::min(1.0, double(it) / double(o.sigma_anneal));
   return a + (std::log(o.sigma_max_end) - a) * f;
+}
+
+// The learning-rate cap for iteration `it` of this run (counted from its start, after a resume
+// too): `max_lr` (--lr-max or the schedule's default) until the first iteration of --lr-anneal,
+// then moving geometrically to --lr-max-end at its last, and --lr-max-end from there on.
+double lr_cap(const Options& o, double max_lr, int it) {
+  if (!std::isfinite(o.lr_max_end) || o.lr_anneal.size() != 2) return max_lr;
+  const int a = o.lr_anneal[0], b = o.lr_anneal[1];
+  if (it <= a) return max_lr;
+  if (it >= b) return o.lr_max_end;
+  const double f = double(it - a) / double(b - a);
+  return std::exp(std::log(max_lr) + (std::log(o.lr_max_end) - std::log(max_lr)) * f);
 }
 
 // The rollout's and the update's element-wise work (Eigen's exp in the ELU, the observation and
@@ -181,6 +195,17 @@ int train(const Options& o) {
   if (cfg.adam.lr > cfg.schedule.max_lr) {
     std::fprintf(stderr, "train_ppo: --lr %g exceeds --lr-max %g\n", cfg.adam.lr,
                  cfg.schedule.max_lr);
+    return 2;
+  }
+  if (std::isfinite(o.lr_max_end) &&
+      (o.lr_max_end > cfg.schedule.max_lr || o.lr_max_end < cfg.schedule.min_lr)) {
+    std::fprintf(stderr, "train_ppo: --lr-max-end %g must lie in [%g, --lr-max %g]\n", o.lr_max_end,
+                 cfg.schedule.min_lr, cfg.schedule.max_lr);
+    return 2;
+  }
+  if (o.lr_anneal.size() == 2 && !(o.lr_anneal[0] >= 0 && o.lr_anneal[1] > o.lr_anneal[0])) {
+    std::fprintf(stderr, "train_ppo: --lr-anneal %d,%d: expected 0 <= START < END\n",
+                 o.lr_anneal[0], o.lr_anneal[1]);
     return 2;
   }
 
@@ -262,6 +287,11 @@ int train(const Options& o) {
   } else if (std::isfinite(o.sigma_max)) {
     std::printf("train_ppo: action std capped at %.4g\n", o.sigma_max);
   }
+  if (std::isfinite(o.lr_max_end))
+    std::printf(
+        "train_ppo: learning rate capped at %.3g, moving to %.3g from iteration %d to %d of this "
+        "run\n",
+        cfg.schedule.max_lr, o.lr_max_end, o.lr_anneal[0], o.lr_anneal[1]);
 
   std::printf(
       "train_ppo: inner loop %s, actor %s, critic %s, %d envs x horizon %d = %lld "
@@ -441,6 +471,7 @@ int train(const Options& o) {
   for (int it = 0; it < o.iterations; ++it) {
     const auto ti = Clock::now();
     trainer.set_log_std_max(log_std_cap(o, it));
+    trainer.set_max_learning_rate(lr_cap(o, cfg.schedule.max_lr, it));  // also after --resume
     if (it == o.freeze_input_stats) {
       trainer.set_input_statistics_frozen(true);
       std::printf("train_ppo: observation statistics frozen from iteration %ld on\n",
@@ -537,6 +568,10 @@ int train(const Options& o) {
         {"kl", last.kl},
         {"lr", last.lr},
         {"lr_max", cfg.schedule.max_lr},
+        {"lr_max_end",
+         std::isfinite(o.lr_max_end) ? nlohmann::json(o.lr_max_end) : nlohmann::json(nullptr)},
+        {"lr_anneal",
+         o.lr_anneal.size() == 2 ? nlohmann::json(o.lr_anneal) : nlohmann::json(nullptr)},
         {"bounds_loss_coef", cfg.loss.bounds_loss_coef},
         {"soft_bound", cfg.loss.soft_bound},
         {"freeze_obs_stats_after", o.freeze_input_stats >= 0 ? nlohmann::json(o.freeze_input_stats)
@@ -626,10 +661,24 @@ int main(int argc, char** argv) {
                  "--lr must not exceed it)")
       ->check(CLI::Range(1e-6, 1.0))
       ->check(aeromanip_apps::kFiniteNumber);
+  auto* lr_end_opt =
+      app.add_option("--lr-max-end", o.lr_max_end,
+                     "learning-rate cap schedule: the cap moves geometrically from --lr-max to "
+                     "this over the iterations of --lr-anneal (not the paper's; none by default)")
+          ->check(CLI::Range(1e-6, 1.0))
+          ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--lr-anneal", o.lr_anneal,
+                 "START,END: the iterations of this run over which the cap moves to --lr-max-end")
+      ->delimiter(',')
+      ->expected(2)
+      ->needs(lr_end_opt);
+  lr_end_opt->needs(app.get_option("--lr-anneal"));
   app.add_option("--gamma", o.gamma, "discount (default 0.99)")
       ->check(CLI::Range(0.0, 1.0))
       ->check(aeromanip_apps::kFiniteNumber);
-  app.add_option("--tau", o.tau, "GAE lambda (default 0.95)")
+  app.add_option("--tau", o.tau,
+                 "GAE lambda (default 0.95, rl_games' usual value; the reach task trains without "
+                 "collapsing with 1: docs/learning.md)")
       ->check(CLI::Range(0.0, 1.0))
       ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--clip", o.e_clip, "PPO clip (default 0.1)")

@@ -19,7 +19,7 @@ execute_process(COMMAND ${APP} --preset cpu --actor-hidden 16,16 --critic-hidden
                         --goal-speed-max 0.5 --goal-turn-rate-max 2 --heading-frame -30
                         --goal-trim --calibrated-arm --yaw-range 90 --joint-slew 8
                         --privileged-critic --freeze-obs-stats 1 --soft-bound 0
-                        --bounds-coef 0.01
+                        --bounds-coef 0.01 --lr-max 1e-3 --lr-max-end 1e-5 --lr-anneal 0,1
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "train_ppo exited with ${rc}\n${out}${err}")
@@ -41,7 +41,8 @@ if(NOT out MATCHES "action std capped at 0.5, moving to 0.2 over 2 iterations" O
    NOT out MATCHES "joint reference slewed at 8 rad/s" OR
    NOT out MATCHES "asymmetric critic: .*9 inputs" OR
    NOT out MATCHES "observation statistics frozen from iteration 2 on" OR
-   NOT out MATCHES "bounds loss 0.01 sum max\\(\\|mu\\| - 0, 0\\)")
+   NOT out MATCHES "bounds loss 0.01 sum max\\(\\|mu\\| - 0, 0\\)" OR
+   NOT out MATCHES "learning rate capped at 0.001, moving to 1e-05 from iteration 0 to 1")
   message(FATAL_ERROR "train_ppo did not report the exploration cap, the position reward, "
                       "the moving goals or the controller settings")
 endif()
@@ -53,6 +54,13 @@ string(JSON heading GET "${j}" heading_frame_deg)
 string(JSON trim GET "${j}" goal_trim)
 string(JSON slew GET "${j}" joint_slew_rad_s)
 string(JSON priv GET "${j}" privileged_critic_inputs)
+string(JSON lr GET "${j}" lr)
+string(JSON lr_end GET "${j}" lr_max_end)
+# The learning-rate cap of the second iteration is 1e-5, below the initial 1e-4.
+if(lr GREATER 1.00001e-5 OR NOT lr_end EQUAL 1e-5)
+  message(FATAL_ERROR "last learning rate ${lr} (expected <= 1e-5 under the cap), lr_max_end "
+                      "${lr_end}")
+endif()
 if(NOT turn EQUAL 2 OR NOT heading EQUAL -30 OR NOT trim STREQUAL "ON" OR NOT slew EQUAL 8 OR
    NOT priv EQUAL 9)
   message(FATAL_ERROR "result.json reports a goal turn rate of ${turn} (expected 2), heading "
@@ -140,11 +148,13 @@ if(TOOL)
 endif()
 # A NaN exploration cap, an anneal without its end, a turn rate without a goal speed, a
 # negative or NaN joint slew, a NaN learning-rate bound, an initial rate above it, a negative soft
-# bound, a NaN bounds coefficient and a negative freeze iteration are refused before anything
-# runs.
+# bound, a NaN bounds coefficient, a negative freeze iteration, a learning-rate cap schedule
+# without its iterations, one ending above the bound and one over an empty range are refused
+# before anything runs.
 foreach(bad "--sigma-max;nan" "--sigma-max;0.3;--sigma-anneal;2" "--goal-turn-rate-max;1"
         "--joint-slew;-1" "--joint-slew;nan" "--lr-max;nan" "--lr;1e-3;--lr-max;1e-4"
-        "--soft-bound;-1" "--bounds-coef;nan" "--freeze-obs-stats;-1")
+        "--soft-bound;-1" "--bounds-coef;nan" "--freeze-obs-stats;-1" "--lr-max-end;1e-4"
+        "--lr-max-end;0.5;--lr-anneal;0,5" "--lr-max-end;1e-4;--lr-anneal;5,5")
   execute_process(COMMAND ${APP} --preset cpu --actor-hidden 8 --critic-hidden 8 --envs 4
                           --horizon 4 --minibatch 16 --iterations 1 --out ${OUT}/bad ${bad}
                   RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)

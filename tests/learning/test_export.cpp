@@ -276,3 +276,50 @@ TEST_CASE("PPO driver: the log-std cap bounds the exploration and changes nothin
   PpoTrainer<float> t2;
   CHECK_FALSE(t2.init(bad, 4, 2, 32));
 }
+
+TEST_CASE("PPO driver: the learning-rate cap lowers the rate at once and bounds the schedule",
+          "[learning][ppo]") {
+  // Four iterations; from iteration 2 on the cap is set before each one (a schedule).
+  auto run = [](double cap_from_iteration_2, std::vector<double>* lrs) {
+    learning_test::ReachEnv<float> env(32);
+    PpoTrainer<float> tr;
+    REQUIRE(tr.init(small_config(), 4, 2, 32));
+    tr.reset(env, 5);
+    for (int i = 0; i < 4; ++i) {
+      if (i >= 2) {
+        const double before = tr.learning_rate();
+        tr.set_max_learning_rate(cap_from_iteration_2);
+        // Lowered at once when above the cap, untouched otherwise.
+        CHECK(tr.learning_rate() ==
+              (before > cap_from_iteration_2 ? cap_from_iteration_2 : before));
+      }
+      lrs->push_back(tr.iterate(env).lr);
+    }
+    return BatchVector<float>(tr.parameters());
+  };
+  std::vector<double> free_lr, same_lr, low_lr;
+  // The schedule's own bound (rl_games' 1e-2) set again: bit for bit the run without it.
+  const auto free_p = run(std::numeric_limits<double>::infinity(), &free_lr);
+  const auto same_p = run(small_config().schedule.max_lr, &same_lr);
+  CHECK(same_p == free_p);
+  CHECK(same_lr == free_lr);
+  // The KL-adaptive rate of this task climbs well above 3e-4 within two iterations, so a cap of
+  // 3e-4 binds: every later iteration ends at or below it, and the weights differ.
+  REQUIRE(free_lr[1] > 3e-4);
+  const auto low_p = run(3e-4, &low_lr);
+  CHECK(low_lr[0] == free_lr[0]);
+  CHECK(low_lr[1] == free_lr[1]);
+  CHECK(low_lr[2] <= 3e-4);
+  CHECK(low_lr[3] <= 3e-4);
+  CHECK(low_p != free_p);
+
+  // Values that are not a bound are ignored: NaN, infinity, below the schedule's minimum.
+  PpoTrainer<float> tr;
+  REQUIRE(tr.init(small_config(), 4, 2, 32));
+  tr.set_max_learning_rate(2e-3);
+  CHECK(tr.max_learning_rate() == 2e-3);
+  tr.set_max_learning_rate(std::nan(""));
+  tr.set_max_learning_rate(std::numeric_limits<double>::infinity());
+  tr.set_max_learning_rate(0.5 * small_config().schedule.min_lr);
+  CHECK(tr.max_learning_rate() == 2e-3);
+}

@@ -342,6 +342,22 @@ class PpoTrainer {
   /// The current upper bound of the log-std (+inf: none).
   double log_std_max() const noexcept { return log_std_max_; }
 
+  /// Upper bound of the learning rate from now on (between iterations; the schedule's max_lr,
+  /// a decaying cap for a learning-rate schedule): a current rate above it is lowered to it at
+  /// once, and the adaptive schedule never raises it past it. A value that is not finite or is
+  /// below the schedule's min_lr is ignored. Not saved in checkpoints: the caller's schedule
+  /// sets it again after a resume.
+  void set_max_learning_rate(double m) noexcept {
+    if (!std::isfinite(m) || !(m >= cfg_.schedule.min_lr)) return;
+    cfg_.schedule.max_lr = m;
+    if (lr_ > m) {
+      lr_ = m;
+      adam_.set_lr(m);
+    }
+  }
+  /// The current upper bound of the learning rate.
+  double max_learning_rate() const noexcept { return cfg_.schedule.max_lr; }
+
   /// Freezes (true) or resumes (false) the running statistics of the inputs (observation and
   /// privileged rows) from the next update on (between iterations): frozen, update() normalises
   /// with them but no longer merges the minibatches into them. Not rl_games' (its statistics
