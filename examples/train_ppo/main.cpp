@@ -677,8 +677,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0))
       ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--tau", o.tau,
-                 "GAE lambda (default 0.95, rl_games' usual value; the reach task trains without "
-                 "collapsing with 1: docs/learning.md)")
+                 "GAE lambda (default 0.95, rl_games' usual value; reach-task runs collapse after "
+                 "their peak less often with 1: docs/learning.md)")
       ->check(CLI::Range(0.0, 1.0))
       ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--clip", o.e_clip, "PPO clip (default 0.1)")
