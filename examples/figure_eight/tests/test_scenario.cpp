@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "path.hpp"
 #include "scenario.hpp"
@@ -106,6 +107,28 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   CHECK(g.scenario.controller.calibrated_arm);
   CHECK(g.scenario.controller.goal_relative_velocity);
   CHECK(g.scenario.controller.goal_acceleration_gain == 1.0);
+
+  // The lambda = 1 variant: paper_goal_motion.json with the _lambda1 policies at heading 150.
+  const ScenarioResult l = load_scenario(kDir + "/paper_lambda1.json");
+  INFO(l.error.message());
+  REQUIRE(l.ok);
+  REQUIRE(l.scenario.conditions.size() == 4);
+  CHECK(l.scenario.seed == s.seed);
+  CHECK(l.scenario.trials == g.scenario.trials);
+  REQUIRE(l.scenario.policy_paths.size() >= 3);
+  CHECK(l.scenario.policy_paths[0].find("examples/policies/reach_pid_lambda1.amlp") !=
+        std::string::npos);
+  CHECK(l.scenario.policy_paths[1].find("examples/policies/reach_indi_lambda1.amlp") !=
+        std::string::npos);
+  CHECK(l.scenario.policy_paths[2].find("examples/policies/reach_tde_lambda1.amlp") !=
+        std::string::npos);
+  const ControllerSpec& lc = l.scenario.controller;
+  CHECK(lc.goal_trim);
+  CHECK(lc.trim_gains[0] == 0.5);
+  CHECK(lc.calibrated_arm);
+  CHECK(lc.heading_frame_deg == std::vector<double>{150.0, 150.0, 150.0, 150.0});
+  CHECK(lc.goal_relative_velocity);
+  CHECK(lc.goal_acceleration_gain == 1.0);
 }
 
 TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight]") {
