@@ -14,8 +14,8 @@ set ytics nomirror
 set yrange [0:100]
 set y2range [0:50]
 set xrange [0:2500]
-L = 'asymmetric/base gae/lrcap_500_900 gae/lrcap_300_1000 gae/norand gae/lambda1 gae/lambda1_seed2 gae/lambda1_seed3'
-T = 'reference lr-cap-500-900 lr-cap-300-1000 nominal-plant lambda-1 lambda-1-seed-2 lambda-1-seed-3'
+L = 'asymmetric/base gae/lrcap_500_900 gae/lrcap_300_1000 gae/norand gae/lambda1 gae/lambda1_seed2 gae/lambda1_seed3 gae/lambda1_seed2_h128'
+T = 'reference lr-cap-500-900 lr-cap-300-1000 nominal-plant lambda-1 lambda-1-seed-2 lambda-1-seed-3 lambda-1-seed-2-horizon-128'
 N = words(L)
 f(i) = 'docs/training/'.word(L, i).'/eval_log.csv'
 plot_it = "plot for [i=1:N] f(i) using 1:($5*100) with lines lw 2 lc i title word(T, i).' success', for [i=1:N] f(i) using 1:($7*100) axes x1y2 with lines dt 2 lc i title word(T, i).' median error'"
