@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "aeromanip/policy/mlp.hpp"
+#include "aeromanip/policy/mlp_format.hpp"
 #include "path.hpp"
 #include "scenario.hpp"
 
@@ -108,27 +110,55 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   CHECK(g.scenario.controller.goal_relative_velocity);
   CHECK(g.scenario.controller.goal_acceleration_gain == 1.0);
 
-  // The lambda = 1 variant: paper_goal_motion.json with the _lambda1 policies at heading 150.
-  const ScenarioResult l = load_scenario(kDir + "/paper_lambda1.json");
-  INFO(l.error.message());
-  REQUIRE(l.ok);
-  REQUIRE(l.scenario.conditions.size() == 4);
-  CHECK(l.scenario.seed == s.seed);
-  CHECK(l.scenario.trials == g.scenario.trials);
-  REQUIRE(l.scenario.policy_paths.size() >= 3);
-  CHECK(l.scenario.policy_paths[0].find("examples/policies/reach_pid_lambda1.amlp") !=
-        std::string::npos);
-  CHECK(l.scenario.policy_paths[1].find("examples/policies/reach_indi_lambda1.amlp") !=
-        std::string::npos);
-  CHECK(l.scenario.policy_paths[2].find("examples/policies/reach_tde_lambda1.amlp") !=
-        std::string::npos);
-  const ControllerSpec& lc = l.scenario.controller;
+  // The from-scratch variants: paper_goal_motion.json's conditions, trials, seed and frame with
+  // the _lambda1 policies (trim gain 0.5) and the _window128 policies (no trim), heading 150.
+  const auto from_scratch = [&](const std::string& file, const std::string& set) {
+    const ScenarioResult l = load_scenario(kDir + "/" + file);
+    INFO(file << ": " << l.error.message());
+    REQUIRE(l.ok);
+    REQUIRE(l.scenario.conditions.size() == 4);
+    CHECK(l.scenario.seed == s.seed);
+    CHECK(l.scenario.trials == g.scenario.trials);
+    REQUIRE(l.scenario.policy_paths.size() >= 3);
+    const char* loops[3] = {"pid", "indi", "tde"};
+    for (int i = 0; i < 3; ++i) {
+      const std::string want =
+          std::string("examples/policies/reach_") + loops[i] + "_" + set + ".amlp";
+      CHECK(l.scenario.policy_paths[std::size_t(i)].find(want) != std::string::npos);
+    }
+    const ControllerSpec& lc = l.scenario.controller;
+    CHECK(lc.calibrated_arm);
+    CHECK(lc.heading_frame_deg == std::vector<double>{150.0, 150.0, 150.0, 150.0});
+    CHECK(lc.goal_relative_velocity);
+    CHECK(lc.goal_acceleration_gain == 1.0);
+    return lc;
+  };
+  const ControllerSpec lc = from_scratch("paper_lambda1.json", "lambda1");
   CHECK(lc.goal_trim);
   CHECK(lc.trim_gains[0] == 0.5);
-  CHECK(lc.calibrated_arm);
-  CHECK(lc.heading_frame_deg == std::vector<double>{150.0, 150.0, 150.0, 150.0});
-  CHECK(lc.goal_relative_velocity);
-  CHECK(lc.goal_acceleration_gain == 1.0);
+  // the trims were chosen on the tuning seed (docs/figure_eight.md)
+  CHECK_FALSE(from_scratch("paper_window128.json", "window128").goal_trim);
+}
+
+TEST_CASE("Every shipped scenario names policies that load as the app's actor",
+          "[apps][figure_eight]") {
+  for (const char* name :
+       {"quick.json", "paper.json", "paper_heading.json", "paper_goal_motion.json",
+        "paper_lambda1.json", "paper_window128.json"}) {
+    const ScenarioResult r = load_scenario(kDir + "/" + name);
+    INFO(name << ": " << r.error.message());
+    REQUIRE(r.ok);
+    for (const std::string& path : r.scenario.policy_paths) {
+      INFO(path);
+      aeromanip::MlpFileData d;
+      aeromanip::MlpLoadResult lr = aeromanip::read_mlp_file(path, d);
+      REQUIRE(lr.ok());
+      if (d.dtype == aeromanip::MlpDtype::kBfloat16) d.dtype = aeromanip::MlpDtype::kFloat32;
+      aeromanip::CompactActorf actor;
+      lr = aeromanip::load_policy(d, actor);
+      CHECK(lr.ok());  // the goldens in the file are reproduced by the evaluator
+    }
+  }
 }
 
 TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight]") {
