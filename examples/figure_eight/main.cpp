@@ -28,6 +28,7 @@
 #include "aeromanip/policy/mlp_format.hpp"
 #include "aeromanip/sim/random.hpp"
 #include "path.hpp"
+#include "policy_file.hpp"
 #include "scenario.hpp"
 #include "trial.hpp"
 
@@ -494,13 +495,7 @@ int run(const Options& o) {
   // Every policy is loaded (and its goldens checked) before anything flies.
   std::vector<Actor> actors(sc.inner_loops.size());
   for (std::size_t l = 0; l < sc.inner_loops.size(); ++l) {
-    // A bfloat16 file is flown as its bfloat16 network: the float32 evaluator holds exact float
-    // copies of the rounded weights (what the bfloat16 evaluator converts each weight to).
-    aeromanip::MlpFileData d;
-    aeromanip::MlpLoadResult r = aeromanip::read_mlp_file(sc.policy_paths[l], d);
-    if (r.ok() && d.dtype == aeromanip::MlpDtype::kBfloat16)
-      d.dtype = aeromanip::MlpDtype::kFloat32;
-    if (r.ok()) r = aeromanip::load_policy(d, actors[l]);
+    const aeromanip::MlpLoadResult r = load_actor_file(sc.policy_paths[l], actors[l]);
     if (!r.ok()) {
       std::fprintf(stderr,
                    "figure_eight: %s: %s: expected a 33-128-128-10 ELU float32 or bfloat16 "

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "aeromanip/policy/mlp.hpp"
-#include "aeromanip/policy/mlp_format.hpp"
 #include "path.hpp"
+#include "policy_file.hpp"
 #include "scenario.hpp"
 
 using namespace figure_eight;
@@ -140,7 +140,7 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   CHECK_FALSE(from_scratch("paper_window128.json", "window128").goal_trim);
 }
 
-TEST_CASE("Every shipped scenario names policies that load as the app's actor",
+TEST_CASE("Every shipped scenario names policies that load as the app loads them",
           "[apps][figure_eight]") {
   for (const char* name :
        {"quick.json", "paper.json", "paper_heading.json", "paper_goal_motion.json",
@@ -150,13 +150,10 @@ TEST_CASE("Every shipped scenario names policies that load as the app's actor",
     REQUIRE(r.ok);
     for (const std::string& path : r.scenario.policy_paths) {
       INFO(path);
-      aeromanip::MlpFileData d;
-      aeromanip::MlpLoadResult lr = aeromanip::read_mlp_file(path, d);
-      REQUIRE(lr.ok());
-      if (d.dtype == aeromanip::MlpDtype::kBfloat16) d.dtype = aeromanip::MlpDtype::kFloat32;
       aeromanip::CompactActorf actor;
-      lr = aeromanip::load_policy(d, actor);
-      CHECK(lr.ok());  // the goldens in the file are reproduced by the evaluator
+      const aeromanip::MlpLoadResult lr = load_actor_file(path, actor);
+      INFO(lr.message);
+      CHECK(lr.ok());  // read, shaped 33-128-128-10, goldens reproduced by the evaluator
     }
   }
 }
