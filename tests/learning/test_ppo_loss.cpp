@@ -107,8 +107,10 @@ struct Case {
 };
 
 template <typename Scalar>
-void compare_with_torch(const std::string& file) {
+void compare_with_torch(const std::string& file, EluKernel elu = EluKernel::kEigen) {
   Case<Scalar> c(file);
+  REQUIRE(c.actor.set_elu_kernel(elu));
+  REQUIRE(c.critic.set_elu_kernel(elu));
   for (const bool clip_value : {true, false}) {
     const std::string tag = clip_value ? "clip" : "noclip";
     DYNAMIC_SECTION("clip_value " << clip_value) {
@@ -163,7 +165,12 @@ TEST_CASE("PPO losses and gradients equal PyTorch autograd (double)", "[learning
 }
 
 TEST_CASE("PPO losses and gradients equal PyTorch autograd (float)", "[learning][ppo_loss]") {
-  compare_with_torch<float>("ppo_f32.bin");
+  // with Eigen's ELU and, where this build and CPU have it, the run-time AVX2 kernel (its
+  // 2^-23 + 2^-25 error per activation is far inside the bound's 9.2e-4 g_max)
+  SECTION("Eigen's ELU") { compare_with_torch<float>("ppo_f32.bin", EluKernel::kEigen); }
+  if (elu_kernel_available<float>(EluKernel::kAvx2)) {
+    SECTION("AVX2 ELU") { compare_with_torch<float>("ppo_f32.bin", EluKernel::kAvx2); }
+  }
 }
 
 TEST_CASE("PPO loss gradient equals central differences in double", "[learning][ppo_loss]") {

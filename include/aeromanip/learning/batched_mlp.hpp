@@ -12,11 +12,17 @@
 // - Batches are column-major matrices with one sample per column (features x n), so a sample is
 //   contiguous, exactly like an observation vector.
 // - ELU: elu(z) = max(z, 0) + (exp(min(z, 0)) - 1): z exactly for z > 0, and exp never sees a
-//   positive argument. Its derivative is recovered from the output h alone: 1 for h > 0, h + 1 =
-//   exp(z) otherwise (torch's elu_backward uses exp(z) for z <= 0 as well).
+//   positive argument (learning/elu_kernel.hpp evaluates it, with a run-time AVX2 kernel in
+//   generic x86-64 builds). Its derivative is recovered from the output h alone: 1 for h > 0, h + 1
+//   = exp(z) otherwise (torch's elu_backward uses exp(z) for z <= 0 as well).
 // - Buffers for activations and gradients are sized by init() for a maximum batch and reused:
 //   forward() and backward() do not allocate. init() allocates (init time only) and reports bad
 //   sizes by returning false; nothing throws.
+// - Threads: the element-wise passes (bias + activation, the activation's backward, zeroing a
+//   product's destination) run column by column on the OpenMP team when the application builds
+//   with OpenMP and the batch has 256 columns or more, serially otherwise (the header needs no
+//   OpenMP; the pragmas are compiled only under _OPENMP). Column-wise only: the same results for
+//   any thread count.
 // - Products go through Eigen's GEMM, so an application may define EIGEN_USE_BLAS and link a
 //   BLAS (docs/learning.md measures both); all translation units of a program must then agree.
 
@@ -27,6 +33,7 @@
 #include <vector>
 
 #include "aeromanip/core/config.hpp"
+#include "aeromanip/learning/elu_kernel.hpp"
 #include "aeromanip/policy/mlp.hpp"
 #include "aeromanip/sim/random.hpp"
 
@@ -99,6 +106,16 @@ class BatchedMlp {
   const std::vector<int>& sizes() const noexcept { return sizes_; }
   /// Activation after every layer but the last.
   Activation activation() const noexcept { return activation_; }
+  /// The ELU kernel in use: by default the fastest this build has on this CPU
+  /// (learning/elu_kernel.hpp).
+  EluKernel elu_kernel() const noexcept { return elu_kernel_; }
+  /// Selects the ELU kernel (tests and benchmarks compare them); false, and no change, where `k`
+  /// is not available in this build on this CPU.
+  bool set_elu_kernel(EluKernel k) noexcept {
+    if (!elu_kernel_available<Scalar>(k)) return false;
+    elu_kernel_ = k;
+    return true;
+  }
   /// Number of dense layers.
   int layers() const noexcept { return int(sizes_.size()) - 1; }
   /// Input width.
@@ -163,13 +180,14 @@ class BatchedMlp {
     const Eigen::Index n = X.cols();
     for (int l = 0; l < layers(); ++l) {
       auto Z = h_[std::size_t(l)].leftCols(n);
+      zero_columns(Z);  // what Eigen's product does first, on every thread
       if (l == 0) {
-        Z.noalias() = weight(params, l) * X;
+        Z.noalias() += weight(params, l) * X;
       } else {
-        Z.noalias() = weight(params, l) * h_[std::size_t(l) - 1].leftCols(n);
+        Z.noalias() += weight(params, l) * h_[std::size_t(l) - 1].leftCols(n);
       }
       if (l + 1 < layers()) {
-        bias_activate(Z, bias(params, l));  // one pass over Z: bias and activation per column
+        bias_activate(Z, bias(params, l));  // one column at a time: bias and activation in L1
       } else {
         Z.colwise() += bias(params, l);
       }
@@ -204,7 +222,8 @@ class BatchedMlp {
       db.noalias() = G.rowwise().sum();
       if (l > 0) {
         auto Gp = g_[std::size_t(l) - 1].leftCols(n);
-        Gp.noalias() = weight(params, l).transpose() * G;
+        zero_columns(Gp);
+        Gp.noalias() += weight(params, l).transpose() * G;
         activation_backward(h_[std::size_t(l) - 1].leftCols(n), Gp);
       } else if (dX != nullptr) {
         dX->noalias() = weight(params, 0).transpose() * G;
@@ -213,15 +232,32 @@ class BatchedMlp {
   }
 
  private:
+  // f(j) for every column j < n: on the OpenMP team when the build has OpenMP and the batch is
+  // wide (inside another parallel region, e.g. a rollout block, on the calling thread alone), in
+  // turn otherwise. Column-wise work only, so the results are the same either way.
+  template <typename F>
+  static void for_each_column(Eigen::Index n, F&& f) noexcept {
+#if defined(_OPENMP)
+#pragma omp parallel for schedule(static) if (n >= 256)
+#endif
+    for (Eigen::Index j = 0; j < n; ++j) f(j);
+  }
+
+  template <typename Block>
+  static void zero_columns(Block& Z) noexcept {
+    for_each_column(Z.cols(), [&Z](Eigen::Index j) { Z.col(j).setZero(); });
+  }
+
   // Z = act(Z + b), column by column (a column stays in L1 between the two operations).
   template <typename Block>
   void bias_activate(Block& Z, const BiasMap& b) const noexcept {
     const auto ba = b.array();
-    for (Eigen::Index j = 0; j < Z.cols(); ++j) {
+    for_each_column(Z.cols(), [&](Eigen::Index j) {
       auto a = Z.col(j).array();
       switch (activation_) {
         case Activation::kElu:
-          a = (a + ba).max(Scalar(0)) + ((a + ba).min(Scalar(0)).exp() - Scalar(1));
+          a += ba;
+          detail::elu(elu_kernel_, Z.col(j).data(), Z.rows());
           break;
         case Activation::kRelu:
           a = (a + ba).max(Scalar(0));
@@ -233,32 +269,36 @@ class BatchedMlp {
           a += ba;
           break;
       }
-    }
+    });
   }
 
   // G *= activation'(z), with z recovered from the activation output H.
   template <typename BlockH, typename BlockG>
   void activation_backward(const BlockH& H, BlockG&& G) const noexcept {
-    auto g = G.array();
-    const auto h = H.array();
-    switch (activation_) {
-      case Activation::kElu:
-        g *= h.min(Scalar(0)) + Scalar(1);  // 1 for h > 0, exp(z) = h + 1 otherwise
-        break;
-      case Activation::kRelu:
-        g *= (h > Scalar(0)).template cast<Scalar>();
-        break;
-      case Activation::kTanh:
-        g *= Scalar(1) - h.square();
-        break;
-      case Activation::kIdentity:
-        break;
-    }
+    if (activation_ == Activation::kIdentity) return;
+    for_each_column(G.cols(), [&](Eigen::Index j) {
+      auto g = G.col(j).array();
+      const auto h = H.col(j).array();
+      switch (activation_) {
+        case Activation::kElu:
+          g *= h.min(Scalar(0)) + Scalar(1);  // 1 for h > 0, exp(z) = h + 1 otherwise
+          break;
+        case Activation::kRelu:
+          g *= (h > Scalar(0)).template cast<Scalar>();
+          break;
+        case Activation::kTanh:
+          g *= Scalar(1) - h.square();
+          break;
+        case Activation::kIdentity:
+          break;
+      }
+    });
   }
 
   std::vector<int> sizes_;
   std::vector<std::size_t> offsets_;
   Activation activation_ = Activation::kElu;
+  EluKernel elu_kernel_ = select_elu_kernel<Scalar>();
   int max_batch_ = 0;
   std::vector<Matrix> h_;  // per layer: post-activation outputs (the last: linear output)
   std::vector<Matrix> g_;  // per layer: dLoss / d(pre-activation)
