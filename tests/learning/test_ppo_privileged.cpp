@@ -224,3 +224,35 @@ TEST_CASE("PPO: frozen input statistics stay as they are until released", "[lear
   CHECK(tr.observation_statistics().count() > obs.count());
   CHECK(tr.privileged_statistics().count() > priv.count());
 }
+
+TEST_CASE("PPO: rollout threads split the network passes, not the results", "[learning][ppo]") {
+  // The same training with the rollout's network passes in 1, 2 and 3 column blocks (64
+  // environments: blocks of 32 / 21-22 columns), with and without privileged critic inputs:
+  // parameters, collected values and returns bit for bit equal after three iterations (Eigen's
+  // GEMM; a BLAS may differ in the last bits between block widths, see PpoConfig).
+  for (const int privileged : {0, 1}) {
+    DYNAMIC_SECTION("privileged rows " << privileged) {
+      std::vector<BatchVector<float>> params, values, returns;
+      for (const int threads : {1, 2, 3}) {
+        PpoConfig c = level_config(privileged);
+        c.rollout_threads = threads;
+        HiddenLevelEnv env(kEnvs);
+        PpoTrainer<float> tr;
+        REQUIRE(tr.init(c, 1, 1, kEnvs));
+        tr.reset(env, 77);
+        for (int i = 0; i < 3; ++i) (void)tr.iterate(env);
+        params.push_back(tr.parameters());
+        values.push_back(tr.batch_values());
+        returns.push_back(tr.batch_returns());
+      }
+      for (std::size_t k = 1; k < params.size(); ++k) {
+        CHECK(params[k] == params[0]);
+        CHECK(values[k] == values[0]);
+        CHECK(returns[k] == returns[0]);
+      }
+    }
+  }
+  PpoConfig bad = level_config(0);
+  bad.rollout_threads = 0;
+  CHECK_FALSE(bad.valid());
+}

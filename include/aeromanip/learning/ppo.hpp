@@ -35,6 +35,10 @@
 // clip (rl_games' separate central-value network with its own optimiser is not replicated).
 // Memory: init() sizes every buffer; collect() and update() reuse them (no buffer is resized;
 // Eigen's GEMM may still take packing workspace for large products, docs/learning.md).
+// Threads: the environments step themselves (e.g. ReachTask on sim::BatchStepper); the rollout's
+// network passes run in PpoConfig::rollout_threads column blocks, in parallel when the
+// application builds with OpenMP (the header needs no OpenMP: the pragma is compiled only under
+// _OPENMP), one after the other otherwise.
 // Deterministic: same seed, same build and thread count give bit-identical iterations.
 
 #include <Eigen/Core>
@@ -116,6 +120,15 @@ struct PpoConfig {
   /// the critic's input. >= 0; 0 (default): the critic sees the actor's observation, as rl_games
   /// and the paper.
   int privileged_size = 0;
+  /// Threads for the rollout's network passes (normalisation, actor, critic), >= 1: the
+  /// environments' columns are split into this many contiguous blocks, each evaluated on its own
+  /// copy of the networks' activation buffers, in parallel with OpenMP (a BLAS called inside a
+  /// parallel region runs single-threaded there) or in turn without it. With Eigen's own GEMM a
+  /// column's result does not depend on the block it is in (tested); a BLAS (EIGEN_USE_BLAS) may
+  /// pick other kernels for narrower products, so there a run is bit-reproducible for one
+  /// rollout_threads value, and another value can change the last bits. 1 (default): one block,
+  /// the update's own buffers.
+  int rollout_threads = 1;
 
   /// horizon, minibatch_size, mini_epochs in range; gamma and tau in [0, 1]; the sub-settings
   /// valid; grad_norm > 0; finite sigma_init; log_std_max not NaN.
@@ -123,7 +136,7 @@ struct PpoConfig {
     return horizon >= 1 && minibatch_size >= 2 && mini_epochs >= 1 && gamma >= 0.0 &&
            gamma <= 1.0 && tau >= 0.0 && tau <= 1.0 && adam.valid() && schedule.valid() &&
            loss.valid() && grad_norm > 0.0 && std::isfinite(sigma_init) &&
-           !std::isnan(log_std_max) && privileged_size >= 0;
+           !std::isnan(log_std_max) && privileged_size >= 0 && rollout_threads >= 1;
   }
 };
 
@@ -196,6 +209,19 @@ class PpoTrainer {
     if (!actor_.init(as, c.activation, max_batch) || !critic_.init(cs, c.activation, max_batch)) {
       return false;
     }
+    // Rollout blocks beyond the first run on networks of their own (block 0 uses actor_/critic_).
+    roll_blocks_ = std::min(c.rollout_threads, E_);
+    const int block_cols = (E_ + roll_blocks_ - 1) / roll_blocks_;
+    roll_actor_.assign(std::size_t(roll_blocks_ - 1), BatchedMlp<Scalar>{});
+    roll_critic_.assign(std::size_t(roll_blocks_ - 1), BatchedMlp<Scalar>{});
+    for (std::size_t r = 0; r + 1 < std::size_t(roll_blocks_); ++r) {
+      if (!roll_actor_[r].init(as, c.activation, block_cols) ||
+          !roll_critic_[r].init(cs, c.activation, block_cols)) {
+        return false;
+      }
+      roll_actor_[r].set_elu_kernel(actor_.elu_kernel());
+      roll_critic_[r].set_elu_kernel(critic_.elu_kernel());
+    }
     actor_offset_ = 0;
     log_std_offset_ = actor_.parameter_count();
     critic_offset_ = log_std_offset_ + std::size_t(A_);
@@ -228,6 +254,7 @@ class PpoTrainer {
     obs_.setZero(O_, E_);
     x_env_.setZero(O_, E_);
     act_env_.setZero(A_, E_);
+    mu_env_.setZero(A_, E_);
     clipped_env_.setZero(A_, E_);
     nl_env_.setZero(E_);
     v_env_.setZero(1, E_);
@@ -269,6 +296,17 @@ class PpoTrainer {
   int num_envs() const noexcept { return E_; }
   /// Samples per iteration, horizon * num_envs.
   int batch_size() const noexcept { return N_; }
+
+  /// Selects the ELU kernel of every network, the rollout blocks' included (benchmarks compare
+  /// them); false, and no change, where `k` is not available in this build on this CPU.
+  bool set_elu_kernel(EluKernel k) noexcept {
+    if (!elu_kernel_available<Scalar>(k)) return false;
+    actor_.set_elu_kernel(k);
+    critic_.set_elu_kernel(k);
+    for (auto& n : roll_actor_) n.set_elu_kernel(k);
+    for (auto& n : roll_critic_) n.set_elu_kernel(k);
+    return true;
+  }
 
   /// The actor network (its parameters are actor_parameters()).
   BatchedMlp<Scalar>& actor() noexcept { return actor_; }
@@ -432,26 +470,9 @@ class PpoTrainer {
     double ret_sum = 0.0, len_sum = 0.0, rew_sum = 0.0;
     int episodes = 0;
     for (int t = 0; t < T_; ++t) {
-      normalize_obs(obs_, x_env_);
-      const auto mu = actor_.forward(actor_parameters(), x_env_);
-      const auto v = critic_.forward(critic_parameters(), critic_input(x_env_, priv_, xc_env_));
-      value_to_env_scale(v, v_env_);
-      gaussian_sample<Scalar>(mu, log_std(), rng_, act_env_);
-      gaussian_neglogp<Scalar>(act_env_, mu, log_std(), nl_env_);
-      for (int e = 0; e < E_; ++e) {
-        const Eigen::Index k = Eigen::Index(e) * T_ + t;  // env-major, as rl_games flattens
-        b_obs_.col(k) = obs_.col(e);
-        if (P_ > 0) b_priv_.col(k) = priv_.col(e);
-        b_act_.col(k) = act_env_.col(e);
-        b_mu_.col(k) = mu.col(e);
-        for (int a = 0; a < A_; ++a) {
-          using std::exp;
-          b_sigma_(a, k) = exp(log_std()(a));
-        }
-        b_nlp_(k) = nl_env_(e);
-        b_val_(k) = v_env_(0, e);
-      }
-      clipped_env_ = act_env_.cwiseMax(Scalar(-1)).cwiseMin(Scalar(1));
+      run_rollout_blocks([this](int r) { rollout_block(r); });
+      gaussian_sample<Scalar>(mu_env_, log_std(), rng_, act_env_);  // one stream: in order
+      run_rollout_blocks([this, t](int r) { store_block(r, t); });
       env.step(clipped_env_, step_);
       obs_ = step_.obs;
       fetch_privileged(env);
@@ -592,8 +613,76 @@ class PpoTrainer {
     }
   }
 
-  template <typename DV>
-  void value_to_env_scale(const DV& v, Matrix& out) const {
+  // f(r) for every rollout block r, in parallel (see PpoConfig::rollout_threads).
+  template <typename F>
+  void run_rollout_blocks(F&& f) noexcept {
+    const int R = roll_blocks_;
+#if defined(_OPENMP)
+#pragma omp parallel for num_threads(R) schedule(static) if (R > 1)
+#endif
+    for (int r = 0; r < R; ++r) f(r);
+  }
+
+  // The environment columns [begin, begin + count) of rollout block r.
+  void block_columns(int r, Eigen::Index& begin, Eigen::Index& count) const noexcept {
+    begin = Eigen::Index(E_) * r / roll_blocks_;
+    count = Eigen::Index(E_) * (r + 1) / roll_blocks_ - begin;
+  }
+
+  // After sampling, for block r at step t: the actions' neglogp, the samples into the rollout
+  // buffers (env-major, as rl_games flattens), the clamped actions for the environments.
+  void store_block(int r, int t) noexcept {
+    Eigen::Index b = 0, n = 0;
+    block_columns(r, b, n);
+    if (n == 0) return;
+    auto nl = nl_env_.segment(b, n);
+    gaussian_neglogp<Scalar>(act_env_.middleCols(b, n), mu_env_.middleCols(b, n), log_std(), nl);
+    for (Eigen::Index e = b; e < b + n; ++e) {
+      const Eigen::Index k = e * T_ + t;
+      b_obs_.col(k) = obs_.col(e);
+      if (P_ > 0) b_priv_.col(k) = priv_.col(e);
+      b_act_.col(k) = act_env_.col(e);
+      b_mu_.col(k) = mu_env_.col(e);
+      for (int a = 0; a < A_; ++a) {
+        using std::exp;
+        b_sigma_(a, k) = exp(log_std()(a));
+      }
+      b_nlp_(k) = nl_env_(e);
+      b_val_(k) = v_env_(0, e);
+    }
+    clipped_env_.middleCols(b, n) =
+        act_env_.middleCols(b, n).cwiseMax(Scalar(-1)).cwiseMin(Scalar(1));
+  }
+
+  // The rollout's network passes for block r: normalised observations into x_env_, the actor's
+  // mean into mu_env_, values (environment scale) into v_env_.
+  void rollout_block(int r) noexcept {
+    Eigen::Index b = 0, n = 0;
+    block_columns(r, b, n);
+    if (n == 0) return;
+    BatchedMlp<Scalar>& actor = r == 0 ? actor_ : roll_actor_[std::size_t(r) - 1];
+    BatchedMlp<Scalar>& critic = r == 0 ? critic_ : roll_critic_[std::size_t(r) - 1];
+    auto x = x_env_.middleCols(b, n);
+    normalize_obs(obs_.middleCols(b, n), x);
+    mu_env_.middleCols(b, n) = actor.forward(actor_parameters(), x);
+    auto v = v_env_.middleCols(b, n);
+    if (P_ == 0) {
+      value_to_env_scale(critic.forward(critic_parameters(), x), v);
+      return;
+    }
+    auto xc = xc_env_.middleCols(b, n);
+    xc.topRows(O_) = x;
+    auto rows = xc.bottomRows(P_);
+    if (cfg_.normalize_input) {
+      priv_rms_.normalize(priv_.middleCols(b, n), rows);
+    } else {
+      rows = priv_.middleCols(b, n);
+    }
+    value_to_env_scale(critic.forward(critic_parameters(), xc), v);
+  }
+
+  template <typename DV, typename DO>
+  void value_to_env_scale(const DV& v, DO&& out) const {
     if (cfg_.normalize_value) {
       value_rms_.denormalize(v, out);
     } else {
@@ -646,7 +735,9 @@ class PpoTrainer {
   RunningMeanStd obs_rms_, value_rms_, priv_rms_;
   sim::Rng rng_;
   EnvStep<Scalar> step_;
-  Matrix obs_, x_env_, act_env_, clipped_env_, v_env_;
+  Matrix obs_, x_env_, act_env_, mu_env_, clipped_env_, v_env_;
+  int roll_blocks_ = 1;                                       // rollout column blocks
+  std::vector<BatchedMlp<Scalar>> roll_actor_, roll_critic_;  // networks of blocks 1..R-1
   Vector nl_env_, last_v_;
   Matrix b_obs_, b_act_, b_mu_, b_sigma_;
   Vector b_nlp_, b_val_, b_rew_, b_adv_, b_ret_, b_val_n_, b_ret_n_;
