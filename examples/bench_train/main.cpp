@@ -6,15 +6,15 @@
 // medians and ratios follows, and --json FILE writes the figures. docs/learning.md has the
 // command and the measured table.
 //
-// The whole rollout step (ours_rollout_policy): the networks' part above, then one step of the
-// batched reach task in the deployed loop (learning/reach_task.hpp: 3 ticks of the estimator
-// inner loop with allocation, plant and sensors, reward, termination) on --threads threads.
+// The whole rollout step (ours_rollout_policy): the trainer's own collection
+// (PpoTrainer::collect) with the paper's networks and horizon on the batched reach task in the
+// deployed loop (learning/reach_task.hpp: 3 ticks of the estimator inner loop with allocation,
+// plant and sensors, reward, termination), on --threads threads.
 //
 //   bench_train [--json FILE] [--threads 2] [--samples 8192] [--rollout-envs 1024,8192]
 //               [--policy-envs 1024] [--no-torch]
 //               [google-benchmark flags, e.g. --benchmark_repetitions=9]
 #include <benchmark/benchmark.h>
-#include <dlfcn.h>
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
@@ -29,10 +29,12 @@
 #include <string>
 #include <vector>
 
+#include "../blas_runtime.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/learning/adam.hpp"
 #include "aeromanip/learning/batched_mlp.hpp"
 #include "aeromanip/learning/gaussian_policy.hpp"
+#include "aeromanip/learning/ppo.hpp"
 #include "aeromanip/learning/ppo_loss.hpp"
 #include "aeromanip/learning/reach_task.hpp"
 #include "aeromanip/learning/running_mean_std.hpp"
@@ -61,21 +63,11 @@ constexpr int kObs = 33, kAct = 10;
 const std::vector<int> kHidden = {512, 256, 128};
 
 // ---------------------------------------------------------------- BLAS threads (run time)
-using SetThreadsFn = void (*)(int);
-using GetStringFn = char* (*)();
 std::string blas_description(int threads) {
-  void* self = dlopen(nullptr, RTLD_NOW);
-  std::string d;
-  if (self != nullptr) {
-    if (auto set = reinterpret_cast<SetThreadsFn>(dlsym(self, "openblas_set_num_threads"))) {
-      set(threads);
-    }
-    auto cfg = reinterpret_cast<GetStringFn>(dlsym(self, "openblas_get_config"));
-    auto core = reinterpret_cast<GetStringFn>(dlsym(self, "openblas_get_corename"));
-    if (cfg != nullptr) d += std::string("OpenBLAS ") + cfg();
-    if (core != nullptr) d += std::string(", core ") + core();
-  }
-  return d.empty() ? "no OpenBLAS in the process" : d;
+  const aeromanip_apps::BlasRuntime b = aeromanip_apps::blas_runtime(threads);
+  aeromanip_apps::warn_pthreads_blas(b, "bench_train");
+  if (!b.found) return "no OpenBLAS in the process";
+  return "OpenBLAS " + b.config + (b.core.empty() ? "" : ", core " + b.core);
 }
 
 // ---------------------------------------------------------------- our side
@@ -140,6 +132,11 @@ struct Ours {
     nl_r.setZero(max_rollout);
   }
 
+  void set_elu_kernel(EluKernel k) {
+    actor.set_elu_kernel(k);
+    critic.set_elu_kernel(k);
+  }
+
   double update() {
     const float* cp = params.data() + na + kAct;
     const auto mu = actor.forward(params.data(), x);
@@ -168,16 +165,6 @@ struct Ours {
     const auto ls = params.segment(Eigen::Index(na), kAct);
     gaussian_sample<float>(mu, ls, rng, a);
     gaussian_neglogp<float>(a, mu, ls, nl);
-  }
-
-  // One whole rollout step of the reach task: networks on the task's observations, then the task.
-  template <class Task>
-  void rollout_policy_step(Task& task, Matrix& obs, EnvStep<float>& out) {
-    const int n = task.num_envs();
-    xr.leftCols(n) = obs;
-    rollout_forward(n);
-    task.step(act_r.leftCols(n).cwiseMax(-1.0f).cwiseMin(1.0f), out);
-    obs = out.obs;
   }
 
   std::size_t flops_per_sample_update() const {
@@ -329,6 +316,25 @@ int main(int argc, char** argv) {
       ->MeasureProcessCPUTime()
       ->UseRealTime()
       ->MinTime(0.5);
+  // In a generic x86-64 build on an AVX2 CPU the ELU runs a run-time AVX2 kernel
+  // (learning/elu_kernel.hpp); these cases time Eigen's own ELU in the same run.
+  const EluKernel elu = ours->actor.elu_kernel();
+  const bool compare_elu = elu != EluKernel::kEigen;
+  auto with_eigen_elu = [&](auto body) {
+    return [&, body](benchmark::State& st) {
+      ours->set_elu_kernel(EluKernel::kEigen);
+      for (auto _ : st) body();
+      ours->set_elu_kernel(elu);
+    };
+  };
+  if (compare_elu) {
+    benchmark::RegisterBenchmark("ours_update_eigen_elu",
+                                 with_eigen_elu([&] { benchmark::DoNotOptimize(ours->update()); }))
+        ->Unit(benchmark::kMillisecond)
+        ->MeasureProcessCPUTime()
+        ->UseRealTime()
+        ->MinTime(0.5);
+  }
   for (int n : rollout_envs) {
     benchmark::RegisterBenchmark(("ours_rollout/" + std::to_string(n)).c_str(),
                                  [&, n](benchmark::State& st) {
@@ -339,22 +345,48 @@ int main(int argc, char** argv) {
         ->UseRealTime()
         ->MinTime(0.3);
   }
+  // The whole rollout step as the trainer runs it: PpoTrainer::collect() on the reach task with
+  // the paper's networks and horizon (normalise, actor and critic in --threads column blocks,
+  // sample, store; the environments stepped on --threads threads; GAE once per collection).
   using Task = ReachTask<aeromanip::DelayEstimatorController<float, 3>>;
   ReachTaskParams<float> tp;
   tp.threads = threads;
   Task task(tp, policy_envs);
-  Matrix task_obs;
-  EnvStep<float> task_out;
-  task.reset(3, task_obs);
-  benchmark::RegisterBenchmark("ours_rollout_policy",
-                               [&](benchmark::State& st) {
-                                 for (auto _ : st)
-                                   ours->rollout_policy_step(task, task_obs, task_out);
-                               })
-      ->Unit(benchmark::kMillisecond)
-      ->MeasureProcessCPUTime()
-      ->UseRealTime()
-      ->MinTime(0.5);
+  PpoConfig pc;  // the paper's settings
+  pc.rollout_threads = threads;
+  PpoTrainer<float> trainer;
+  if (!trainer.init(pc, kObs, kAct, policy_envs)) {
+    std::fprintf(stderr, "bench_train: --policy-envs %d does not fit the paper's minibatch\n",
+                 policy_envs);
+    return 2;
+  }
+  trainer.reset(task, 3);
+  // the same with the networks as one block (rollout_threads 1: only the BLAS's own threads)
+  PpoConfig pc1 = pc;
+  pc1.rollout_threads = 1;
+  PpoTrainer<float> trainer1;
+  trainer1.init(pc1, kObs, kAct, policy_envs);
+  trainer1.reset(task, 3);
+  PpoIterationStats collect_stats;
+  auto collect_case = [&](PpoTrainer<float>& tr, EluKernel k) {
+    return [&, k](benchmark::State& st) {
+      tr.set_elu_kernel(k);
+      for (auto _ : st) tr.collect(task, collect_stats);
+      tr.set_elu_kernel(elu);
+    };
+  };
+  const auto add_collect = [](const char* name, auto body) {
+    benchmark::RegisterBenchmark(name, body)
+        ->Unit(benchmark::kMillisecond)
+        ->MeasureProcessCPUTime()
+        ->UseRealTime()
+        ->MinTime(1.0);
+  };
+  add_collect("ours_rollout_policy", collect_case(trainer, elu));
+  if (threads > 1) add_collect("ours_rollout_policy_one_block", collect_case(trainer1, elu));
+  if (compare_elu) {
+    add_collect("ours_rollout_policy_eigen_elu", collect_case(trainer, EluKernel::kEigen));
+  }
 #ifdef AEROMANIP_BENCH_HAVE_TORCH
   if (torch) {
     benchmark::RegisterBenchmark("libtorch_update",
@@ -391,8 +423,8 @@ int main(int argc, char** argv) {
       "\nPPO minibatch update, actor 33-512-256-128-10 + critic 33-512-256-128-1 ELU, "
       "%d samples, %d threads\n",
       samples, threads);
-  std::printf("  ours: GEMM via %s; flags %s\n  %s\n", AEROMANIP_BENCH_GEMM, AEROMANIP_BENCH_FLAGS,
-              blas.c_str());
+  std::printf("  ours: GEMM via %s; flags %s; ELU kernel %s\n  %s\n", AEROMANIP_BENCH_GEMM,
+              AEROMANIP_BENCH_FLAGS, elu_kernel_name(elu), blas.c_str());
   std::printf("  env: OPENBLAS_CORETYPE=%s ATEN_CPU_CAPABILITY=%s GLIBC_TUNABLES=%s\n",
               env_or("OPENBLAS_CORETYPE", "-").c_str(), env_or("ATEN_CPU_CAPABILITY", "-").c_str(),
               env_or("GLIBC_TUNABLES", "-").c_str());
@@ -404,6 +436,8 @@ int main(int argc, char** argv) {
                 f.cpu_median_ms, gf / (f.median_ms * 1e-3), f.runs);
   };
   row("ours update", fo, gflop);
+  const Figure fe = figure("ours_update_eigen_elu");
+  if (compare_elu) row("ours update, Eigen's ELU", fe, gflop);
   if (!no_torch) row("libtorch update", ft, gflop);
   if (!no_torch) {
     std::printf("libtorch / ours: %.2fx wall (median), %.2fx wall (min), %.2fx CPU time\n",
@@ -420,6 +454,8 @@ int main(int argc, char** argv) {
   j["gemm"] = AEROMANIP_BENCH_GEMM;
   j["flags"] = AEROMANIP_BENCH_FLAGS;
   j["blas"] = blas;
+  j["elu_kernel"] = elu_kernel_name(elu);
+  if (compare_elu) j["ours_update_eigen_elu_ms"] = fe.median_ms;
   j["ours_update_ms"] = fo.median_ms;
   j["ours_update_min_ms"] = fo.min_ms;
   j["ours_update_cpu_ms"] = fo.cpu_median_ms;
@@ -442,16 +478,30 @@ int main(int argc, char** argv) {
     }
   }
   {
+    // one collect() is horizon policy steps of every environment
+    const double steps = double(policy_envs) * pc.horizon;
     const Figure f = figure("ours_rollout_policy");
-    const double sps = f.runs > 0 ? policy_envs / (f.median_ms * 1e-3) : 0.0;
+    const double sps = f.runs > 0 ? steps / (f.median_ms * 1e-3) : 0.0;
+    const double cps = f.runs > 0 ? steps / (f.cpu_median_ms * 1e-3) : 0.0;
     std::printf(
-        "\nWhole rollout step (networks + reach task, estimator inner loop, %d envs, %d threads): "
-        "%.3f ms median, %.0f policy steps/s (%.0f per CPU-second)\n",
-        policy_envs, threads, f.median_ms, sps,
-        f.runs > 0 ? policy_envs / (f.cpu_median_ms * 1e-3) : 0.0);
+        "\nWhole rollout step (the trainer's collect(): networks + reach task, estimator inner "
+        "loop, %d envs x horizon %d, %d threads): %.3f ms per policy step of all envs, %.0f "
+        "policy steps/s (%.0f per CPU-second)\n",
+        policy_envs, pc.horizon, threads, f.median_ms / pc.horizon, sps, cps);
     j["rollout_policy_envs"] = policy_envs;
     j["rollout_policy_steps_per_s"] = sps;
-    j["rollout_policy_steps_per_cpu_s"] = f.runs > 0 ? policy_envs / (f.cpu_median_ms * 1e-3) : 0.0;
+    j["rollout_policy_steps_per_cpu_s"] = cps;
+    const Figure f1 = figure("ours_rollout_policy_one_block");
+    if (f1.runs > 0) {
+      std::printf("  networks as one block (BLAS threads only): %.0f policy steps/s\n",
+                  steps / (f1.median_ms * 1e-3));
+      j["rollout_policy_one_block_steps_per_s"] = steps / (f1.median_ms * 1e-3);
+    }
+    const Figure fp = figure("ours_rollout_policy_eigen_elu");
+    if (compare_elu && fp.runs > 0) {
+      std::printf("  with Eigen's ELU: %.0f policy steps/s\n", steps / (fp.median_ms * 1e-3));
+      j["rollout_policy_eigen_elu_steps_per_s"] = steps / (fp.median_ms * 1e-3);
+    }
   }
   if (!json_path.empty()) {
     std::ofstream f(json_path);

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "../blas_runtime.hpp"
 #include "../cli_checks.hpp"
 #include "aeromanip/control/delay_estimator_controller.hpp"
 #include "aeromanip/control/indi.hpp"
@@ -126,16 +127,17 @@ double lr_cap(const Options& o, double max_lr, int it) {
   return std::exp(std::log(max_lr) + (std::log(o.lr_max_end) - std::log(max_lr)) * f);
 }
 
-// The rollout's and the update's element-wise work (Eigen's exp in the ELU, the observation and
-// loss passes) is compiled for the build's instruction set only; the GEMMs (OpenBLAS) pick their
-// kernels at run time either way. A baseline x86-64 build on a CPU with AVX2 leaves most of it
-// on the table: say so once (docs/learning.md measures the native preset).
+// The rollout's and the update's element-wise work (the observation and loss passes, the ELU's
+// backward) is compiled for the build's instruction set only; the GEMMs (OpenBLAS) and the ELU's
+// forward (learning/elu_kernel.hpp) pick their kernels at run time either way. A baseline x86-64
+// build on a CPU with AVX2 still leaves some speed on the table: say so once (docs/learning.md
+// measures both presets).
 void hint_instruction_set() {
 #if defined(__x86_64__) && !defined(__AVX2__) && (defined(__GNUC__) || defined(__clang__))
   if (__builtin_cpu_supports("avx2"))
     std::printf(
         "train_ppo: this build targets baseline x86-64 and the CPU has AVX2%s: a build with "
-        "-march=native (cmake --preset native) trains faster (1.4x the samples/s measured, "
+        "-march=native (cmake --preset native) trains faster (1.1x the samples/s measured, "
         "docs/learning.md)\n",
         __builtin_cpu_supports("avx512f") ? " and AVX-512" : "");
 #endif
@@ -190,7 +192,9 @@ int train(const Options& o) {
   int envs = 0;
   Options opt = o;
   hint_instruction_set();
+  aeromanip_apps::warn_pthreads_blas(aeromanip_apps::blas_runtime(), "train_ppo");
   apply_preset(opt, cfg, envs);
+  cfg.rollout_threads = o.threads;  // the rollout's network passes split like the environments
   if (cfg.minibatch_size > cfg.horizon * envs) cfg.minibatch_size = cfg.horizon * envs;
   if (cfg.adam.lr > cfg.schedule.max_lr) {
     std::fprintf(stderr, "train_ppo: --lr %g exceeds --lr-max %g\n", cfg.adam.lr,
@@ -636,7 +640,8 @@ int main(int argc, char** argv) {
                  "output folder (train_log.csv, policy.amlp, checkpoint.bin); created")
       ->capture_default_str();
   app.add_option("--json", o.json, "write the final figures as JSON to FILE");
-  app.add_option("--threads", o.threads, "environment-stepping threads")
+  app.add_option("--threads", o.threads,
+                 "threads of the rollout: environment stepping and the network passes")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   app.add_option("--actor-hidden", o.actor_hidden, "actor hidden sizes (overrides the preset)")
