@@ -365,7 +365,7 @@ int main(int argc, char** argv) {
   PpoConfig pc1 = pc;
   pc1.rollout_threads = 1;
   PpoTrainer<float> trainer1;
-  trainer1.init(pc1, kObs, kAct, policy_envs);
+  if (!trainer1.init(pc1, kObs, kAct, policy_envs)) return 2;  // as valid as pc, checked above
   trainer1.reset(task, 3);
   PpoIterationStats collect_stats;
   auto collect_case = [&](PpoTrainer<float>& tr, EluKernel k) {

@@ -16,7 +16,8 @@
 // double precision), the same order as Eigen's pexp. Inputs below -87.33 are clamped to it
 // (e^x is then below the smallest normal float and elu is -1 to float precision). NaN
 // propagates. Results of one build on one machine are deterministic; a generic build on an AVX2
-// machine and on a machine without AVX2 differ in the last bits of the ELU.
+// machine and on a machine without AVX2 differ in the last bits of the ELU. Define
+// AEROMANIP_NO_RUNTIME_DISPATCH to keep Eigen's path everywhere.
 
 #include <Eigen/Core>
 #include <cstddef>

@@ -590,13 +590,18 @@ class PpoTrainer {
     if (P_ == 0) return x;
     AEROMANIP_ASSERT(xc.cols() == x.cols() && priv.cols() == x.cols());
     xc.topRows(O_) = x;
-    auto rows = xc.bottomRows(P_);
+    privileged_rows(priv, xc.bottomRows(P_));
+    return xc;
+  }
+
+  // The privileged rows of the critic's input: priv normalised by its own statistics (or as is).
+  template <typename DP, typename DR>
+  void privileged_rows(const Eigen::MatrixBase<DP>& priv, DR&& rows) const {
     if (cfg_.normalize_input) {
       priv_rms_.normalize(priv, rows);
     } else {
       rows = priv;
     }
-    return xc;
   }
 
   template <class Env>
@@ -672,12 +677,7 @@ class PpoTrainer {
     }
     auto xc = xc_env_.middleCols(b, n);
     xc.topRows(O_) = x;
-    auto rows = xc.bottomRows(P_);
-    if (cfg_.normalize_input) {
-      priv_rms_.normalize(priv_.middleCols(b, n), rows);
-    } else {
-      rows = priv_.middleCols(b, n);
-    }
+    privileged_rows(priv_.middleCols(b, n), xc.bottomRows(P_));
     value_to_env_scale(critic.forward(critic_parameters(), xc), v);
   }
 
