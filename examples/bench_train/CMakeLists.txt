@@ -63,3 +63,16 @@ else()
     bench_train_variant(bench_train "Eigen (1 thread)")
   endif()
 endif()
+
+if(AEROMANIP_BUILD_TESTS)
+  # Bad sizes are refused at parse time with a message, before any network or environment is
+  # built (a negative environment count once ended in std::length_error).
+  add_test(NAME apps:bad:bench_train:policy_envs_multiple
+           COMMAND bench_train --no-torch --policy-envs 300)
+  add_test(NAME apps:bad:bench_train:policy_envs_negative
+           COMMAND bench_train --no-torch --policy-envs -3)
+  set_tests_properties(apps:bad:bench_train:policy_envs_multiple PROPERTIES LABELS "apps"
+                       PASS_REGULAR_EXPRESSION "must be a multiple of 256")
+  set_tests_properties(apps:bad:bench_train:policy_envs_negative PROPERTIES LABELS "apps"
+                       PASS_REGULAR_EXPRESSION "not in range 256 to 65536")
+endif()

@@ -251,12 +251,27 @@ int main(int argc, char** argv) {
   int policy_envs = 1024;
   bool no_torch = false;
   app.add_option("--json", json_path, "write the figures as JSON");
-  app.add_option("--threads", threads, "threads for both sides (BLAS / OpenMP / libtorch)");
-  app.add_option("--samples", samples, "minibatch size of the update");
+  app.add_option("--threads", threads, "threads for both sides (BLAS / OpenMP / libtorch)")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--samples", samples, "minibatch size of the update")
+      ->check(CLI::Range(2, 1 << 20));
   app.add_option("--rollout-envs", rollout_envs, "batch sizes of the rollout forward")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(CLI::Range(1, 1 << 16));
+  // The trainer's collect() with the paper's horizon (32) and minibatch (8192) needs 32 x envs
+  // to be a multiple of 8192.
   app.add_option("--policy-envs", policy_envs,
-                 "environments of the whole-rollout-step case (networks + reach task)");
+                 "environments of the whole-rollout-step case (the trainer's collect(): a "
+                 "multiple of 256)")
+      ->check(CLI::Range(256, 1 << 16))
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            return std::strtol(v.c_str(), nullptr, 10) % 256 == 0
+                       ? std::string()
+                       : "must be a multiple of 256 (horizon 32 x envs "
+                         "divisible by the minibatch of 8192)";
+          },
+          "MULTIPLE OF 256"));
   app.add_flag("--no-torch", no_torch, "skip the libtorch rows");
   app.allow_extras();
   CLI11_PARSE(app, argc, argv);
@@ -355,7 +370,7 @@ int main(int argc, char** argv) {
   PpoConfig pc;  // the paper's settings
   pc.rollout_threads = threads;
   PpoTrainer<float> trainer;
-  if (!trainer.init(pc, kObs, kAct, policy_envs)) {
+  if (!trainer.init(pc, kObs, kAct, policy_envs)) {  // not reached: the option's checks
     std::fprintf(stderr, "bench_train: --policy-envs %d does not fit the paper's minibatch\n",
                  policy_envs);
     return 2;
