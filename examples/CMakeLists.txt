@@ -39,6 +39,13 @@ if(AEROMANIP_BUILD_TESTS)
       set_tests_properties(apps:nan:${app} PROPERTIES LABELS "apps")
     endif()
   endforeach()
+  if(TARGET figure_eight)
+    add_test(NAME apps:nan:figure_eight:goal_motion_preview
+             COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:figure_eight>
+                     "-DARGS=--scenario;unused.json;--goal-motion-preview;nan" -P
+                     ${CMAKE_CURRENT_SOURCE_DIR}/nan_option_test.cmake)
+    set_tests_properties(apps:nan:figure_eight:goal_motion_preview PROPERTIES LABELS "apps")
+  endif()
   # The README's demo flies to the end (non-finite commands make it exit non-zero).
   if(TARGET flight_demo)
     add_test(NAME apps:flight_demo COMMAND flight_demo --json ${CMAKE_CURRENT_BINARY_DIR}/flight_demo.json)

@@ -40,4 +40,11 @@ if(AEROMANIP_BUILD_TESTS)
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke -P
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests/smoke_test.cmake)
   set_tests_properties(apps:figure_eight:smoke PROPERTIES LABELS "apps" TIMEOUT 300)
+  # A preview of an acceleration that is not fed forward (quick.json has no goal-motion frame)
+  # is refused before anything flies.
+  add_test(NAME apps:bad:figure_eight:preview_without_gain
+           COMMAND figure_eight --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/quick.json
+                   --goal-motion-preview 0.2)
+  set_tests_properties(apps:bad:figure_eight:preview_without_gain PROPERTIES LABELS "apps"
+                       PASS_REGULAR_EXPRESSION "needs the goal acceleration fed forward")
 endif()

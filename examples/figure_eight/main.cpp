@@ -53,7 +53,8 @@ struct Options {
   std::vector<std::string> yaw_overrides;      ///< NAME=DEG (--yaw-range)
   std::vector<std::string> slew_overrides;     ///< NAME=RAD_S (--joint-slew)
   bool calibrated_arm = false;
-  double goal_motion_gain = -1;  ///< --goal-motion K; < 0 = the file's
+  double goal_motion_gain = -1;       ///< --goal-motion K; < 0 = the file's
+  double goal_motion_preview_s = -1;  ///< --goal-motion-preview S; < 0 = the file's
 };
 
 /// The controller parameters of inner loop `name` (tde-literal: the paper's raw estimator) with
@@ -376,6 +377,16 @@ int run(const Options& o) {
     sc.controller.goal_relative_velocity = true;
     sc.controller.goal_acceleration_gain = o.goal_motion_gain;
   }
+  if (o.goal_motion_preview_s >= 0)
+    sc.controller.goal_acceleration_preview_s = o.goal_motion_preview_s;
+  if (sc.controller.goal_acceleration_preview_s > 0.0 &&
+      !(sc.controller.goal_acceleration_gain > 0.0)) {
+    std::fprintf(stderr,
+                 "figure_eight: --goal-motion-preview needs the goal acceleration fed forward "
+                 "(--goal-motion K with K > 0, or the scenario's "
+                 "controller.goal_motion.acceleration_gain)\n");
+    return 2;
+  }
   // NAME=VALUE overrides of a per-loop setting: NAME one of the scenario's inner loops, VALUE
   // in [lo, hi].
   const auto override_values = [&sc](const std::vector<std::string>& ovs, const char* option,
@@ -448,7 +459,11 @@ int run(const Options& o) {
     if (sc.controller.goal_relative_velocity || sc.controller.goal_acceleration_gain > 0.0)
       motion = std::string("; goal motion (") +
                (sc.controller.goal_relative_velocity ? "relative velocity, " : "") +
-               "acceleration gain " + fixed(sc.controller.goal_acceleration_gain, 2) + ")";
+               "acceleration gain " + fixed(sc.controller.goal_acceleration_gain, 2) +
+               (sc.controller.goal_acceleration_preview_s > 0.0
+                    ? ", " + fixed(sc.controller.goal_acceleration_preview_s, 3) + " s ahead"
+                    : std::string()) +
+               ")";
     if (sc.controller.goal_trim || sc.controller.calibrated_arm || !frames.empty() ||
         !slews.empty() || !motion.empty())
       std::printf("figure_eight: controllers beyond the paper's:%s%s%s%s%s%s%s\n",
@@ -692,7 +707,8 @@ int run(const Options& o) {
                        {"goal_trim_max", sc.controller.trim_max},
                        {"calibrated_arm", sc.controller.calibrated_arm},
                        {"goal_relative_velocity", sc.controller.goal_relative_velocity},
-                       {"goal_acceleration_gain", sc.controller.goal_acceleration_gain}}},
+                       {"goal_acceleration_gain", sc.controller.goal_acceleration_gain},
+                       {"goal_acceleration_preview_s", sc.controller.goal_acceleration_preview_s}}},
                      {"success",
                       {{"max_error_m", sc.max_error_m},
                        {"grasp_tolerance_m", sc.payload.tolerance_m},
@@ -755,6 +771,12 @@ int main(int argc, char** argv) {
                  "moving with the path's goal (relative velocity) and K times the goal's "
                  "acceleration is added to theirs (K in [0, 2]; not the paper's controller)")
       ->check(CLI::Range(0.0, 2.0))
+      ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--goal-motion-preview", o.goal_motion_preview_s,
+                 "override controller.goal_motion.acceleration_preview_s: the goal acceleration "
+                 "added to the policies' is the path's S seconds ahead (S in [0, 0.5]; needs "
+                 "the goal-motion frame)")
+      ->check(CLI::Range(0.0, 0.5))
       ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--json", o.json, "write the table as JSON to FILE");
   app.add_option("--out", o.out,

@@ -133,4 +133,22 @@ class Lemniscate {
   double lap_m_ = 0;
 };
 
+/// The goal motion a controller's goal-motion frame is handed when its goal is at arc length s
+/// of the path, moving at speed v: velocity v t(s) and acceleration v^2 kappa(s + v
+/// acceleration_preview_s), the path's acceleration that far ahead in time. Each is zero where
+/// its arc length is off the path (the goal at rest before it starts and after it stops).
+struct PathGoalMotion {
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      ///< [m/s], {W}
+  Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();  ///< [m/s^2], {W}
+};
+inline PathGoalMotion path_goal_motion(const Lemniscate& path, double v, double s,
+                                       double acceleration_preview_s) {
+  PathGoalMotion m;
+  const double length = path.total_length_m();
+  if (s > 0.0 && s < length) m.velocity = v * path.tangent(s);
+  const double s_acc = s + v * acceleration_preview_s;
+  if (s_acc > 0.0 && s_acc < length) m.acceleration = v * v * path.curvature_vector(s_acc);
+  return m;
+}
+
 }  // namespace figure_eight

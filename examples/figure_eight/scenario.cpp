@@ -388,7 +388,8 @@ bool read_controller(Reader& r, const json& root, Scenario& s) {
   if (const json* g = r.member(*v, p, "goal_motion", false)) {
     const std::string pg = p + ".goal_motion";
     if (g->is_object()) {
-      if (!r.object(*g, pg, {"relative_velocity", "acceleration_gain"})) return false;
+      if (!r.object(*g, pg, {"relative_velocity", "acceleration_gain", "acceleration_preview_s"}))
+        return false;
       if (const json* rv = r.member(*g, pg, "relative_velocity", true)) {
         if (!rv->is_boolean()) return r.fail(pg + ".relative_velocity", "true or false");
         c.goal_relative_velocity = rv->get<bool>();
@@ -398,10 +399,18 @@ bool read_controller(Reader& r, const json& root, Scenario& s) {
       if (!r.number(*g, pg, "acceleration_gain", 0.0, 2.0, false, c.goal_acceleration_gain,
                     "a gain (0: none)"))
         return false;
+      if (!r.number(*g, pg, "acceleration_preview_s", 0.0, 0.5, false,
+                    c.goal_acceleration_preview_s,
+                    "a time [s] ahead on the path for the acceleration (0: the goal's own)"))
+        return false;
+      if (c.goal_acceleration_preview_s > 0.0 && !(c.goal_acceleration_gain > 0.0))
+        return r.fail(pg + ".acceleration_preview_s",
+                      "0 while acceleration_gain is 0 (it times the acceleration feed-forward)");
     } else if (!g->is_null()) {
       return r.fail(pg,
                     "null or an object {\"relative_velocity\": true or false, "
-                    "\"acceleration_gain\": k in [0, 2]}");
+                    "\"acceleration_gain\": k in [0, 2], \"acceleration_preview_s\": s in "
+                    "[0, 0.5] (optional)}");
     }
   }
   return !r.failed;

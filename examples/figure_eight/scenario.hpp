@@ -92,8 +92,11 @@ struct ControllerSpec {
   /// policies see the base velocity relative to the path's goal velocity...
   bool goal_relative_velocity = false;
   /// ... and goal_acceleration_gain x the path's goal acceleration is added to their
-  /// acceleration (0: none).
+  /// acceleration (0: none)...
   double goal_acceleration_gain = 0.0;
+  /// ... taken goal_acceleration_preview_s ahead on the path [s] (0: the goal's own), so that
+  /// the feed-forward arrives through the attitude loop's lag when the goal needs it.
+  double goal_acceleration_preview_s = 0.0;
 };
 
 /// One payload x speed cell of the table.

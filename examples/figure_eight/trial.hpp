@@ -269,15 +269,11 @@ TrialResult fly_trial(const TrialSetup& setup,
         preview > 0.0 ? goal_pose(sc, path, std::min(std::max(s_cmd_raw, 0.0), length)) : T_WG;
     // The commanded goal's motion, for controllers with params.goal_motion enabled: at rest
     // before it starts and after it stops, otherwise v along the path and v^2 times its
-    // curvature vector.
+    // curvature vector; the acceleration taken the controller's acceleration preview ahead.
     if (goal_motion_used) {
-      const bool on_path = s_cmd_raw > 0.0 && s_cmd_raw < length;
-      Eigen::Vector3f v_G = Eigen::Vector3f::Zero(), a_G = Eigen::Vector3f::Zero();
-      if (on_path) {
-        v_G = (v * path.tangent(s_cmd_raw)).cast<float>();
-        a_G = (v * v * path.curvature_vector(s_cmd_raw)).cast<float>();
-      }
-      fc.set_goal_motion(v_G, a_G);
+      const PathGoalMotion gm =
+          path_goal_motion(path, v, s_cmd_raw, sc.controller.goal_acceleration_preview_s);
+      fc.set_goal_motion(gm.velocity.cast<float>(), gm.acceleration.cast<float>());
     }
     const Eigen::Vector3d p_E = plant.ee_position();
     const double err = (p_E - T_WG.translation().cast<double>()).norm();

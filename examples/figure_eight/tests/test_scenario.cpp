@@ -138,13 +138,53 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   CHECK(lc.trim_gains[0] == 0.5);
   // the trims were chosen on the tuning seed (docs/figure_eight.md)
   CHECK_FALSE(from_scratch("paper_window128.json", "window128").goal_trim);
+  CHECK(from_scratch("paper_window128.json", "window128").goal_acceleration_preview_s == 0.0);
+  // ... and so was the acceleration preview of the same set's variant
+  const ControllerSpec pc = from_scratch("paper_window128_preview.json", "window128");
+  CHECK_FALSE(pc.goal_trim);
+  CHECK(pc.goal_acceleration_preview_s == 0.2);
+}
+
+TEST_CASE("The path's goal motion: tangent velocity, curvature acceleration ahead by the preview",
+          "[apps][figure_eight]") {
+  TrajectorySpec t;
+  t.half_width_m = 1.0;
+  t.half_height_m = 0.5;
+  const Lemniscate path(t);
+  const double v = 1.0, L = path.total_length_m();
+  for (const double s : {0.4, 1.7, 3.1, 5.5}) {
+    INFO("s " << s);
+    const PathGoalMotion m0 = path_goal_motion(path, v, s, 0.0);
+    CHECK((m0.velocity - v * path.tangent(s)).norm() == 0.0);
+    CHECK((m0.acceleration - v * v * path.curvature_vector(s)).norm() == 0.0);
+    // the velocity stays the goal's own; the acceleration is the path's 0.2 s (0.2 m) ahead
+    const PathGoalMotion m = path_goal_motion(path, v, s, 0.2);
+    CHECK((m.velocity - m0.velocity).norm() == 0.0);
+    CHECK((m.acceleration - path_goal_motion(path, v, s + 0.2, 0.0).acceleration).norm() == 0.0);
+    CHECK((m.acceleration - m0.acceleration).norm() > 0.01);  // the curvature changes that fast
+    // at half the speed the same time ahead is half the arc length, and a quarter of v^2
+    const PathGoalMotion h = path_goal_motion(path, 0.5, s, 0.2);
+    CHECK((h.acceleration - 0.25 * path.curvature_vector(s + 0.1)).norm() < 1e-15);
+  }
+  // At rest before the start and after the end; ahead of the start the acceleration comes
+  // first, the velocity only once the goal moves.
+  for (const double s : {-1.0, 0.0, L, L + 0.5}) {
+    const PathGoalMotion m = path_goal_motion(path, v, s, 0.0);
+    CHECK(m.velocity.norm() == 0.0);
+    CHECK(m.acceleration.norm() == 0.0);
+  }
+  const PathGoalMotion early = path_goal_motion(path, v, -0.1, 0.2);
+  CHECK(early.velocity.norm() == 0.0);
+  CHECK((early.acceleration - path.curvature_vector(0.1)).norm() == 0.0);
+  CHECK(path_goal_motion(path, v, L - 0.1, 0.2).acceleration.norm() == 0.0);
+  CHECK(path_goal_motion(path, v, L - 0.1, 0.2).velocity.norm() > 0.99);
 }
 
 TEST_CASE("Every shipped scenario names policies that load as the app loads them",
           "[apps][figure_eight]") {
   for (const char* name :
        {"quick.json", "paper.json", "paper_heading.json", "paper_goal_motion.json",
-        "paper_lambda1.json", "paper_window128.json"}) {
+        "paper_lambda1.json", "paper_window128.json", "paper_window128_preview.json"}) {
     const ScenarioResult r = load_scenario(kDir + "/" + name);
     INFO(name << ": " << r.error.message());
     REQUIRE(r.ok);
@@ -188,6 +228,7 @@ TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight
   CHECK(s.controller.joint_slew_rad_s[1] == 0.0);
   CHECK_FALSE(s.controller.goal_relative_velocity);  // the goal-motion frame off
   CHECK(s.controller.goal_acceleration_gain == 0.0);
+  CHECK(s.controller.goal_acceleration_preview_s == 0.0);
 }
 
 TEST_CASE(
@@ -204,7 +245,7 @@ TEST_CASE(
         "active": [0.3, 25], "max": [0.1, 15]}, "heading_frame_deg": {"tde": 150, "pid": -180},
         "yaw_range_deg": {"tde": 90}, "joint_slew_rad_s": {"pid": 4, "tde": 8},
         "calibrated_arm": true, "goal_motion": {"relative_velocity": true,
-        "acceleration_gain": 1.5}}})",
+        "acceleration_gain": 1.5, "acceleration_preview_s": 0.25}}})",
                                             "x/s.json");
     INFO(r.error.message());
     REQUIRE(r.ok);
@@ -229,6 +270,7 @@ TEST_CASE(
     CHECK(c.joint_slew_rad_s[2] == 8.0);  // tde-literal follows tde
     CHECK(c.goal_relative_velocity);
     CHECK(c.goal_acceleration_gain == 1.5);
+    CHECK(c.goal_acceleration_preview_s == 0.25);
   }
   SECTION("goal motion: the gain is optional, null keeps it off") {
     const ScenarioResult v =
@@ -236,6 +278,7 @@ TEST_CASE(
     REQUIRE(v.ok);
     CHECK(v.scenario.controller.goal_relative_velocity);
     CHECK(v.scenario.controller.goal_acceleration_gain == 0.0);
+    CHECK(v.scenario.controller.goal_acceleration_preview_s == 0.0);  // the goal's own
     const ScenarioResult n = parse_scenario(base + R"({"goal_motion": null}})", "x/s.json");
     REQUIRE(n.ok);
     CHECK_FALSE(n.scenario.controller.goal_relative_velocity);
@@ -277,6 +320,17 @@ TEST_CASE(
     CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": true,
         "acceleration_gain": 2.5}}})")
               .field == "controller.goal_motion.acceleration_gain");
+    for (const char* preview : {"-0.1", "0.6", "\"0.2\"", "null"}) {
+      INFO(preview);
+      CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": true,
+          "acceleration_gain": 1, "acceleration_preview_s": )" +
+                     preview + "}}}")
+                .field == "controller.goal_motion.acceleration_preview_s");
+    }
+    // a preview of an acceleration that is not fed forward
+    CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": true,
+        "acceleration_preview_s": 0.2}}})")
+              .field == "controller.goal_motion.acceleration_preview_s");
     CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": true, "gain": 1}}})").field ==
           "controller.goal_motion.gain");
     CHECK(rejected(base + R"({"goal_motion": true}})").field == "controller.goal_motion");
