@@ -47,4 +47,10 @@ if(AEROMANIP_BUILD_TESTS)
                    --goal-motion-preview 0.2)
   set_tests_properties(apps:bad:figure_eight:preview_without_gain PROPERTIES LABELS "apps"
                        PASS_REGULAR_EXPRESSION "needs the goal acceleration fed forward")
+  add_test(NAME apps:bad:figure_eight:apparent_gravity_without_gain
+           COMMAND figure_eight --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/quick.json
+                   --apparent-gravity)
+  set_tests_properties(apps:bad:figure_eight:apparent_gravity_without_gain PROPERTIES
+                       LABELS "apps" PASS_REGULAR_EXPRESSION
+                       "apparent-gravity needs the goal acceleration fed forward")
 endif()

@@ -55,6 +55,7 @@ struct Options {
   bool calibrated_arm = false;
   double goal_motion_gain = -1;       ///< --goal-motion K; < 0 = the file's
   double goal_motion_preview_s = -1;  ///< --goal-motion-preview S; < 0 = the file's
+  bool apparent_gravity = false;      ///< --apparent-gravity
 };
 
 /// The controller parameters of inner loop `name` (tde-literal: the paper's raw estimator) with
@@ -77,6 +78,7 @@ typename aeromanip::FlightController<Inner, Actor>::Params loop_params(const Sce
   }
   p.goal_motion.relative_velocity = c.goal_relative_velocity;
   p.goal_motion.acceleration_gain = float(c.goal_acceleration_gain);
+  p.goal_motion.apparent_gravity = c.goal_apparent_gravity;
   return p;
 }
 
@@ -379,6 +381,14 @@ int run(const Options& o) {
   }
   if (o.goal_motion_preview_s >= 0)
     sc.controller.goal_acceleration_preview_s = o.goal_motion_preview_s;
+  if (o.apparent_gravity) sc.controller.goal_apparent_gravity = true;
+  if (sc.controller.goal_apparent_gravity && !(sc.controller.goal_acceleration_gain > 0.0)) {
+    std::fprintf(stderr,
+                 "figure_eight: --apparent-gravity needs the goal acceleration fed forward "
+                 "(--goal-motion K with K > 0, or the scenario's "
+                 "controller.goal_motion.acceleration_gain)\n");
+    return 2;
+  }
   if (sc.controller.goal_acceleration_preview_s > 0.0 &&
       !(sc.controller.goal_acceleration_gain > 0.0)) {
     std::fprintf(stderr,
@@ -463,7 +473,7 @@ int run(const Options& o) {
                (sc.controller.goal_acceleration_preview_s > 0.0
                     ? ", " + fixed(sc.controller.goal_acceleration_preview_s, 3) + " s ahead"
                     : std::string()) +
-               ")";
+               (sc.controller.goal_apparent_gravity ? ", apparent gravity" : "") + ")";
     if (sc.controller.goal_trim || sc.controller.calibrated_arm || !frames.empty() ||
         !slews.empty() || !motion.empty())
       std::printf("figure_eight: controllers beyond the paper's:%s%s%s%s%s%s%s\n",
@@ -708,7 +718,8 @@ int run(const Options& o) {
                        {"calibrated_arm", sc.controller.calibrated_arm},
                        {"goal_relative_velocity", sc.controller.goal_relative_velocity},
                        {"goal_acceleration_gain", sc.controller.goal_acceleration_gain},
-                       {"goal_acceleration_preview_s", sc.controller.goal_acceleration_preview_s}}},
+                       {"goal_acceleration_preview_s", sc.controller.goal_acceleration_preview_s},
+                       {"goal_apparent_gravity", sc.controller.goal_apparent_gravity}}},
                      {"success",
                       {{"max_error_m", sc.max_error_m},
                        {"grasp_tolerance_m", sc.payload.tolerance_m},
@@ -778,6 +789,10 @@ int main(int argc, char** argv) {
                  "the goal-motion frame)")
       ->check(CLI::Range(0.0, 0.5))
       ->check(aeromanip_apps::kFiniteNumber);
+  app.add_flag("--apparent-gravity", o.apparent_gravity,
+               "override controller.goal_motion.apparent_gravity: on (the policies' view is "
+               "turned so that the fed-forward acceleration's apparent gravity looks vertical; "
+               "needs the acceleration gain)");
   app.add_option("--json", o.json, "write the table as JSON to FILE");
   app.add_option("--out", o.out,
                  "write per-trial CSV time series (DIR/trials/), trials.csv and gnuplot plots "

@@ -388,7 +388,9 @@ bool read_controller(Reader& r, const json& root, Scenario& s) {
   if (const json* g = r.member(*v, p, "goal_motion", false)) {
     const std::string pg = p + ".goal_motion";
     if (g->is_object()) {
-      if (!r.object(*g, pg, {"relative_velocity", "acceleration_gain", "acceleration_preview_s"}))
+      if (!r.object(*g, pg,
+                    {"relative_velocity", "acceleration_gain", "acceleration_preview_s",
+                     "apparent_gravity"}))
         return false;
       if (const json* rv = r.member(*g, pg, "relative_velocity", true)) {
         if (!rv->is_boolean()) return r.fail(pg + ".relative_velocity", "true or false");
@@ -406,6 +408,14 @@ bool read_controller(Reader& r, const json& root, Scenario& s) {
       if (c.goal_acceleration_preview_s > 0.0 && !(c.goal_acceleration_gain > 0.0))
         return r.fail(pg + ".acceleration_preview_s",
                       "0 while acceleration_gain is 0 (it times the acceleration feed-forward)");
+      if (const json* ag = r.member(*g, pg, "apparent_gravity", false)) {
+        if (!ag->is_boolean()) return r.fail(pg + ".apparent_gravity", "true or false");
+        c.goal_apparent_gravity = ag->get<bool>();
+        if (c.goal_apparent_gravity && !(c.goal_acceleration_gain > 0.0))
+          return r.fail(pg + ".apparent_gravity",
+                        "false while acceleration_gain is 0 (the frame follows the fed-forward "
+                        "acceleration)");
+      }
     } else if (!g->is_null()) {
       return r.fail(pg,
                     "null or an object {\"relative_velocity\": true or false, "

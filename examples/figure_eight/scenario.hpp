@@ -97,6 +97,9 @@ struct ControllerSpec {
   /// ... taken goal_acceleration_preview_s ahead on the path [s] (0: the goal's own), so that
   /// the feed-forward arrives through the attitude loop's lag when the goal needs it.
   double goal_acceleration_preview_s = 0.0;
+  /// The policies' view also turned so that the fed-forward acceleration's apparent gravity
+  /// looks vertical (GoalMotionParams::apparent_gravity; needs goal_acceleration_gain > 0).
+  bool goal_apparent_gravity = false;
 };
 
 /// One payload x speed cell of the table.

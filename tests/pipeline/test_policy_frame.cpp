@@ -499,3 +499,138 @@ TEMPLATE_TEST_CASE("goal motion: off changes nothing, and bad input is refused",
   ok.goal_motion.acceleration_gain = S(1);
   REQUIRE(ok.validate() == nullptr);
 }
+
+TEMPLATE_TEST_CASE("apparent gravity: the tilt takes the specific force to the vertical",
+                   "[pipeline][goal_motion]", float, double) {
+  using S = TestType;
+  const Vector3<S> ez = Vector3<S>::UnitZ();
+  std::mt19937_64 g(5);
+  std::uniform_real_distribution<double> u(-6.0, 6.0);
+  for (int i = 0; i < 200; ++i) {
+    const Vector3<S> a(S(u(g)), S(u(g)), S(0.5 * u(g)));  // a_z >= -3 > -g
+    const GravityTilt<S> t = GravityTilt<S>::from_acceleration(a);
+    const Vector3<S> f = a + kGravity<S> * ez;
+    INFO("a " << a.transpose());
+    // A rotation (orthonormal, det +1) taking the specific force's direction to e_z ...
+    REQUIRE((t.R * t.R.transpose() - Matrix3<S>::Identity()).cwiseAbs().maxCoeff() < tol<S>());
+    REQUIRE(std::abs(t.R.determinant() - S(1)) < tol<S>());
+    REQUIRE((t.apply(f.normalized()) - ez).norm() < tol<S>());
+    // ... the smallest one: Eigen's two-vector quaternion as the independent reference.
+    const Matrix3<S> ref =
+        Eigen::Quaternion<S>::FromTwoVectors(f.normalized(), ez).toRotationMatrix();
+    REQUIRE((t.R - ref).cwiseAbs().maxCoeff() < tol<S>());
+    // apply / inverse on vectors and poses
+    const Vector3<S> v(S(0.3), S(-1.2), S(0.7));
+    REQUIRE((t.inverse(t.apply(v)) - v).norm() < tol<S>());
+    const SE3<S> T(Matrix3<S>(Eigen::AngleAxis<S>(S(0.9), Vector3<S>(1, 2, 3).normalized())),
+                   Vector3<S>(S(0.4), S(0.1), S(1.5)));
+    const SE3<S> Tt = t.apply(T);
+    REQUIRE((Tt.rotation() - t.R * T.rotation()).cwiseAbs().maxCoeff() < tol<S>());
+    REQUIRE((Tt.translation() - t.R * T.translation()).norm() < tol<S>());
+  }
+  // The identity at rest, for non-finite input and where the specific force does not point up.
+  const S nan = std::numeric_limits<S>::quiet_NaN();
+  for (const Vector3<S>& a : {Vector3<S>::Zero().eval(), Vector3<S>(nan, 0, 0),
+                              Vector3<S>(S(1), S(0), -kGravity<S>), Vector3<S>(0, 0, S(-20))})
+    REQUIRE(GravityTilt<S>::from_acceleration(a).R == Matrix3<S>::Identity());
+}
+
+TEMPLATE_TEST_CASE(
+    "apparent gravity: the policy sees the flight turned upright, its action is turned back",
+    "[pipeline][goal_motion]", float, double) {
+  using S = TestType;
+  using FC = FlightController<DelayEstimatorController<S, 3>, ExternalPolicy<S, 3>>;
+  auto params = FC::default_params(default_platform<S>());
+  params.heading_frame.enabled = true;  // composed: tilted first, then turned to the heading
+  params.heading_frame.goal_heading_rad = S(0.6);
+  params.goal_motion.relative_velocity = true;
+  params.goal_motion.acceleration_gain = S(0.8);
+  params.goal_motion.apparent_gravity = true;
+  FC fc(params);
+  fc.arm();
+  const Vector3<S> v_G(S(0.5), S(-0.3), S(0)), a_G(S(3.0), S(-4.0), S(0.6));
+  REQUIRE(fc.set_goal_motion(v_G, a_G));
+  const auto m = measurement<S>(S(0.3));
+  const SE3<S> G = goal<S>(S(0.3));
+  const auto o = fc.policy_observation(m, G);
+  REQUIRE(o.valid);
+  // Independent replica: R_t from Eigen's two-vector rotation of k a_G + g e_z onto e_z, the
+  // measurement (velocity made relative) and the goal turned by it by hand, then the heading
+  // frame alone (a controller without the goal-motion options).
+  const Vector3<S> f = S(0.8) * a_G + kGravity<S> * Vector3<S>::UnitZ();
+  const Matrix3<S> Rt =
+      Eigen::Quaternion<S>::FromTwoVectors(f.normalized(), Vector3<S>::UnitZ()).toRotationMatrix();
+  FlightMeasurement<S, 3> mt = m;
+  mt.p_WB = Rt * m.p_WB;
+  mt.v_WB = Rt * (m.v_WB - v_G);
+  mt.q_WB = Quaternion<S>(Matrix3<S>(Rt * m.q_WB.toRotationMatrix()));
+  const SE3<S> Gt(Matrix3<S>(Rt * G.rotation()), Vector3<S>(Rt * G.translation()));
+  auto heading_only = params;
+  heading_only.goal_motion = GoalMotionParams<S>{};
+  FC ref(heading_only);
+  ref.arm();
+  const auto o_ref = ref.policy_observation(mt, Gt);
+  REQUIRE(o_ref.valid);
+  REQUIRE((o.o - o_ref.o).cwiseAbs().maxCoeff() < tol<S>() * S(10));
+  // The action: heading turn back first, then R_t^T; the yaw is the heading of R_t^T h'; k a_G
+  // is added before Mellinger as without the tilt.
+  typename FC::RawAction raw;
+  raw << S(0.4), S(-0.2), S(0.1), S(0), S(0), S(0), S(0.25), S(0.1), S(-0.1), S(0);
+  fc.step_with_action(m, raw);
+  const auto plain = decode_action(params.action, raw);
+  const HeadingTurn<S> turn = ref.heading_turn();
+  const Vector3<S> a_world = Rt.transpose() * turn.inverse(plain.a_d_W_m_s2);
+  const S psi1 = plain.psi_d_rad - turn.angle_rad;
+  const Vector3<S> h = Rt.transpose() * Vector3<S>(std::cos(psi1), std::sin(psi1), S(0));
+  const auto& tel = fc.telemetry();
+  REQUIRE((tel.action.a_d_W_m_s2 - a_world).norm() < tol<S>() * S(10));
+  REQUIRE(std::abs(wrap_angle(tel.action.psi_d_rad - std::atan2(h.y(), h.x()))) < tol<S>());
+  REQUIRE((tel.acceleration_feedforward_W - S(0.8) * a_G).norm() < tol<S>());
+  REQUIRE(tel.action.theta_d_rad == plain.theta_d_rad);
+
+  // Following the goal exactly looks like hovering: a vehicle moving with the goal, tilted along
+  // the frame's specific force (yaw 0, heading frame off), is observed level and at rest.
+  auto no_heading = params;
+  no_heading.heading_frame.enabled = false;
+  FC fl(no_heading);
+  fl.arm();
+  REQUIRE(fl.set_goal_motion(v_G, a_G));
+  FlightMeasurement<S, 3> follow = m;
+  follow.q_WB = Quaternion<S>(Matrix3<S>(Rt.transpose()));
+  follow.v_WB = v_G;
+  const auto of = fl.policy_observation(follow, G);
+  REQUIRE(of.valid);
+  using L = ObservationLayout<3>;
+  const Eigen::Matrix<S, 6, 1> level = rotation_to_6d(Matrix3<S>::Identity().eval());
+  REQUIRE((of.o.template segment<6>(L::kBaseRotation6d) - level).cwiseAbs().maxCoeff() < tol<S>());
+  REQUIRE(of.o.template segment<3>(L::kBaseVelocity).norm() < tol<S>());
+}
+
+TEMPLATE_TEST_CASE("apparent gravity: no change while the frame does not accelerate",
+                   "[pipeline][goal_motion]", float, double) {
+  using S = TestType;
+  using FC = FlightController<DelayEstimatorController<S, 3>, LinearTanhPolicy<S>>;
+  auto params = FC::default_params(default_platform<S>());
+  params.goal_motion.relative_velocity = true;
+  params.goal_motion.acceleration_gain = S(1);
+  auto tilted = params;
+  tilted.goal_motion.apparent_gravity = true;
+  REQUIRE(tilted.validate() == nullptr);
+  LinearTanhPolicy<S> pa, pb;
+  FC a(params, pa), b(tilted, pb);
+  a.arm();
+  b.arm();
+  const Vector3<S> v_G(S(0.4), S(0.1), S(0));
+  REQUIRE(a.set_goal_motion(v_G, Vector3<S>::Zero()));
+  REQUIRE(b.set_goal_motion(v_G, Vector3<S>::Zero()));
+  for (int k = 0; k < 30; ++k) {
+    const auto m = measurement<S>(S(k) / S(300));
+    const SE3<S> G = goal<S>(S(k) / S(300));
+    const auto& oa = a.step(m, G);
+    const auto& ob = b.step(m, G);
+    REQUIRE(pa.last == pb.last);  // R_t = I exactly: the same observation, bit for bit
+    // the yaw goes through atan2(sin, cos): equal to rounding
+    REQUIRE((oa.rotor_thrust_N - ob.rotor_thrust_N).cwiseAbs().maxCoeff() < tol<S>() * S(10));
+    REQUIRE((oa.joint_torque_Nm - ob.joint_torque_Nm).cwiseAbs().maxCoeff() < tol<S>() * S(10));
+  }
+}

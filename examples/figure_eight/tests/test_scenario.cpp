@@ -143,6 +143,12 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   const ControllerSpec pc = from_scratch("paper_window128_preview.json", "window128");
   CHECK_FALSE(pc.goal_trim);
   CHECK(pc.goal_acceleration_preview_s == 0.2);
+  CHECK_FALSE(pc.goal_apparent_gravity);
+  // ... and the apparent-gravity variant (the preview chosen again with it on)
+  const ControllerSpec gc = from_scratch("paper_window128_gravity.json", "window128");
+  CHECK_FALSE(gc.goal_trim);
+  CHECK(gc.goal_acceleration_preview_s == 0.2);
+  CHECK(gc.goal_apparent_gravity);
 }
 
 TEST_CASE("The path's goal motion: tangent velocity, curvature acceleration ahead by the preview",
@@ -182,9 +188,9 @@ TEST_CASE("The path's goal motion: tangent velocity, curvature acceleration ahea
 
 TEST_CASE("Every shipped scenario names policies that load as the app loads them",
           "[apps][figure_eight]") {
-  for (const char* name :
-       {"quick.json", "paper.json", "paper_heading.json", "paper_goal_motion.json",
-        "paper_lambda1.json", "paper_window128.json", "paper_window128_preview.json"}) {
+  for (const char* name : {"quick.json", "paper.json", "paper_heading.json",
+                           "paper_goal_motion.json", "paper_lambda1.json", "paper_window128.json",
+                           "paper_window128_preview.json", "paper_window128_gravity.json"}) {
     const ScenarioResult r = load_scenario(kDir + "/" + name);
     INFO(name << ": " << r.error.message());
     REQUIRE(r.ok);
@@ -229,6 +235,7 @@ TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight
   CHECK_FALSE(s.controller.goal_relative_velocity);  // the goal-motion frame off
   CHECK(s.controller.goal_acceleration_gain == 0.0);
   CHECK(s.controller.goal_acceleration_preview_s == 0.0);
+  CHECK_FALSE(s.controller.goal_apparent_gravity);
 }
 
 TEST_CASE(
@@ -245,7 +252,7 @@ TEST_CASE(
         "active": [0.3, 25], "max": [0.1, 15]}, "heading_frame_deg": {"tde": 150, "pid": -180},
         "yaw_range_deg": {"tde": 90}, "joint_slew_rad_s": {"pid": 4, "tde": 8},
         "calibrated_arm": true, "goal_motion": {"relative_velocity": true,
-        "acceleration_gain": 1.5, "acceleration_preview_s": 0.25}}})",
+        "acceleration_gain": 1.5, "acceleration_preview_s": 0.25, "apparent_gravity": true}}})",
                                             "x/s.json");
     INFO(r.error.message());
     REQUIRE(r.ok);
@@ -271,6 +278,7 @@ TEST_CASE(
     CHECK(c.goal_relative_velocity);
     CHECK(c.goal_acceleration_gain == 1.5);
     CHECK(c.goal_acceleration_preview_s == 0.25);
+    CHECK(c.goal_apparent_gravity);
   }
   SECTION("goal motion: the gain is optional, null keeps it off") {
     const ScenarioResult v =
@@ -279,6 +287,7 @@ TEST_CASE(
     CHECK(v.scenario.controller.goal_relative_velocity);
     CHECK(v.scenario.controller.goal_acceleration_gain == 0.0);
     CHECK(v.scenario.controller.goal_acceleration_preview_s == 0.0);  // the goal's own
+    CHECK_FALSE(v.scenario.controller.goal_apparent_gravity);
     const ScenarioResult n = parse_scenario(base + R"({"goal_motion": null}})", "x/s.json");
     REQUIRE(n.ok);
     CHECK_FALSE(n.scenario.controller.goal_relative_velocity);
@@ -327,7 +336,13 @@ TEST_CASE(
                      preview + "}}}")
                 .field == "controller.goal_motion.acceleration_preview_s");
     }
-    // a preview of an acceleration that is not fed forward
+    CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": true,
+        "acceleration_gain": 1, "apparent_gravity": 1}}})")
+              .field == "controller.goal_motion.apparent_gravity");
+    // the apparent-gravity view or a preview of an acceleration that is not fed forward
+    CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": true,
+        "apparent_gravity": true}}})")
+              .field == "controller.goal_motion.apparent_gravity");
     CHECK(rejected(base + R"({"goal_motion": {"relative_velocity": true,
         "acceleration_preview_s": 0.2}}})")
               .field == "controller.goal_motion.acceleration_preview_s");

@@ -30,9 +30,11 @@
 //                                        by one policy period, in the heading frame when that is
 //                                        enabled (pipeline/heading_frame.hpp: the policy's
 //                                        actions are then turned back), with the base velocity
-//                                        relative to the goal's when params.goal_motion says so;
-//                                        with all three off (the default) it is observe() - call
-//                                        it once per policy tick
+//                                        relative to the goal's when params.goal_motion says so,
+//                                        turned upright under the goal's apparent gravity when
+//                                        goal_motion.apparent_gravity is on (actions turned back);
+//                                        with all of them off (the default) it is observe() -
+//                                        call it once per policy tick
 //   set_kinematic_arm(arm)               the arm model of the observation's kinematics (a
 //                                        calibrated arm); the platform's nominal one by default
 //   set_goal_motion(v_G, a_G)            the goal's velocity and acceleration, used when
@@ -422,7 +424,8 @@ class FlightController {
   Observation<Scalar, N> policy_observation(const Measurement& m,
                                             const SE3<Scalar>& T_WG) noexcept {
     tel_.policy_goal = T_WG;
-    if (!p_.goal_trim.enabled && !p_.heading_frame.enabled && !p_.goal_motion.relative_velocity)
+    if (!p_.goal_trim.enabled && !p_.heading_frame.enabled && !p_.goal_motion.relative_velocity &&
+        !p_.goal_motion.apparent_gravity)
       return observe(m, T_WG);
     if (!m.usable() || !T_WG.is_finite()) return Observation<Scalar, N>{};
     PolicyState<Scalar, N> s = m.policy_state();
@@ -432,6 +435,7 @@ class FlightController {
     if (!f.valid) return Observation<Scalar, N>{};
     const SE3<Scalar> goal = trim_.update(f.T_WE, T_WG, dt_policy_);  // T_WG when disabled
     tel_.policy_goal = goal;
+    if (p_.goal_motion.apparent_gravity) return upright_observation(s, f.T_WE, goal);
     if (!p_.heading_frame.enabled) return build_observation(s, f.T_WE, goal);
     bool ok = false;
     const HeadingTurn<Scalar> t =
@@ -518,6 +522,7 @@ class FlightController {
       if (usable && raw.allFinite()) {
         tel_.action = decode_action(p_.action, raw);
         if (p_.heading_frame.enabled) turn_back(tel_.action);
+        if (p_.goal_motion.apparent_gravity) tilt_back(tel_.action);
         have_action_ = true;
         o.status.set(FlightFlag::kPolicyEvaluated);
         if (tel_.action.clipped) o.status.set(FlightFlag::kActionClipped);
@@ -647,6 +652,7 @@ class FlightController {
     applied_joint_.setZero();
     trim_.reset();
     turn_ = HeadingTurn<Scalar>();
+    tilt_ = GravityTilt<Scalar>();
     tel_ = Telemetry{};
     out_ = Output{};
   }
@@ -656,6 +662,40 @@ class FlightController {
     using L = ActionLayout<N>;
     a.a_d_W_m_s2 = turn_.inverse(a.a_d_W_m_s2);
     a.psi_d_rad = wrap_angle(a.psi_d_rad - turn_.angle_rad);
+    a.physical.template segment<3>(L::kAccel) = a.a_d_W_m_s2;
+    a.physical(L::kYaw) = a.psi_d_rad;
+  }
+
+  /// policy_observation() with the apparent-gravity frame (pipeline/goal_motion.hpp): s, the
+  /// gripper pose and the goal turned by R_t, then the heading frame when that is enabled.
+  Observation<Scalar, N> upright_observation(PolicyState<Scalar, N> s, SE3<Scalar> T_WE,
+                                             SE3<Scalar> goal) noexcept {
+    tilt_ = GravityTilt<Scalar>::from_acceleration(p_.goal_motion.acceleration_gain * motion_.a_WG);
+    s.T_WB = tilt_.apply(s.T_WB);
+    s.v_WB = tilt_.apply(s.v_WB);
+    T_WE = tilt_.apply(T_WE);
+    goal = tilt_.apply(goal);
+    if (!p_.heading_frame.enabled) return build_observation(s, T_WE, goal);
+    bool ok = false;
+    const HeadingTurn<Scalar> t =
+        HeadingTurn<Scalar>::to_heading(goal.rotation(), p_.heading_frame.goal_heading_rad, &ok);
+    if (ok) turn_ = t;
+    s.T_WB = turn_.apply(s.T_WB);
+    s.v_WB = turn_.apply(s.v_WB);
+    return build_observation(s, turn_.apply(T_WE), turn_.apply(goal));
+  }
+
+  /// The action of the apparent-gravity frame back in {W} (pipeline/goal_motion.hpp):
+  /// a_d = R_t^T a_d', psi_d = the heading of R_t^T (cos psi_d', sin psi_d', 0).
+  void tilt_back(DecodedAction<Scalar, N>& a) const noexcept {
+    using L = ActionLayout<N>;
+    using std::atan2;
+    using std::cos;
+    using std::sin;
+    a.a_d_W_m_s2 = tilt_.inverse(a.a_d_W_m_s2);
+    const Vector3<Scalar> h =
+        tilt_.inverse(Vector3<Scalar>(cos(a.psi_d_rad), sin(a.psi_d_rad), Scalar(0)));
+    a.psi_d_rad = atan2(h.y(), h.x());
     a.physical.template segment<3>(L::kAccel) = a.a_d_W_m_s2;
     a.physical(L::kYaw) = a.psi_d_rad;
   }
@@ -704,6 +744,7 @@ class FlightController {
   Px4SetpointScaling<Scalar> px4_;
   GoalTrim<Scalar> trim_;
   HeadingTurn<Scalar> turn_;     ///< of the last policy_observation() (heading frame)
+  GravityTilt<Scalar> tilt_;     ///< of the last policy_observation() (apparent gravity)
   GoalMotion<Scalar> motion_;    ///< set_goal_motion()
   ArmModel<Scalar, N> kin_arm_;  ///< the observation's kinematic model (set_kinematic_arm)
   int divisor_ = 3;              ///< inner ticks per policy tick

@@ -19,11 +19,24 @@
 // tracked by the inner loop) and the arm's own response to the base's acceleration. The goal
 // orientation is taken as not rotating (a turning goal keeps the paper's lag in yaw).
 //
+// Apparent gravity (apparent_gravity, with k > 0): in {M} a vehicle that follows the goal
+// exactly is not level but tilted along its specific force a_M + g e_z (a_M = k a_G), while the
+// policy learned that holding a goal at rest means flying level. By the equivalence principle an
+// observer in {M} cannot tell the acceleration from gravity of direction -(a_M + g e_z), so the
+// observation can be turned by the rotation R_t that takes that direction to -e_z (the smallest
+// rotation, about the horizontal axis (a_M + g e_z) x e_z): base pose, base velocity, gripper
+// pose and goal pose are all turned by R_t (every observed relation between them is kept), and
+// the policy sees the flight as it would with the goal at rest under gravity of magnitude
+// |a_M + g e_z| instead of g. Its acceleration is turned back, a_d = R_t^T a_d' (then + a_M), and
+// its yaw is the heading of R_t^T (cos psi', sin psi', 0). The body rates and joint states are
+// intrinsic and do not change; the rate at which R_t itself turns is not accounted for.
+//
 // Nothing here allocates, throws or reads a clock; float and double.
 
 #include <cmath>
 
 #include "aeromanip/core/config.hpp"
+#include "aeromanip/geometry/se3.hpp"
 #include "aeromanip/geometry/so3.hpp"
 
 namespace aeromanip {
@@ -36,9 +49,14 @@ struct GoalMotionParams {
   bool relative_velocity = false;
   /// k in a_d + k a_G, in [0, 2]; 0 (the default) adds nothing.
   Scalar acceleration_gain = Scalar(0);
+  /// true: the observation is turned so that the frame's specific force k a_G + g e_z looks
+  /// vertical, and the action turned back (see the header comment); no effect while k a_G = 0.
+  bool apparent_gravity = false;
 
-  /// True when either part changes the controller.
-  bool enabled() const noexcept { return relative_velocity || acceleration_gain > Scalar(0); }
+  /// True when any part changes the controller.
+  bool enabled() const noexcept {
+    return relative_velocity || acceleration_gain > Scalar(0) || apparent_gravity;
+  }
   /// nullptr when consistent, otherwise what is wrong (checked also when disabled).
   const char* validate() const {
     if (!is_finite(acceleration_gain) || acceleration_gain < Scalar(0) ||
@@ -48,6 +66,37 @@ struct GoalMotionParams {
   }
   /// True when validate() finds nothing wrong.
   bool valid() const { return validate() == nullptr; }
+};
+
+/// The rotation R_t of the apparent-gravity frame: the smallest rotation taking the direction of
+/// the specific force a + g e_z to e_z (see the header comment). The identity when a = 0, when a
+/// is not finite, or when the specific force does not point upward (a_z <= -g).
+template <typename Scalar>
+struct GravityTilt {
+  Matrix3<Scalar> R = Matrix3<Scalar>::Identity();  ///< R_t, {W} -> the policy's frame
+
+  /// R_t for the frame acceleration a [m/s^2] in {W}.
+  static GravityTilt from_acceleration(const Vector3<Scalar>& a) noexcept {
+    GravityTilt t;
+    const Vector3<Scalar> f = a + Vector3<Scalar>(Scalar(0), Scalar(0), kGravity<Scalar>);
+    if (!f.allFinite() || !(f.z() > Scalar(0)) || a.squaredNorm() == Scalar(0)) return t;
+    const Vector3<Scalar> u = f.normalized();
+    // Rodrigues with axis u x e_z = (u_y, -u_x, 0) / sin, cos = u_z.
+    const Scalar c = u.z(), x = u.y(), y = -u.x();  // the unnormalised axis (x, y, 0)
+    const Scalar h = Scalar(1) / (Scalar(1) + c);   // (1 - c) / sin^2, c > 0 here
+    Matrix3<Scalar> K;
+    K << Scalar(0), Scalar(0), y, Scalar(0), Scalar(0), -x, -y, x, Scalar(0);
+    t.R = Matrix3<Scalar>::Identity() + K + h * (K * K);
+    return t;
+  }
+  /// R_t v.
+  Vector3<Scalar> apply(const Vector3<Scalar>& v) const noexcept { return R * v; }
+  /// R_t^T v.
+  Vector3<Scalar> inverse(const Vector3<Scalar>& v) const noexcept { return R.transpose() * v; }
+  /// (R_t R, R_t p).
+  SE3<Scalar> apply(const SE3<Scalar>& T) const noexcept {
+    return SE3<Scalar>(Matrix3<Scalar>(R * T.rotation()), Vector3<Scalar>(R * T.translation()));
+  }
 };
 
 /// The goal's translational motion in {W}, as the flight stack knows it.
