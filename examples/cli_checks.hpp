@@ -69,6 +69,7 @@ struct ControllerOptions {
   double yaw_range_deg = 180;                  ///< --yaw-range: half-width of the yaw action
   double joint_slew = 0;                       ///< --joint-slew [rad/s] (0: off)
   double goal_motion = -1;                     ///< --goal-motion K (< 0: off)
+  bool apparent_gravity = false;               ///< --apparent-gravity (needs --goal-motion)
 
   /// Copies the options into a learning::ReachTaskParams<Scalar> (goal_trim, heading_frame,
   /// controller_knows_arm, yaw_action_range_rad, joint_slew_rate_rad_s, goal_motion).
@@ -84,6 +85,7 @@ struct ControllerOptions {
     tp.joint_slew_rate_rad_s = S(joint_slew);
     tp.goal_motion.relative_velocity = goal_motion >= 0;
     tp.goal_motion.acceleration_gain = S(goal_motion >= 0 ? goal_motion : 0.0);
+    tp.goal_motion.apparent_gravity = apparent_gravity;
   }
   /// The settings for a JSON report: name, value pairs (nullptr for a heading that is off).
   template <class Json>
@@ -95,11 +97,13 @@ struct ControllerOptions {
     j["yaw_range_deg"] = yaw_range_deg;
     j["joint_slew_rad_s"] = joint_slew;
     j["goal_motion_gain"] = goal_motion >= 0 ? Json(goal_motion) : Json(nullptr);
+    j["apparent_gravity"] = apparent_gravity;
   }
 };
 
 /// --goal-trim [--goal-trim-gains, --goal-trim-active, --goal-trim-max], --heading-frame DEG
-/// [--yaw-range DEG], --joint-slew RAD_S, --goal-motion K and --calibrated-arm; `each` names
+/// [--yaw-range DEG], --joint-slew RAD_S, --goal-motion K [--apparent-gravity] and
+/// --calibrated-arm; `each` names
 /// what the settings apply to in the help ("episode", "flight").
 inline void add_controller_options(CLI::App& app, ControllerOptions& c,
                                    const std::string& each = "episode") {
@@ -144,12 +148,18 @@ inline void add_controller_options(CLI::App& app, ControllerOptions& c,
                  "like a servo's profile velocity (default 0: off, the paper's controller)")
       ->check(CLI::Range(0.0, 100.0))
       ->check(kFiniteNumber);
-  app.add_option("--goal-motion", c.goal_motion,
-                 "the policy sees the flight from a frame moving with the goal (its base velocity "
-                 "relative to a moving goal's) and K times the goal's acceleration is added to "
-                 "its own (K in [0, 2]; default: off, the paper's controller)")
-      ->check(CLI::Range(0.0, 2.0))
-      ->check(kFiniteNumber);
+  CLI::Option* motion =
+      app.add_option("--goal-motion", c.goal_motion,
+                     "the policy sees the flight from a frame moving with the goal (its base "
+                     "velocity relative to a moving goal's) and K times the goal's acceleration "
+                     "is added to its own (K in [0, 2]; default: off, the paper's controller)")
+          ->check(CLI::Range(0.0, 2.0))
+          ->check(kFiniteNumber);
+  app.add_flag("--apparent-gravity", c.apparent_gravity,
+               "with --goal-motion: the policy's view is also turned so that the frame's "
+               "apparent gravity (K times the goal's acceleration, and gravity) looks vertical, "
+               "its acceleration and yaw turned back")
+      ->needs(motion);
   app.add_flag("--calibrated-arm", c.calibrated_arm,
                "the controllers' kinematics know each " + each +
                    "'s randomised link lengths (default: the nominal arm, so up to 6 cm of the "

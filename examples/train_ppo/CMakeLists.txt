@@ -31,4 +31,10 @@ if(AEROMANIP_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:train_ppo> -P
                    ${PROJECT_SOURCE_DIR}/examples/help_test.cmake)
   set_tests_properties(apps:help:train_ppo PROPERTIES LABELS "apps")
+  # The apparent-gravity view turns the policy's view by the fed-forward acceleration: refused
+  # without the goal-motion frame, before anything trains.
+  add_test(NAME apps:bad:train_ppo:apparent_gravity_without_goal_motion
+           COMMAND train_ppo --iterations 1 --apparent-gravity)
+  set_tests_properties(apps:bad:train_ppo:apparent_gravity_without_goal_motion PROPERTIES
+                       LABELS "apps" PASS_REGULAR_EXPRESSION "requires --goal-motion")
 endif()
