@@ -433,17 +433,25 @@ class FlightController {
     if (p_.goal_motion.relative_velocity) s.v_WB -= motion_.v_WG;
     const ArmFrames<Scalar, N> f = forward_kinematics(kin_arm_, s.T_WB, s.theta_rad);
     if (!f.valid) return Observation<Scalar, N>{};
-    const SE3<Scalar> goal = trim_.update(f.T_WE, T_WG, dt_policy_);  // T_WG when disabled
+    SE3<Scalar> goal = trim_.update(f.T_WE, T_WG, dt_policy_);  // T_WG when disabled
     tel_.policy_goal = goal;
-    if (p_.goal_motion.apparent_gravity) return upright_observation(s, f.T_WE, goal);
-    if (!p_.heading_frame.enabled) return build_observation(s, f.T_WE, goal);
+    SE3<Scalar> T_WE = f.T_WE;
+    if (p_.goal_motion.apparent_gravity) {  // turned upright first, then to the heading
+      tilt_ =
+          GravityTilt<Scalar>::from_acceleration(p_.goal_motion.acceleration_gain * motion_.a_WG);
+      s.T_WB = tilt_.apply(s.T_WB);
+      s.v_WB = tilt_.apply(s.v_WB);
+      T_WE = tilt_.apply(T_WE);
+      goal = tilt_.apply(goal);
+    }
+    if (!p_.heading_frame.enabled) return build_observation(s, T_WE, goal);
     bool ok = false;
     const HeadingTurn<Scalar> t =
         HeadingTurn<Scalar>::to_heading(goal.rotation(), p_.heading_frame.goal_heading_rad, &ok);
     if (ok) turn_ = t;  // a goal without a heading (x axis vertical) keeps the last turn
     s.T_WB = turn_.apply(s.T_WB);
     s.v_WB = turn_.apply(s.v_WB);
-    return build_observation(s, turn_.apply(f.T_WE), turn_.apply(goal));
+    return build_observation(s, turn_.apply(T_WE), turn_.apply(goal));
   }
 
   /// Replace the arm model of the observation's forward kinematics (a calibrated arm: e.g. the
@@ -664,25 +672,6 @@ class FlightController {
     a.psi_d_rad = wrap_angle(a.psi_d_rad - turn_.angle_rad);
     a.physical.template segment<3>(L::kAccel) = a.a_d_W_m_s2;
     a.physical(L::kYaw) = a.psi_d_rad;
-  }
-
-  /// policy_observation() with the apparent-gravity frame (pipeline/goal_motion.hpp): s, the
-  /// gripper pose and the goal turned by R_t, then the heading frame when that is enabled.
-  Observation<Scalar, N> upright_observation(PolicyState<Scalar, N> s, SE3<Scalar> T_WE,
-                                             SE3<Scalar> goal) noexcept {
-    tilt_ = GravityTilt<Scalar>::from_acceleration(p_.goal_motion.acceleration_gain * motion_.a_WG);
-    s.T_WB = tilt_.apply(s.T_WB);
-    s.v_WB = tilt_.apply(s.v_WB);
-    T_WE = tilt_.apply(T_WE);
-    goal = tilt_.apply(goal);
-    if (!p_.heading_frame.enabled) return build_observation(s, T_WE, goal);
-    bool ok = false;
-    const HeadingTurn<Scalar> t =
-        HeadingTurn<Scalar>::to_heading(goal.rotation(), p_.heading_frame.goal_heading_rad, &ok);
-    if (ok) turn_ = t;
-    s.T_WB = turn_.apply(s.T_WB);
-    s.v_WB = turn_.apply(s.v_WB);
-    return build_observation(s, turn_.apply(T_WE), turn_.apply(goal));
   }
 
   /// The action of the apparent-gravity frame back in {W} (pipeline/goal_motion.hpp):
