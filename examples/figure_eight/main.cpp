@@ -382,19 +382,16 @@ int run(const Options& o) {
   if (o.goal_motion_preview_s >= 0)
     sc.controller.goal_acceleration_preview_s = o.goal_motion_preview_s;
   if (o.apparent_gravity) sc.controller.goal_apparent_gravity = true;
-  if (sc.controller.goal_apparent_gravity && !(sc.controller.goal_acceleration_gain > 0.0)) {
+  // Both act on the fed-forward acceleration: without a gain they would silently do nothing.
+  const char* needs_gain = sc.controller.goal_apparent_gravity ? "--apparent-gravity"
+                           : sc.controller.goal_acceleration_preview_s > 0.0
+                               ? "--goal-motion-preview"
+                               : nullptr;
+  if (needs_gain && !(sc.controller.goal_acceleration_gain > 0.0)) {
     std::fprintf(stderr,
-                 "figure_eight: --apparent-gravity needs the goal acceleration fed forward "
-                 "(--goal-motion K with K > 0, or the scenario's "
-                 "controller.goal_motion.acceleration_gain)\n");
-    return 2;
-  }
-  if (sc.controller.goal_acceleration_preview_s > 0.0 &&
-      !(sc.controller.goal_acceleration_gain > 0.0)) {
-    std::fprintf(stderr,
-                 "figure_eight: --goal-motion-preview needs the goal acceleration fed forward "
-                 "(--goal-motion K with K > 0, or the scenario's "
-                 "controller.goal_motion.acceleration_gain)\n");
+                 "figure_eight: %s needs the goal acceleration fed forward (--goal-motion K with "
+                 "K > 0, or the scenario's controller.goal_motion.acceleration_gain)\n",
+                 needs_gain);
     return 2;
   }
   // NAME=VALUE overrides of a per-loop setting: NAME one of the scenario's inner loops, VALUE
