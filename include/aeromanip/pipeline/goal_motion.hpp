@@ -81,11 +81,9 @@ struct GravityTilt {
     const Vector3<Scalar> f = a + Vector3<Scalar>(Scalar(0), Scalar(0), kGravity<Scalar>);
     if (!f.allFinite() || !(f.z() > Scalar(0)) || a.squaredNorm() == Scalar(0)) return t;
     const Vector3<Scalar> u = f.normalized();
-    // Rodrigues with axis u x e_z = (u_y, -u_x, 0) / sin, cos = u_z.
-    const Scalar c = u.z(), x = u.y(), y = -u.x();  // the unnormalised axis (x, y, 0)
-    const Scalar h = Scalar(1) / (Scalar(1) + c);   // (1 - c) / sin^2, c > 0 here
-    Matrix3<Scalar> K;
-    K << Scalar(0), Scalar(0), y, Scalar(0), Scalar(0), -x, -y, x, Scalar(0);
+    // Rodrigues with w = u x e_z = sin * axis: R = I + [w]x + (1 - cos) / sin^2 [w]x^2, cos = u_z.
+    const Scalar h = Scalar(1) / (Scalar(1) + u.z());  // (1 - cos) / sin^2, cos > 0 here
+    const Matrix3<Scalar> K = hat(Vector3<Scalar>(u.y(), -u.x(), Scalar(0)));
     t.R = Matrix3<Scalar>::Identity() + K + h * (K * K);
     return t;
   }
