@@ -45,6 +45,11 @@ if(AEROMANIP_BUILD_TESTS)
                      "-DARGS=--scenario;unused.json;--goal-motion-preview;nan" -P
                      ${CMAKE_CURRENT_SOURCE_DIR}/nan_option_test.cmake)
     set_tests_properties(apps:nan:figure_eight:goal_motion_preview PROPERTIES LABELS "apps")
+    add_test(NAME apps:nan:figure_eight:speed_ramp
+             COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:figure_eight>
+                     "-DARGS=--scenario;unused.json;--speed-ramp;nan" -P
+                     ${CMAKE_CURRENT_SOURCE_DIR}/nan_option_test.cmake)
+    set_tests_properties(apps:nan:figure_eight:speed_ramp PROPERTIES LABELS "apps")
   endif()
   # The README's demo flies to the end (non-finite commands make it exit non-zero).
   if(TARGET flight_demo)

@@ -40,9 +40,10 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 struct Options {
   std::string scenario_path;
-  std::string plant;      ///< "" = the file's
-  int trials = 0;         ///< 0 = the file's
-  double preview_s = -1;  ///< < 0 = the file's
+  std::string plant;         ///< "" = the file's
+  int trials = 0;            ///< 0 = the file's
+  double preview_s = -1;     ///< < 0 = the file's
+  double speed_ramp_s = -1;  ///< --speed-ramp S; < 0 = the file's
   int threads = 2;
   std::string json, out;
   bool no_plots = false;
@@ -278,9 +279,11 @@ void write_plots(const Scenario& sc, const Lemniscate& path, const std::vector<C
   }
   const Condition& pc = sc.conditions[plot_condition];
   const std::string tag = condition_tag(pc);
-  const double move_s = path.total_length_m() / pc.speed_m_s;
-  const double t_pick = sc.settle_s + sc.payload.pick_up_fraction * move_s;
-  const double t_drop = sc.settle_s + sc.payload.drop_off_fraction * move_s;
+  const SpeedProfile speed{pc.speed_m_s, sc.trajectory.speed_ramp_s};
+  const double t_pick =
+      sc.settle_s + speed.passing_time(sc.payload.pick_up_fraction, path.total_length_m());
+  const double t_drop =
+      sc.settle_s + speed.passing_time(sc.payload.drop_off_fraction, path.total_length_m());
   const char* colours[] = {"#d62728", "#ff7f0e", "#1f77b4", "#2ca02c"};
   std::ofstream g(dir / "plots.gp");
   g << "# gnuplot " << (dir / "plots.gp").string()
@@ -373,6 +376,7 @@ int run(const Options& o) {
   if (!o.plant.empty()) sc.plant = o.plant;
   if (o.trials > 0) sc.trials = o.trials;
   if (o.preview_s >= 0) sc.trajectory.preview_s = o.preview_s;
+  if (o.speed_ramp_s >= 0) sc.trajectory.speed_ramp_s = o.speed_ramp_s;
   if (o.goal_trim) sc.controller.goal_trim = true;
   if (o.calibrated_arm) sc.controller.calibrated_arm = true;
   if (o.goal_motion_gain >= 0) {
@@ -484,6 +488,11 @@ int run(const Options& o) {
         "figure_eight: the controller is given the goal %.2f s ahead on the path (a "
         "preview, not the paper's experiment); errors are against the true goal\n",
         sc.trajectory.preview_s);
+  if (sc.trajectory.speed_ramp_s > 0)
+    std::printf(
+        "figure_eight: the goal's speed ramps up from rest over %.2f s (the error during the "
+        "ramp counts)\n",
+        sc.trajectory.speed_ramp_s);
   for (const std::string& ov : o.policy_overrides) {
     const std::size_t eq = ov.find('=');
     const std::string name = eq == std::string::npos ? std::string() : ov.substr(0, eq);
@@ -707,6 +716,7 @@ int run(const Options& o) {
                      {"seed", sc.seed},
                      {"lap_length_m", path.lap_length_m()},
                      {"preview_s", sc.trajectory.preview_s},
+                     {"speed_ramp_s", sc.trajectory.speed_ramp_s},
                      {"controller",
                       {{"goal_trim", sc.controller.goal_trim},
                        {"goal_trim_gains", sc.controller.trim_gains},
@@ -752,6 +762,11 @@ int main(int argc, char** argv) {
                  "override the scenario's trajectory.preview_s: hand the controller the goal S "
                  "seconds ahead on the path (errors stay against the true goal)")
       ->check(CLI::Range(0.0, 5.0))
+      ->check(aeromanip_apps::kFiniteNumber);
+  app.add_option("--speed-ramp", o.speed_ramp_s,
+                 "override the scenario's trajectory.speed_ramp_s: the goal's speed rises "
+                 "smoothly from rest to the condition's over S seconds (0: it steps)")
+      ->check(CLI::Range(0.0, 10.0))
       ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--threads", o.threads, "worker threads (results do not depend on it)")
       ->check(CLI::Range(1, 64))

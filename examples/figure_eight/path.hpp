@@ -133,21 +133,80 @@ class Lemniscate {
   double lap_m_ = 0;
 };
 
-/// The goal motion a controller's goal-motion frame is handed when its goal is at arc length s
-/// of the path, moving at speed v: velocity v t(s) and acceleration v^2 kappa(s + v
-/// acceleration_preview_s), the path's acceleration that far ahead in time. Each is zero where
-/// its arc length is off the path (the goal at rest before it starts and after it stops).
+/// How far along the path the goal is at the time tau since it started moving (the scenario's
+/// trajectory.speed_ramp_s): with ramp_s = 0 it moves at the nominal speed v from the start,
+/// s = v tau (its speed steps from 0 to v); with ramp_s = T > 0 its speed rises from 0 to v as
+/// the smooth step v (3 x^2 - 2 x^3), x = tau / T (tangential acceleration 6 v / T (x - x^2):
+/// zero at both ends, at most 1.5 v / T), so s = v T (x^3 - x^4 / 2) during the ramp and
+/// s = v (tau - T / 2) after it. Before the start (tau <= 0) the arc length is v tau: a point on
+/// the path's extension that callers treat as the start (at rest).
+struct SpeedProfile {
+  double v = 0.5;       ///< nominal speed [m/s], > 0
+  double ramp_s = 0.0;  ///< T [s], >= 0
+
+  /// s(tau) [m] (not clamped at the path's end).
+  double arc_length(double tau) const {
+    if (tau <= 0.0 || ramp_s == 0.0) return v * tau;
+    if (tau >= ramp_s) return v * (tau - 0.5 * ramp_s);
+    const double x = tau / ramp_s;
+    return v * ramp_s * x * x * x * (1.0 - 0.5 * x);
+  }
+  /// ds/dtau [m/s]: 0 before the start.
+  double speed(double tau) const {
+    if (tau <= 0.0) return 0.0;
+    if (ramp_s == 0.0 || tau >= ramp_s) return v;
+    const double x = tau / ramp_s;
+    return v * x * x * (3.0 - 2.0 * x);
+  }
+  /// d^2s/dtau^2 [m/s^2] (the tangential acceleration): nonzero only during the ramp.
+  double acceleration(double tau) const {
+    if (tau <= 0.0 || ramp_s == 0.0 || tau >= ramp_s) return 0.0;
+    const double x = tau / ramp_s;
+    return 6.0 * v / ramp_s * x * (1.0 - x);
+  }
+  /// The time since the start at which the goal passes `fraction` of a path of `length` m
+  /// (fraction x length / v with no ramp; else the inverse of arc_length(), to 1e-12 s).
+  double passing_time(double fraction, double length) const {
+    if (ramp_s == 0.0) return fraction * (length / v);
+    const double s = fraction * length;
+    const double s_ramp = 0.5 * v * ramp_s;  // the arc length the ramp covers
+    if (s >= s_ramp) return s / v + 0.5 * ramp_s;
+    if (s <= 0.0) return 0.0;
+    double lo = 0.0, hi = ramp_s;  // arc_length() increases on [0, T]: bisection
+    for (int i = 0; i < 100 && hi - lo > 1e-12; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (arc_length(mid) < s ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+  }
+  /// The time the goal takes from the start to the end of a path of `length` m.
+  double duration(double length) const { return passing_time(1.0, length); }
+};
+
+/// The goal motion a controller's goal-motion frame is handed when the goal is at the time tau
+/// since it started moving along the path with the speed profile `speed`: the velocity
+/// speed(tau) t(s(tau)) and the acceleration speed^2 kappa + acceleration t, both at the time
+/// tau + acceleration_preview_s (the path's acceleration that far ahead in time; with no ramp,
+/// v^2 kappa(s + v acceleration_preview_s)). Each is zero where its arc length is off the path
+/// (the goal at rest before it starts and after it stops).
 struct PathGoalMotion {
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      ///< [m/s], {W}
   Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();  ///< [m/s^2], {W}
 };
-inline PathGoalMotion path_goal_motion(const Lemniscate& path, double v, double s,
-                                       double acceleration_preview_s) {
+inline PathGoalMotion path_goal_motion(const Lemniscate& path, const SpeedProfile& speed,
+                                       double tau, double acceleration_preview_s) {
   PathGoalMotion m;
   const double length = path.total_length_m();
-  if (s > 0.0 && s < length) m.velocity = v * path.tangent(s);
-  const double s_acc = s + v * acceleration_preview_s;
-  if (s_acc > 0.0 && s_acc < length) m.acceleration = v * v * path.curvature_vector(s_acc);
+  const double s = speed.arc_length(tau);
+  if (s > 0.0 && s < length) m.velocity = speed.speed(tau) * path.tangent(s);
+  const double tau_acc = tau + acceleration_preview_s;
+  const double s_acc =
+      speed.ramp_s == 0.0 ? s + speed.v * acceleration_preview_s : speed.arc_length(tau_acc);
+  if (s_acc > 0.0 && s_acc < length) {
+    const double u = speed.speed(tau_acc);
+    m.acceleration = u * u * path.curvature_vector(s_acc);
+    if (speed.ramp_s > 0.0) m.acceleration += speed.acceleration(tau_acc) * path.tangent(s_acc);
+  }
   return m;
 }
 

@@ -181,7 +181,7 @@ bool read_trajectory(Reader& r, const json& root, TrajectorySpec& t) {
   if (v == nullptr) return false;
   if (!r.object(*v, p,
                 {"shape", "centre_m", "half_width_m", "half_height_m", "plane", "heading_deg",
-                 "laps", "preview_s"}))
+                 "laps", "preview_s", "speed_ramp_s"}))
     return false;
   int shape = 0, plane = 0;
   long long laps = 1;
@@ -193,6 +193,7 @@ bool read_trajectory(Reader& r, const json& root, TrajectorySpec& t) {
   r.number(*v, p, "heading_deg", -360.0, 360.0, false, t.heading_deg);
   r.integer(*v, p, "laps", 1, 100, false, laps);
   r.number(*v, p, "preview_s", 0.0, 5.0, false, t.preview_s);
+  r.number(*v, p, "speed_ramp_s", 0.0, 10.0, false, t.speed_ramp_s);
   if (r.failed) return false;
   t.shape = shape == 0 ? Shape::kGerono : Shape::kBernoulli;
   t.plane = plane == 0 ? Plane::kHorizontal : Plane::kVertical;

@@ -38,6 +38,10 @@ struct TrajectorySpec {
   /// v (t + preview_s), a lead taken from the planned path); errors, grasp and success are
   /// measured against the true goal at v t. 0: the goal itself, the paper's experiment. [s]
   double preview_s = 0;
+  /// The goal's speed rises smoothly from rest to the condition's speed over this long after the
+  /// hover (SpeedProfile in path.hpp); 0: it moves at that speed from the first tick, the speed
+  /// stepping from 0 (the shipped paper scenarios). [s]
+  double speed_ramp_s = 0;
 };
 
 /// The goal orientation along the path.
@@ -47,7 +51,7 @@ struct OrientationSpec {
   double yaw_deg = 0;  ///< fixed: the yaw; tangent: an offset added to the tangent's heading
 };
 
-/// Pick-up and drop-off (fractions of the whole moving part, all laps).
+/// Pick-up and drop-off (fractions of the path's whole length, all laps).
 struct PayloadSpec {
   double pick_up_fraction = 0.25;
   double drop_off_fraction = 0.75;

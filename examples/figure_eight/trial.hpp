@@ -237,13 +237,14 @@ TrialResult fly_trial(const TrialSetup& setup,
   const double dt = 1.0 / kInnerRateHz;
   const double v = setup.condition.speed_m_s;
   const double length = path.total_length_m();
-  const double move_s = length / v;
+  const SpeedProfile speed{v, sc.trajectory.speed_ramp_s};
+  const double move_s = speed.duration(length);
   const long long settle_ticks = std::llround(sc.settle_s * kInnerRateHz);
   const long long move_ticks = static_cast<long long>(std::ceil(move_s * kInnerRateHz));
   const long long ticks = settle_ticks + move_ticks + 1;
   const int decimation = static_cast<int>(std::lround(kInnerRateHz / kPolicyRateHz));
-  const double t_pick = sc.settle_s + sc.payload.pick_up_fraction * move_s;
-  const double t_drop = sc.settle_s + sc.payload.drop_off_fraction * move_s;
+  const double t_pick = sc.settle_s + speed.passing_time(sc.payload.pick_up_fraction, length);
+  const double t_drop = sc.settle_s + speed.passing_time(sc.payload.drop_off_fraction, length);
   const Eigen::Vector3d p_pick = path.position(sc.payload.pick_up_fraction * length);
   const bool with_payload = setup.condition.payload_kg > 0;
   const GustSpec& gust = sc.disturbances.gust;
@@ -260,11 +261,12 @@ TrialResult fly_trial(const TrialSetup& setup,
   for (long long k = 0; k < ticks; ++k) {
     const double t = double(k) * dt;
     const bool moving = k >= settle_ticks;
-    const double s = moving ? std::min(v * (t - sc.settle_s), length) : 0.0;
+    const double s = moving ? std::min(speed.arc_length(t - sc.settle_s), length) : 0.0;
     const SE3<float> T_WG = goal_pose(sc, path, s);
     // What the controller is given: the same goal, or the one preview_s ahead on the path.
     const double preview = sc.trajectory.preview_s;
-    const double s_cmd_raw = v * (t - sc.settle_s + std::max(preview, 0.0));
+    const double tau_cmd = t - sc.settle_s + std::max(preview, 0.0);
+    const double s_cmd_raw = speed.arc_length(tau_cmd);
     const SE3<float> T_WG_cmd =
         preview > 0.0 ? goal_pose(sc, path, std::min(std::max(s_cmd_raw, 0.0), length)) : T_WG;
     // The commanded goal's motion, for controllers with params.goal_motion enabled: at rest
@@ -272,7 +274,7 @@ TrialResult fly_trial(const TrialSetup& setup,
     // curvature vector; the acceleration taken the controller's acceleration preview ahead.
     if (goal_motion_used) {
       const PathGoalMotion gm =
-          path_goal_motion(path, v, s_cmd_raw, sc.controller.goal_acceleration_preview_s);
+          path_goal_motion(path, speed, tau_cmd, sc.controller.goal_acceleration_preview_s);
       fc.set_goal_motion(gm.velocity.cast<float>(), gm.acceleration.cast<float>());
     }
     const Eigen::Vector3d p_E = plant.ee_position();

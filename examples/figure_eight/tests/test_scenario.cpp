@@ -148,6 +148,25 @@ TEST_CASE("The paper scenario parses to the paper's four conditions", "[apps][fi
   const ControllerSpec gc = from_scratch("paper_window128_gravity.json", "window128");
   CHECK_FALSE(gc.goal_trim);
   CHECK(gc.goal_acceleration_preview_s == 0.2);
+  // ... and their variants with the speed ramp (1 s); the trim chosen again for each
+  const ControllerSpec pr = from_scratch("paper_window128_preview_ramp.json", "window128");
+  CHECK_FALSE(pr.goal_trim);
+  CHECK(pr.goal_acceleration_preview_s == 0.2);
+  CHECK_FALSE(pr.goal_apparent_gravity);
+  const ControllerSpec gr = from_scratch("paper_window128_gravity_ramp.json", "window128");
+  CHECK(gr.goal_trim);
+  CHECK(gr.trim_gains[0] == 1.0);
+  CHECK(gr.trim_gains[1] == 1.0);
+  CHECK(gr.goal_acceleration_preview_s == 0.2);
+  CHECK(gr.goal_apparent_gravity);
+  for (const char* file :
+       {"paper_window128_preview_ramp.json", "paper_window128_gravity_ramp.json"}) {
+    const ScenarioResult ramped = load_scenario(kDir + "/" + file);
+    REQUIRE(ramped.ok);
+    CHECK(ramped.scenario.trajectory.speed_ramp_s == 1.0);
+  }
+  CHECK(load_scenario(kDir + "/paper_window128_gravity.json").scenario.trajectory.speed_ramp_s ==
+        0.0);
   CHECK(gc.goal_apparent_gravity);
 }
 
@@ -158,32 +177,110 @@ TEST_CASE("The path's goal motion: tangent velocity, curvature acceleration ahea
   t.half_height_m = 0.5;
   const Lemniscate path(t);
   const double v = 1.0, L = path.total_length_m();
+  const SpeedProfile at_v{v, 0.0}, at_half{0.5, 0.0};  // no ramp: s = v tau
   for (const double s : {0.4, 1.7, 3.1, 5.5}) {
     INFO("s " << s);
-    const PathGoalMotion m0 = path_goal_motion(path, v, s, 0.0);
+    const PathGoalMotion m0 = path_goal_motion(path, at_v, s / v, 0.0);
     CHECK((m0.velocity - v * path.tangent(s)).norm() == 0.0);
     CHECK((m0.acceleration - v * v * path.curvature_vector(s)).norm() == 0.0);
     // the velocity stays the goal's own; the acceleration is the path's 0.2 s (0.2 m) ahead
-    const PathGoalMotion m = path_goal_motion(path, v, s, 0.2);
+    const PathGoalMotion m = path_goal_motion(path, at_v, s / v, 0.2);
     CHECK((m.velocity - m0.velocity).norm() == 0.0);
-    CHECK((m.acceleration - path_goal_motion(path, v, s + 0.2, 0.0).acceleration).norm() == 0.0);
+    CHECK((m.acceleration - path_goal_motion(path, at_v, (s + 0.2) / v, 0.0).acceleration).norm() ==
+          0.0);
     CHECK((m.acceleration - m0.acceleration).norm() > 0.01);  // the curvature changes that fast
     // at half the speed the same time ahead is half the arc length, and a quarter of v^2
-    const PathGoalMotion h = path_goal_motion(path, 0.5, s, 0.2);
+    const PathGoalMotion h = path_goal_motion(path, at_half, s / 0.5, 0.2);
     CHECK((h.acceleration - 0.25 * path.curvature_vector(s + 0.1)).norm() < 1e-15);
   }
   // At rest before the start and after the end; ahead of the start the acceleration comes
   // first, the velocity only once the goal moves.
   for (const double s : {-1.0, 0.0, L, L + 0.5}) {
-    const PathGoalMotion m = path_goal_motion(path, v, s, 0.0);
+    const PathGoalMotion m = path_goal_motion(path, at_v, s / v, 0.0);
     CHECK(m.velocity.norm() == 0.0);
     CHECK(m.acceleration.norm() == 0.0);
   }
-  const PathGoalMotion early = path_goal_motion(path, v, -0.1, 0.2);
+  const PathGoalMotion early = path_goal_motion(path, at_v, -0.1, 0.2);
   CHECK(early.velocity.norm() == 0.0);
   CHECK((early.acceleration - path.curvature_vector(0.1)).norm() == 0.0);
-  CHECK(path_goal_motion(path, v, L - 0.1, 0.2).acceleration.norm() == 0.0);
-  CHECK(path_goal_motion(path, v, L - 0.1, 0.2).velocity.norm() > 0.99);
+  CHECK(path_goal_motion(path, at_v, L - 0.1, 0.2).acceleration.norm() == 0.0);
+  CHECK(path_goal_motion(path, at_v, L - 0.1, 0.2).velocity.norm() > 0.99);
+}
+
+TEST_CASE("The speed ramp: a smooth start to the nominal speed, and the goal motion along it",
+          "[apps][figure_eight]") {
+  const double v = 1.0, T = 1.0;
+  const SpeedProfile ramp{v, T}, step{v, 0.0};
+  // Closed-form values: s(T) = v T / 2, the speed v from T on, the acceleration's peak
+  // 1.5 v / T at T / 2 and zero at both ends; at rest before the start.
+  CHECK(ramp.arc_length(T) == Approx(0.5 * v * T).margin(1e-15));
+  CHECK(ramp.arc_length(3.0) == 0.5 * v * T + v * 2.0);
+  CHECK(ramp.speed(T) == v);
+  CHECK(ramp.speed(0.5 * T) == Approx(0.5 * v).margin(1e-15));
+  CHECK(ramp.acceleration(0.5 * T) == Approx(1.5 * v / T).margin(1e-15));
+  CHECK(ramp.acceleration(1e-9) < 1e-8);
+  CHECK(ramp.acceleration(T - 1e-9) < 1e-8);
+  for (const double tau : {-0.5, 0.0}) {
+    CHECK(ramp.speed(tau) == 0.0);
+    CHECK(ramp.acceleration(tau) == 0.0);
+  }
+  // speed() and acceleration() are the derivatives of arc_length() and speed() (central
+  // differences, h = 1e-5 s: truncation h^2 |d3s/dt3| / 6 < 1e-9 with |d3s/dt3| <= 6 v / T^2,
+  // round-off about 1e-11), also across the ramp's end, where the speed is C^1 (before the
+  // start arc_length() is the path's extension v tau, which callers treat as the start).
+  const double h = 1e-5;
+  for (double tau = 0.03125; tau <= 1.3; tau += 0.0625) {
+    INFO("tau " << tau);
+    CHECK((ramp.arc_length(tau + h) - ramp.arc_length(tau - h)) / (2 * h) ==
+          Approx(ramp.speed(tau)).margin(1e-8));
+    if (std::abs(tau) > h && std::abs(tau - T) > h)  // the third derivative jumps there
+      CHECK((ramp.speed(tau + h) - ramp.speed(tau - h)) / (2 * h) ==
+            Approx(ramp.acceleration(tau)).margin(1e-8));
+  }
+  // The passing times invert arc_length(), inside the ramp and after it; without a ramp they
+  // are the fraction of the duration, exactly as the experiment has always timed them.
+  const double L = 6.0;
+  CHECK(ramp.duration(L) == L / v + 0.5 * T);
+  CHECK(step.duration(L) == L / v);
+  for (const double f : {0.0, 0.01, 0.05, 0.0833, 0.25, 0.75, 1.0}) {
+    INFO("fraction " << f);
+    CHECK(ramp.arc_length(ramp.passing_time(f, L)) == Approx(f * L).margin(1e-11));
+    CHECK(step.passing_time(f, L) == f * (L / v));
+  }
+  CHECK(ramp.passing_time(0.25, L) == 0.25 * L / v + 0.5 * T);  // after the ramp: s / v + T / 2
+
+  // The goal motion along the ramp: the velocity is the derivative of the goal's position and
+  // the acceleration that of its velocity (central differences, h = 1e-4 s; the path's
+  // arc-length inverse is good to about 1e-8 m, which the differences amplify to about 1e-4),
+  // the tangential part being acceleration() during the ramp.
+  TrajectorySpec t;
+  t.half_width_m = 1.0;
+  t.half_height_m = 0.5;
+  const Lemniscate path(t);
+  const double dh = 1e-4;
+  for (const double tau : {0.1, 0.35, 0.6, 0.9, 1.5, 3.0}) {
+    INFO("tau " << tau);
+    const PathGoalMotion m = path_goal_motion(path, ramp, tau, 0.0);
+    const Eigen::Vector3d dp =
+        (path.position(ramp.arc_length(tau + dh)) - path.position(ramp.arc_length(tau - dh))) /
+        (2 * dh);
+    CHECK((m.velocity - dp).norm() < 1e-3);
+    const Eigen::Vector3d dv = (path_goal_motion(path, ramp, tau + dh, 0.0).velocity -
+                                path_goal_motion(path, ramp, tau - dh, 0.0).velocity) /
+                               (2 * dh);
+    CHECK((m.acceleration - dv).norm() < 1e-3);
+    const double s = ramp.arc_length(tau);
+    CHECK(m.acceleration.dot(path.tangent(s)) == Approx(ramp.acceleration(tau)).margin(1e-9));
+    // the preview: the same acceleration, taken that far ahead in time
+    const PathGoalMotion p = path_goal_motion(path, ramp, tau, 0.2);
+    CHECK((p.velocity - m.velocity).norm() == 0.0);
+    CHECK((p.acceleration - path_goal_motion(path, ramp, tau + 0.2, 0.0).acceleration).norm() ==
+          0.0);
+  }
+  // the ramp starts at rest: no velocity step, and before the start only a preview sees motion
+  CHECK(path_goal_motion(path, ramp, 1e-3, 0.0).velocity.norm() < 1e-5);
+  CHECK(path_goal_motion(path, ramp, -0.1, 0.0).acceleration.norm() == 0.0);
+  CHECK(path_goal_motion(path, ramp, -0.1, 0.2).acceleration.norm() > 0.0);
 }
 
 TEST_CASE("Every shipped scenario names policies that load as the app loads them",
@@ -214,7 +311,8 @@ TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight
   CHECK(s.settle_s == 3.0);
   CHECK(s.trajectory.plane == Plane::kHorizontal);
   CHECK(s.trajectory.laps == 1);
-  CHECK(s.trajectory.preview_s == 0.0);  // the paper's experiment: the goal itself
+  CHECK(s.trajectory.preview_s == 0.0);     // the paper's experiment: the goal itself
+  CHECK(s.trajectory.speed_ramp_s == 0.0);  // the speed steps to the condition's
   CHECK(s.orientation.mode == OrientationMode::kFixed);
   CHECK(s.payload.tolerance_m == 0.15);
   CHECK(s.max_error_m == 0.5);
@@ -397,6 +495,19 @@ TEST_CASE("Broken scenarios are refused with the field named", "[apps][figure_ei
                                              "x/s.json");
     REQUIRE(ok.ok);
     CHECK(ok.scenario.trajectory.preview_s == 0.4);
+  }
+  SECTION("a speed ramp outside [0, 10] s, or not a number") {
+    for (const char* bad : {"-0.5", "10.5", "\"1\"", "null"}) {
+      const ScenarioError e = rejected(minimal(std::string(R"({"shape": "gerono",
+          "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5, "speed_ramp_s": )") +
+                                               bad + "}"));
+      CHECK(e.field == "trajectory.speed_ramp_s");
+    }
+    const ScenarioResult ok = parse_scenario(minimal(R"({"shape": "gerono",
+        "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5, "speed_ramp_s": 1.5})"),
+                                             "x/s.json");
+    REQUIRE(ok.ok);
+    CHECK(ok.scenario.trajectory.speed_ramp_s == 1.5);
   }
   SECTION("vector of the wrong length, and a bad element") {
     CHECK(rejected(minimal(R"({"shape": "gerono", "centre_m": [0, 1.5],
