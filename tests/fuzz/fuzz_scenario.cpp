@@ -5,7 +5,9 @@
 //    and the offending field's JSON path, except for text that is not JSON at all (whose
 //    expectation then says "valid JSON"); never the parser's internal catch-all;
 //  - an accepted scenario is consistent (one policy per inner loop, conditions present, ranges
-//    respected) and its lemniscate has a finite positive length and finite points.
+//    respected) and its lemniscate has a finite positive length and finite points; for every
+//    condition the goal's speed profile (the speed ramp) takes a finite positive time over the
+//    path and passes the pick-up before the drop-off, both inside it.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -47,6 +49,15 @@ void check(const std::string& text) {
   if (!std::isfinite(L) || !(L > 0)) fail("path length not finite and positive", e);
   for (double f : {0.0, 0.3, 0.999})
     if (!path.position(f * L).allFinite()) fail("path point not finite", e);
+  for (const auto& c : s.conditions) {
+    const figure_eight::SpeedProfile speed{c.speed_m_s, s.trajectory.speed_ramp_s};
+    const double T = speed.duration(L);
+    const double t_pick = speed.passing_time(s.payload.pick_up_fraction, L);
+    const double t_drop = speed.passing_time(s.payload.drop_off_fraction, L);
+    if (!std::isfinite(T) || !(T > 0)) fail("moving duration not finite and positive", e);
+    if (!(t_pick >= 0 && t_pick < t_drop && t_drop <= T))
+      fail("pick-up and drop-off times out of order", e);
+  }
 }
 
 }  // namespace
