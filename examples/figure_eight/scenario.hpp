@@ -35,8 +35,8 @@ struct TrajectorySpec {
   double heading_deg = 0;  ///< rotation of the long axis about world z
   int laps = 1;
   /// The controller is handed the goal preview_s ahead on the path (the pose at arc length
-  /// v (t + preview_s), a lead taken from the planned path); errors, grasp and success are
-  /// measured against the true goal at v t. 0: the goal itself, the paper's experiment. [s]
+  /// s(t + preview_s), a lead taken from the planned path); errors, grasp and success are
+  /// measured against the true goal at s(t). 0: the goal itself, the paper's experiment. [s]
   double preview_s = 0;
   /// The goal's speed rises smoothly from rest to the condition's speed over this long after the
   /// hover (SpeedProfile in path.hpp); 0: it moves at that speed from the first tick, the speed

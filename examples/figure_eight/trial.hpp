@@ -270,8 +270,9 @@ TrialResult fly_trial(const TrialSetup& setup,
     const SE3<float> T_WG_cmd =
         preview > 0.0 ? goal_pose(sc, path, std::min(std::max(s_cmd_raw, 0.0), length)) : T_WG;
     // The commanded goal's motion, for controllers with params.goal_motion enabled: at rest
-    // before it starts and after it stops, otherwise v along the path and v^2 times its
-    // curvature vector; the acceleration taken the controller's acceleration preview ahead.
+    // before it starts and after it stops, otherwise its speed along the path and that speed
+    // squared times the curvature vector (plus the ramp's tangential acceleration); the
+    // acceleration taken the controller's acceleration preview ahead.
     if (goal_motion_used) {
       const PathGoalMotion gm =
           path_goal_motion(path, speed, tau_cmd, sc.controller.goal_acceleration_preview_s);
