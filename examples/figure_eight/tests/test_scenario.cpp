@@ -483,29 +483,23 @@ TEST_CASE("Broken scenarios are refused with the field named", "[apps][figure_ei
     CHECK(e.field == "trajectory.half_width_m");
     CHECK(e.expected.find("a number in [") == 0);
   }
+  // The minimal trajectory with one more field, `field`: `value` (JSON text).
+  const auto trajectory_with = [](const std::string& field, const std::string& value) {
+    return minimal(R"({"shape": "gerono", "centre_m": [0, 0, 1.5], "half_width_m": 1,
+        "half_height_m": 0.5, ")" +
+                   field + "\": " + value + "}");
+  };
   SECTION("a path preview outside [0, 5] s, or not a number") {
-    for (const char* bad : {"-0.1", "5.5", "\"0.4\""}) {
-      const ScenarioError e = rejected(minimal(std::string(R"({"shape": "gerono",
-          "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5, "preview_s": )") +
-                                               bad + "}"));
-      CHECK(e.field == "trajectory.preview_s");
-    }
-    const ScenarioResult ok = parse_scenario(minimal(R"({"shape": "gerono",
-        "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5, "preview_s": 0.4})"),
-                                             "x/s.json");
+    for (const char* bad : {"-0.1", "5.5", "\"0.4\""})
+      CHECK(rejected(trajectory_with("preview_s", bad)).field == "trajectory.preview_s");
+    const ScenarioResult ok = parse_scenario(trajectory_with("preview_s", "0.4"), "x/s.json");
     REQUIRE(ok.ok);
     CHECK(ok.scenario.trajectory.preview_s == 0.4);
   }
   SECTION("a speed ramp outside [0, 10] s, or not a number") {
-    for (const char* bad : {"-0.5", "10.5", "\"1\"", "null"}) {
-      const ScenarioError e = rejected(minimal(std::string(R"({"shape": "gerono",
-          "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5, "speed_ramp_s": )") +
-                                               bad + "}"));
-      CHECK(e.field == "trajectory.speed_ramp_s");
-    }
-    const ScenarioResult ok = parse_scenario(minimal(R"({"shape": "gerono",
-        "centre_m": [0, 0, 1.5], "half_width_m": 1, "half_height_m": 0.5, "speed_ramp_s": 1.5})"),
-                                             "x/s.json");
+    for (const char* bad : {"-0.5", "10.5", "\"1\"", "null"})
+      CHECK(rejected(trajectory_with("speed_ramp_s", bad)).field == "trajectory.speed_ramp_s");
+    const ScenarioResult ok = parse_scenario(trajectory_with("speed_ramp_s", "1.5"), "x/s.json");
     REQUIRE(ok.ok);
     CHECK(ok.scenario.trajectory.speed_ramp_s == 1.5);
   }
