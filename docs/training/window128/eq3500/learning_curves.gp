@@ -1,7 +1,7 @@
 # Periodic evaluation (256 static goals, deterministic policy) of the capped 128-step-window
 # command run to 3500 iterations for every loop and seed, two runs side by side on one core each
-# (docs/learning.md, "3500 iterations for every loop"), against wall time. From the repository
-# root:
+# (docs/learning.md, "3500 iterations for every loop and seed"), against wall time. From the
+# repository root:
 #   gnuplot docs/training/window128/eq3500/learning_curves.gp
 set datafile separator ','
 set key below maxrows 3
