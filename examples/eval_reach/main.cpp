@@ -53,8 +53,9 @@ struct LoopResult {
 
 // Task settings of the evaluation (the training task's, with the options applied).
 template <typename Scalar>
-learning::ReachTaskParams<Scalar> task_params(const Options& o) {
+learning::ReachTaskParams<Scalar> task_params(const Options& o, const std::string& loop) {
   learning::ReachTaskParams<Scalar> tp;
+  tp.literal_estimator = loop == "tde-literal";
   tp.threads = o.threads;
   tp.plant.randomization.enabled = !o.no_randomization;
   tp.goal_speed_max_m_s = Scalar(o.goal_speed_max);
@@ -75,7 +76,7 @@ LoopResult evaluate(const Options& o, const std::string& name, ActorFor&& actor_
   using Scalar = typename Inner::Scalar;
   LoopResult r;
   r.inner_loop = name;
-  learning::ReachTask<Inner> task(task_params<Scalar>(o), o.goals);
+  learning::ReachTask<Inner> task(task_params<Scalar>(o, name), o.goals);
   const auto t0 = std::chrono::steady_clock::now();
   r.eval = learning::evaluate_reach(
       task, o.seed,
@@ -254,7 +255,7 @@ int run(const Options& o, const MlpFileData& d) {
 int run_model_based(const Options& o) {
   using Outer = ModelBasedOuterLoop<float, 3>;
   Outer::Params p;
-  const auto tp = task_params<float>(o);
+  const auto tp = task_params<float>(o, o.inner_loops.front());
   p.arm = tp.plant.platform.arm;
   p.action = default_action_params(p.arm);
   p.dt_s = 1.0f / tp.policy_rate_Hz;
@@ -281,10 +282,10 @@ int main(int argc, char** argv) {
                "fly the hand-written model-based outer loop instead of a policy (a reference)")
       ->excludes(policy_opt);
   app.add_option("--inner-loop", o.inner_loops,
-                 "inner loops to fly it over: tde (ours), pid, indi; several for "
-                 "cross-evaluation (tde,pid,indi)")
+                 "inner loops to fly it over: tde (ours), pid, indi, tde-literal (the "
+                 "estimator as the paper writes it); several for cross-evaluation (tde,pid,indi)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"tde", "pid", "indi"}))
+      ->check(CLI::IsMember({"tde", "pid", "indi", "tde-literal"}))
       ->capture_default_str();
   app.add_option("--goals", o.goals, "goals (episodes) per inner loop")
       ->check(CLI::Range(1, 100000))
@@ -306,7 +307,7 @@ int main(int argc, char** argv) {
   aeromanip_apps::add_controller_options(app, o.controller);
   CLI11_PARSE(app, argc, argv);
   // The task's own validation (the options are range-checked and finite already).
-  if (const char* why = task_params<float>(o).validate()) {
+  if (const char* why = task_params<float>(o, o.inner_loops.front()).validate()) {
     std::fprintf(stderr, "eval_reach: %s\n", why);
     return 2;
   }

@@ -53,4 +53,16 @@ if(AEROMANIP_BUILD_TESTS)
   set_tests_properties(apps:bad:figure_eight:apparent_gravity_without_gain PROPERTIES
                        LABELS "apps" PASS_REGULAR_EXPRESSION
                        "apparent-gravity needs the goal acceleration fed forward")
+  # The model-based outer loop flies no policy: naming one is refused, and so is its gain
+  # without it.
+  add_test(NAME apps:bad:figure_eight:policy_with_model_based
+           COMMAND figure_eight --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/model_based.json
+                   --policy tde=x.amlp)
+  set_tests_properties(apps:bad:figure_eight:policy_with_model_based PROPERTIES LABELS "apps"
+                       PASS_REGULAR_EXPRESSION "flies no policy")
+  add_test(NAME apps:bad:figure_eight:model_based_wn_without_it
+           COMMAND figure_eight --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/quick.json
+                   --model-based-wn 3)
+  set_tests_properties(apps:bad:figure_eight:model_based_wn_without_it PROPERTIES LABELS "apps"
+                       PASS_REGULAR_EXPRESSION "needs the model-based outer loop")
 endif()

@@ -57,6 +57,8 @@ struct Options {
   double goal_motion_gain = -1;       ///< --goal-motion K; < 0 = the file's
   double goal_motion_preview_s = -1;  ///< --goal-motion-preview S; < 0 = the file's
   bool apparent_gravity = false;      ///< --apparent-gravity
+  std::string outer_loop;             ///< --outer-loop; "" = the file's
+  double model_based_wn = -1;         ///< --model-based-wn; < 0 = the file's
 };
 
 /// The controller parameters of inner loop `name` (tde-literal: the paper's raw estimator) with
@@ -93,11 +95,23 @@ struct Cell {
   int terminated = 0, flown = 0;
 };
 
-const char* loop_title(const std::string& l) {
-  if (l == "pid") return "RL+PID";
-  if (l == "indi") return "RL+INDI+PID";
-  if (l == "tde") return "Ours (tde)";
-  return "tde-literal";
+/// The column title of inner loop l; model_based: under the hand-written outer loop ("MB+").
+const char* loop_title(const std::string& l, bool model_based = false) {
+  if (l == "pid") return model_based ? "MB+PID" : "RL+PID";
+  if (l == "indi") return model_based ? "MB+INDI+PID" : "RL+INDI+PID";
+  if (l == "tde") return model_based ? "MB+tde (ours)" : "Ours (tde)";
+  return model_based ? "MB+tde-literal" : "tde-literal";
+}
+
+/// The model-based outer loop for inner loop `name`: the nominal arm, and the action ranges its
+/// controller decodes with (a yaw range of the scenario changes them).
+ModelBasedOuter::Params model_based_params(const Scenario& sc, const std::string& name) {
+  ModelBasedOuter::Params p;
+  p.arm = aeromanip::default_platform<float>().arm;
+  p.action = loop_params<aeromanip::DelayEstimatorController<float, 3>>(sc, name).action;
+  p.dt_s = float(1.0 / kPolicyRateHz);
+  p.wn_rad_s = float(sc.model_based_wn_rad_s);
+  return p;
 }
 
 std::string condition_tag(const Condition& c) {
@@ -125,8 +139,8 @@ nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlo
 /// Fly the trials of one job list on one plant type, `threads` workers pulling jobs in order;
 /// every trial's outcome depends only on its own setup, so the results do not depend on the
 /// thread count.
-template <class PlantT>
-bool run_all(const Scenario& sc, const Lemniscate& path, const std::vector<Actor>& actors,
+template <class PlantT, class Outer>
+bool run_all(const Scenario& sc, const Lemniscate& path, const std::vector<Outer>& actors,
              std::vector<Cell>& cells, int threads, bool trace, std::string& error) {
   std::vector<std::uint64_t> seeds(static_cast<std::size_t>(sc.trials));
   aeromanip::sim::Rng seeder(sc.seed);
@@ -153,8 +167,8 @@ bool run_all(const Scenario& sc, const Lemniscate& path, const std::vector<Actor
   const bool tty = isatty(fileno(stderr)) != 0;
   const auto t0 = std::chrono::steady_clock::now();
   const auto worker = [&]() {
-    std::vector<std::unique_ptr<Actor>> mine;  // a policy copy per loop (update() has state)
-    for (const Actor& a : actors) mine.emplace_back(new Actor(a));
+    std::vector<std::unique_ptr<Outer>> mine;  // a policy copy per loop (update() has state)
+    for (const Outer& a : actors) mine.emplace_back(new Outer(a));
     PlantT plant(path);
     for (;;) {
       const std::size_t j = next.fetch_add(1);
@@ -167,16 +181,19 @@ bool run_all(const Scenario& sc, const Lemniscate& path, const std::vector<Actor
       setup.seed = seeds[jobs[j].trial];
       setup.record_trace = trace;
       const std::string& loop = sc.inner_loops[cell.loop];
-      Actor& actor = *mine[cell.loop];
+      Outer& actor = *mine[cell.loop];
       TrialResult r;
       if (loop == "pid")
-        r = fly_trial<aeromanip::CascadedPidController<float, 3>>(setup, p_pid, actor, plant);
+        r = fly_trial<aeromanip::CascadedPidController<float, 3>, Outer>(setup, p_pid, actor,
+                                                                         plant);
       else if (loop == "indi")
-        r = fly_trial<aeromanip::IndiController<float, 3>>(setup, p_indi, actor, plant);
+        r = fly_trial<aeromanip::IndiController<float, 3>, Outer>(setup, p_indi, actor, plant);
       else if (loop == "tde")
-        r = fly_trial<aeromanip::DelayEstimatorController<float, 3>>(setup, p_tde, actor, plant);
+        r = fly_trial<aeromanip::DelayEstimatorController<float, 3>, Outer>(setup, p_tde, actor,
+                                                                            plant);
       else
-        r = fly_trial<aeromanip::DelayEstimatorController<float, 3>>(setup, p_lit, actor, plant);
+        r = fly_trial<aeromanip::DelayEstimatorController<float, 3>, Outer>(setup, p_lit, actor,
+                                                                            plant);
       cell.trials[jobs[j].trial] = std::move(r);
       const std::size_t d = done.fetch_add(1) + 1;
       if (jobs.size() >= 8) {
@@ -306,7 +323,8 @@ void write_plots(const Scenario& sc, const Lemniscate& path, const std::vector<C
     for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
       g << ", \\\n  'trials/" << tag << "_" << sc.inner_loops[l]
         << "_trial00.csv' every ::1 using 5:" << (vertical ? 7 : 6) << " with lines lw 1.5 lc rgb '"
-        << colours[l % 4] << "' title '" << loop_title(sc.inner_loops[l]) << "'";
+        << colours[l % 4] << "' title '"
+        << loop_title(sc.inner_loops[l], sc.outer_loop == "model_based") << "'";
     g << ", \\\n  'plots/markers.csv' every ::1::1 using 1:" << (vertical ? 3 : 2)
       << " with points pt 7 ps 2.5 lc rgb '#9467bd' title 'pick-up'"
       << ", \\\n  'plots/markers.csv' every ::2::2 using 1:" << (vertical ? 3 : 2)
@@ -331,7 +349,7 @@ void write_plots(const Scenario& sc, const Lemniscate& path, const std::vector<C
     for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
       g << (l == 0 ? "" : ", \\\n  ") << "'trials/" << tag << "_" << sc.inner_loops[l]
         << "_trial00.csv' every ::1 using 1:8 with lines lw 1.5 lc rgb '" << colours[l % 4]
-        << "' title '" << loop_title(sc.inner_loops[l]) << "'";
+        << "' title '" << loop_title(sc.inner_loops[l], sc.outer_loop == "model_based") << "'";
     g << "\nunset arrow\nunset label\n";
     // Bar chart of the table.
     g << "set output 'plots/table." << ext << "'\n"
@@ -348,7 +366,8 @@ void write_plots(const Scenario& sc, const Lemniscate& path, const std::vector<C
       for (const Cell& cell : cells) any = any || (cell.loop == l && std::isfinite(cell.mean_rmse));
       if (!any) continue;
       g << (first ? "" : ", \\\n  ") << "'plots/table.dat' using " << 2 + 2 * l << ":" << 3 + 2 * l
-        << (first ? ":xtic(1)" : "") << " title '" << loop_title(sc.inner_loops[l]) << "' lc rgb '"
+        << (first ? ":xtic(1)" : "") << " title '"
+        << loop_title(sc.inner_loops[l], sc.outer_loop == "model_based") << "' lc rgb '"
         << colours[l % 4] << "'";
       first = false;
     }
@@ -493,6 +512,34 @@ int run(const Options& o) {
         "figure_eight: the goal's speed ramps up from rest over %.2f s (the error during the "
         "ramp counts)\n",
         sc.trajectory.speed_ramp_s);
+  if (!o.outer_loop.empty() && o.outer_loop != sc.outer_loop) {
+    if (o.outer_loop == "policy") {
+      std::fprintf(stderr,
+                   "figure_eight: --outer-loop policy: %s names no policies (its outer_loop is "
+                   "\"model_based\"); use a scenario with policies\n",
+                   o.scenario_path.c_str());
+      return 2;
+    }
+    sc.outer_loop = o.outer_loop;
+    sc.policy_paths.assign(sc.inner_loops.size(), std::string());
+    sc.policy_fields.assign(sc.inner_loops.size(), std::string());
+  }
+  const bool model_based = sc.outer_loop == "model_based";
+  if (o.model_based_wn > 0) {
+    if (!model_based) {
+      std::fprintf(stderr,
+                   "figure_eight: --model-based-wn needs the model-based outer loop (outer_loop "
+                   "\"model_based\" or --outer-loop model_based)\n");
+      return 2;
+    }
+    sc.model_based_wn_rad_s = o.model_based_wn;
+  }
+  if (model_based && !o.policy_overrides.empty()) {
+    std::fprintf(stderr,
+                 "figure_eight: --policy: the outer loop is the model-based one (outer_loop "
+                 "\"model_based\"), which flies no policy\n");
+    return 2;
+  }
   for (const std::string& ov : o.policy_overrides) {
     const std::size_t eq = ov.find('=');
     const std::string name = eq == std::string::npos ? std::string() : ov.substr(0, eq);
@@ -524,8 +571,19 @@ int run(const Options& o) {
   }
 #endif
   // Every policy is loaded (and its goldens checked) before anything flies.
-  std::vector<Actor> actors(sc.inner_loops.size());
-  for (std::size_t l = 0; l < sc.inner_loops.size(); ++l) {
+  std::vector<Actor> actors(model_based ? 0 : sc.inner_loops.size());
+  std::vector<ModelBasedOuter> outers;
+  if (model_based)
+    for (const std::string& l : sc.inner_loops) {
+      const ModelBasedOuter::Params p = model_based_params(sc, l);
+      if (const char* m = p.validate()) {
+        std::fprintf(stderr, "figure_eight: %s: inner loop %s: %s\n", o.scenario_path.c_str(),
+                     l.c_str(), m);
+        return 2;
+      }
+      outers.emplace_back(p);
+    }
+  for (std::size_t l = 0; l < actors.size(); ++l) {
     const aeromanip::MlpLoadResult r = load_actor_file(sc.policy_paths[l], actors[l]);
     if (!r.ok()) {
       std::fprintf(stderr,
@@ -550,8 +608,14 @@ int run(const Options& o) {
       path.lap_length_m(), sc.trajectory.centre_m.x(), sc.trajectory.centre_m.y(),
       sc.trajectory.centre_m.z(),
       sc.trajectory.plane == Plane::kHorizontal ? "horizontal" : "vertical");
-  for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
-    std::printf("policy %-11s %s\n", sc.inner_loops[l].c_str(), sc.policy_paths[l].c_str());
+  if (model_based)
+    std::printf(
+        "outer loop: the hand-written model-based one (pipeline/model_based_outer_loop.hpp, wn "
+        "%.2f rad/s) over every inner loop, not the RL policies\n",
+        sc.model_based_wn_rad_s);
+  else
+    for (std::size_t l = 0; l < sc.inner_loops.size(); ++l)
+      std::printf("policy %-11s %s\n", sc.inner_loops[l].c_str(), sc.policy_paths[l].c_str());
   std::fflush(stdout);
 
   const bool trace = !o.out.empty();
@@ -559,10 +623,13 @@ int run(const Options& o) {
   const auto t0 = std::chrono::steady_clock::now();
   bool ok = false;
   if (sc.plant == "ours") {
-    ok = run_all<OursPlant>(sc, path, actors, cells, o.threads, trace, error);
+    ok = model_based ? run_all<OursPlant>(sc, path, outers, cells, o.threads, trace, error)
+                     : run_all<OursPlant>(sc, path, actors, cells, o.threads, trace, error);
   } else {
 #ifdef AEROMANIP_WITH_MUJOCO
-    ok = run_all<MujocoPlantAdapter>(sc, path, actors, cells, o.threads, trace, error);
+    ok = model_based
+             ? run_all<MujocoPlantAdapter>(sc, path, outers, cells, o.threads, trace, error)
+             : run_all<MujocoPlantAdapter>(sc, path, actors, cells, o.threads, trace, error);
 #endif
   }
   if (!ok) {
@@ -613,7 +680,7 @@ int run(const Options& o) {
   std::printf("\nBaseline comparison on the figure-eight path: RMSE [m] / success rate [%%]\n");
   if (o.rows == "conditions") {
     std::printf("%-8s %-9s", "Payload", "Speed");
-    for (const std::string& l : sc.inner_loops) std::printf(" %15s", loop_title(l));
+    for (const std::string& l : sc.inner_loops) std::printf(" %15s", loop_title(l, model_based));
     std::printf("\n");
     for (std::size_t c = 0; c < sc.conditions.size(); ++c) {
       std::printf(
@@ -628,11 +695,11 @@ int run(const Options& o) {
     std::printf("\n%-18s", "RMSE red. [%]");
     for (std::size_t l = 0; l < L; ++l) std::printf(" %15s", fixed(100 * reduction[l], 1).c_str());
   } else {
-    std::printf("%-12s", "Inner loop");
+    std::printf("%-14s", "Inner loop");
     for (const Condition& c : sc.conditions) std::printf(" %16s", condition_title(c).c_str());
     std::printf(" %14s %14s\n", "RMSE std. [m]", "RMSE red. [%]");
     for (std::size_t l = 0; l < L; ++l) {
-      std::printf("%-12s", loop_title(sc.inner_loops[l]));
+      std::printf("%-14s", loop_title(sc.inner_loops[l], model_based));
       for (std::size_t c = 0; c < sc.conditions.size(); ++c)
         std::printf(" %16s", entry(c, l).c_str());
       std::printf(" %14s %14s\n", fixed(loop_std[l], 3).c_str(),
@@ -644,10 +711,11 @@ int run(const Options& o) {
       "trials terminated;\nthey count as failures; -- = none flew the whole path); RMSE std: mean "
       "over the conditions of the "
       "std across trials;\nRMSE red.: reduction of the condition-averaged mean RMSE against "
-      "RL+PID. Success: flew the\nwhole path, grasped the payload within %.2f m of the pick-up "
+      "%s. Success: flew the\nwhole path, grasped the payload within %.2f m of the pick-up "
       "point (+-%.1f s), end-effector\nerror <= %.2f m throughout the moving part. %.1f s wall "
       "time on %d thread(s).\n",
-      sc.payload.tolerance_m, sc.payload.window_s, sc.max_error_m, wall_s, o.threads);
+      loop_title("pid", model_based), sc.payload.tolerance_m, sc.payload.window_s, sc.max_error_m,
+      wall_s, o.threads);
 
   if (!o.out.empty()) {
     const fs::path out(o.out);
@@ -701,17 +769,21 @@ int run(const Options& o) {
                          {"plant", sc.plant}});
     nlohmann::json summary = nlohmann::json::array();
     for (std::size_t l = 0; l < L; ++l)
-      summary.push_back({{"inner_loop", sc.inner_loops[l]},
-                         {"policy", sc.policy_paths[l]},
-                         {"heading_frame_deg", num(sc.controller.heading_frame_deg[l])},
-                         {"yaw_range_deg", sc.controller.yaw_range_deg[l]},
-                         {"joint_slew_rad_s", sc.controller.joint_slew_rad_s[l]},
-                         {"mean_rmse_m", num(loop_mean[l])},
-                         {"rmse_std_m", num(loop_std[l])},
-                         {"rmse_reduction_vs_pid", num(reduction[l])}});
+      summary.push_back(
+          {{"inner_loop", sc.inner_loops[l]},
+           {"policy", model_based ? nlohmann::json() : nlohmann::json(sc.policy_paths[l])},
+           {"heading_frame_deg", num(sc.controller.heading_frame_deg[l])},
+           {"yaw_range_deg", sc.controller.yaw_range_deg[l]},
+           {"joint_slew_rad_s", sc.controller.joint_slew_rad_s[l]},
+           {"mean_rmse_m", num(loop_mean[l])},
+           {"rmse_std_m", num(loop_std[l])},
+           {"rmse_reduction_vs_pid", num(reduction[l])}});
     nlohmann::json j{{"scenario", sc.name},
                      {"scenario_file", o.scenario_path},
                      {"plant", sc.plant},
+                     {"outer_loop", sc.outer_loop},
+                     {"model_based_wn_rad_s",
+                      model_based ? nlohmann::json(sc.model_based_wn_rad_s) : nlohmann::json()},
                      {"trials", sc.trials},
                      {"seed", sc.seed},
                      {"lap_length_m", path.lap_length_m()},
@@ -805,6 +877,15 @@ int main(int argc, char** argv) {
                "override controller.goal_motion.apparent_gravity: on (the policies' view is "
                "turned so that the fed-forward acceleration's apparent gravity looks vertical; "
                "needs the acceleration gain)");
+  app.add_option("--outer-loop", o.outer_loop,
+                 "override the scenario's outer_loop: policy (each inner loop's RL policy, the "
+                 "paper's) or model_based (one hand-written outer loop over every inner loop, "
+                 "no policies: a controlled comparison of the inner loops)")
+      ->check(CLI::IsMember({"policy", "model_based"}));
+  app.add_option("--model-based-wn", o.model_based_wn,
+                 "override model_based_wn_rad_s: the model-based outer loop's translational "
+                 "natural frequency [rad/s] (needs outer_loop model_based)")
+      ->check(CLI::Range(0.5, 10.0));
   app.add_option("--json", o.json, "write the table as JSON to FILE");
   app.add_option("--out", o.out,
                  "write per-trial CSV time series (DIR/trials/), trials.csv and gnuplot plots "

@@ -301,6 +301,15 @@ bool read_loops_and_policies(Reader& r, const json& root, Scenario& s) {
       return r.fail(field, "an inner loop not listed before (\"" + name + "\" is repeated)");
     s.inner_loops.push_back(name);
   }
+  if (s.outer_loop == "model_based") {
+    if (r.member(root, "", "policies", false) != nullptr)
+      return r.fail("policies",
+                    "no policies with outer_loop \"model_based\" (the hand-written outer loop "
+                    "commands every inner loop)");
+    s.policy_paths.assign(s.inner_loops.size(), std::string());
+    s.policy_fields.assign(s.inner_loops.size(), std::string());
+    return !r.failed;
+  }
   const json* pol = r.member(root, "", "policies", true);
   if (pol == nullptr) return false;
   if (!r.object(*pol, "policies", {"pid", "indi", "tde", "tde-literal"})) return false;
@@ -463,22 +472,29 @@ ScenarioResult parse_scenario(const std::string& text, const std::string& source
     }
     Scenario& s = res.scenario;
     s.source = source;
-    if (!r.object(
-            root, "",
-            {"name", "plant", "seed", "trials", "settle_s", "trajectory", "orientation", "payload",
-             "disturbances", "success", "inner_loops", "policies", "controller", "conditions"})) {
+    if (!r.object(root, "",
+                  {"name", "plant", "seed", "trials", "settle_s", "trajectory", "orientation",
+                   "payload", "disturbances", "success", "inner_loops", "outer_loop",
+                   "model_based_wn_rad_s", "policies", "controller", "conditions"})) {
       res.error = r.error;
       return res;
     }
     long long trials = s.trials, seed = 1;
-    int plant = 0;
+    int plant = 0, outer = 0;
     r.string(root, "", "name", false, s.name);
     r.choice(root, "", "plant", false, {"ours", "mujoco"}, plant);
+    r.choice(root, "", "outer_loop", false, {"policy", "model_based"}, outer);
+    r.number(root, "", "model_based_wn_rad_s", 0.5, 10.0, false, s.model_based_wn_rad_s);
     r.integer(root, "", "seed", 0, 9007199254740991LL, false, seed);
     r.integer(root, "", "trials", 1, 10000, false, trials);
     r.number(root, "", "settle_s", 0.5, 60.0, false, s.settle_s);
     if (!r.failed) {
       s.plant = plant == 0 ? "ours" : "mujoco";
+      s.outer_loop = outer == 0 ? "policy" : "model_based";
+      if (outer == 0 && root.find("model_based_wn_rad_s") != root.end())
+        r.fail("model_based_wn_rad_s",
+               "no such field with outer_loop \"policy\" (it sets the "
+               "model-based outer loop's gain)");
       s.seed = static_cast<std::uint64_t>(seed);
       s.trials = static_cast<int>(trials);
     }

@@ -131,8 +131,17 @@ struct Scenario {
   DisturbanceSpec disturbances;
   double max_error_m = 0.5;  ///< success: end-effector error bound over the whole moving part
   std::vector<std::string> inner_loops;
+  /// What commands every inner loop: "policy" (each inner loop's RL policy, the paper's
+  /// experiment) or "model_based" (the one hand-written outer loop of
+  /// pipeline/model_based_outer_loop.hpp over every inner loop: a controlled comparison of the
+  /// inner loops, not the paper's; no policies are named then).
+  std::string outer_loop = "policy";
+  /// The model-based outer loop's translational natural frequency [rad/s] (its
+  /// Params::wn_rad_s, damping 1; only with outer_loop "model_based").
+  double model_based_wn_rad_s = 2.0;
   /// Policy file per inner loop, in inner_loops order, resolved against the scenario file's
-  /// folder when relative. tde-literal flies the tde policy unless it names its own.
+  /// folder when relative ("" with outer_loop "model_based"). tde-literal flies the tde policy
+  /// unless it names its own.
   std::vector<std::string> policy_paths;
   /// The field each policy path came from ("policies.tde", ...), for messages.
   std::vector<std::string> policy_fields;

@@ -22,6 +22,7 @@
 #include "aeromanip/control/pid.hpp"
 #include "aeromanip/kinematics/forward_kinematics.hpp"
 #include "aeromanip/pipeline/flight_controller.hpp"
+#include "aeromanip/pipeline/model_based_outer_loop.hpp"
 #include "aeromanip/policy/mlp.hpp"
 #include "aeromanip/sim/environment.hpp"
 #include "aeromanip/sim/flight_measurement.hpp"
@@ -35,6 +36,8 @@
 namespace figure_eight {
 
 using Actor = aeromanip::CompactActorf;
+/// The hand-written outer loop (scenario outer_loop "model_based").
+using ModelBasedOuter = aeromanip::ModelBasedOuterLoop<float, 3>;
 
 /// Grasp state of a trace sample.
 enum class GraspState : int { kBefore = 0, kHolding = 1, kReleased = 2, kMissed = 3 };
@@ -210,13 +213,14 @@ inline aeromanip::SE3<float> goal_pose(const Scenario& sc, const Lemniscate& pat
   return aeromanip::goal_from_position_rpy<float>(p.cast<float>(), rpy.cast<float>());
 }
 
-/// Fly one trial with controller parameters `params` and policy `actor` on plant `plant`.
-template <class Inner, class PlantT>
+/// Fly one trial with controller parameters `params` and outer loop `actor` (an RL policy or the
+/// model-based outer loop) on plant `plant`.
+template <class Inner, class Outer, class PlantT>
 TrialResult fly_trial(const TrialSetup& setup,
-                      const typename aeromanip::FlightController<Inner, Actor>::Params& params,
-                      Actor& actor, PlantT& plant) {
+                      const typename aeromanip::FlightController<Inner, Outer>::Params& params,
+                      Outer& actor, PlantT& plant) {
   using namespace aeromanip;
-  using Controller = FlightController<Inner, Actor>;
+  using Controller = FlightController<Inner, Outer>;
   const Scenario& sc = *setup.scenario;
   const Lemniscate& path = *setup.path;
   TrialResult res;
@@ -370,13 +374,7 @@ typename aeromanip::FlightController<Inner, Actor>::Params controller_params(boo
   using namespace aeromanip;
   auto p = FlightController<Inner, Actor>::default_params(
       default_platform<float>(), float(kPolicyRateHz), float(kInnerRateHz));
-  if constexpr (std::is_same<Inner, DelayEstimatorController<float, 3>>::value) {
-    if (literal) {
-      p.feed_back_achieved_torque = false;
-      p.inner.base_actuator_tau_s = 0.0f;
-      p.inner.joint_actuator_tau_s = 0.0f;
-    }
-  }
+  if (literal) set_paper_literal_estimator(p);
   return p;
 }
 

@@ -220,6 +220,7 @@ int train(const Options& o) {
   tp.goal_speed_max_m_s = Scalar(o.goal_speed_max);
   tp.goal_turn_rate_max_rad_s = Scalar(o.goal_turn_rate_max);
   o.controller.apply(tp);
+  tp.literal_estimator = o.inner_loop == "tde-literal";
   if (o.reward_pos.size() == 4)
     tp.reward.pos = {Scalar(o.reward_pos[0]), Scalar(o.reward_pos[1]), Scalar(o.reward_pos[2]),
                      Scalar(o.reward_pos[3])};
@@ -629,8 +630,10 @@ int main(int argc, char** argv) {
                  "4096")
       ->check(CLI::IsMember({"paper", "cpu"}))
       ->capture_default_str();
-  app.add_option("--inner-loop", o.inner_loop, "tde (ours), pid or indi")
-      ->check(CLI::IsMember({"tde", "pid", "indi"}))
+  app.add_option("--inner-loop", o.inner_loop,
+                 "tde (ours), pid, indi, or tde-literal (the estimator as the paper writes it: "
+                 "raw tau(t - L) fed back, no actuator model)")
+      ->check(CLI::IsMember({"tde", "pid", "indi", "tde-literal"}))
       ->capture_default_str();
   app.add_option("--iterations", o.iterations, "PPO iterations to run (more after --resume)")
       ->check(CLI::PositiveNumber)

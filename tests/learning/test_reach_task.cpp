@@ -441,6 +441,36 @@ TEST_CASE("reach task: float, PID inner loop", "[reach]") {
   }
 }
 
+TEST_CASE("reach task: the paper-literal estimator is the deployed controller's setting",
+          "[reach]") {
+  learning::ReachTaskParams<float> p;
+  p.literal_estimator = false;
+  const learning::ReachTask<DelayEstimatorController<float, 3>> ours(p, 2);
+  p.literal_estimator = true;
+  const learning::ReachTask<DelayEstimatorController<float, 3>> lit(p, 2);
+  // The flight controllers of the task are configured as the figure-eight app's tde-literal row
+  // (set_paper_literal_estimator); ours keeps the actuator model and the mixer feedback.
+  CHECK(ours.controller_params().feed_back_achieved_torque);
+  CHECK(ours.controller_params().inner.base_actuator_tau_s > 0.0f);
+  CHECK_FALSE(lit.controller_params().feed_back_achieved_torque);
+  CHECK(lit.controller_params().inner.base_actuator_tau_s == 0.0f);
+  CHECK(lit.controller_params().inner.joint_actuator_tau_s == 0.0f);
+  // The same seeds and actions give different flights (the setting reaches the loop).
+  learning::ReachTask<DelayEstimatorController<float, 3>> a(p, 2), b(ours.params(), 2);
+  learning::BatchMatrix<float> oa, ob;
+  a.reset(5, oa);
+  b.reset(5, ob);
+  REQUIRE(oa == ob);
+  learning::EnvStep<float> sa, sb;
+  learning::BatchMatrix<float> act = learning::BatchMatrix<float>::Constant(10, 2, 0.2f);
+  for (int t = 0; t < 20; ++t) {
+    a.step(act, sa);
+    b.step(act, sb);
+    REQUIRE(sa.obs.allFinite());
+  }
+  CHECK((sa.obs - sb.obs).cwiseAbs().maxCoeff() > 1e-4f);
+}
+
 TEST_CASE("reach task: PPO iterates on it, and a checkpoint restores the trainer", "[reach]") {
   learning::ReachTaskParams<float> p;
   learning::ReachTask<DelayEstimatorController<float, 3>> task(p, 8);

@@ -303,6 +303,57 @@ TEMPLATE_TEST_CASE("Configuration errors are caught at init with a message", "[p
   }
 }
 
+TEMPLATE_TEST_CASE("The paper-literal estimator: raw tau(t - L) fed back, no actuator model",
+                   "[pipeline]", float, double) {
+  using S = TestType;
+  using Tde = DelayEstimatorController<S, 3>;
+  const auto plat = default_platform<S>();
+  const auto ours = Pipe<S, Tde>::default_params(plat);
+  // The project's default form: the rotor lag models the base torque, the mixer's achieved
+  // torque is fed back.
+  REQUIRE(ours.feed_back_achieved_torque);
+  REQUIRE(ours.inner.base_actuator_tau_s == plat.rotor.tau_up_s);
+  REQUIRE(ours.inner.base_actuator_tau_s > S(0));
+  auto lit = ours;
+  REQUIRE(set_paper_literal_estimator(lit));
+  CHECK_FALSE(lit.feed_back_achieved_torque);
+  CHECK(lit.inner.base_actuator_tau_s == S(0));
+  CHECK(lit.inner.joint_actuator_tau_s == S(0));
+  CHECK(lit.validate() == nullptr);
+  // Everything else is left as it was.
+  CHECK(lit.inner.kp == ours.inner.kp);
+  CHECK(lit.inner.Mbar == ours.inner.Mbar);
+  CHECK(lit.inner.accel_cutoff_Hz == ours.inner.accel_cutoff_Hz);
+
+  // Baselines have no actuator model: refused, nothing changed.
+  auto pid = Pipe<S, CascadedPidController<S, 3>>::default_params(plat);
+  auto indi = Pipe<S, IndiController<S, 3>>::default_params(plat);
+  CHECK_FALSE(set_paper_literal_estimator(pid));
+  CHECK_FALSE(set_paper_literal_estimator(indi));
+  CHECK(pid.feed_back_achieved_torque);
+  CHECK(indi.feed_back_achieved_torque);
+
+  // Flown on the same measurements and action the two forms command different base torques once
+  // the first commands are in the delay line (the literal H-hat holds the raw command, ours its
+  // lagged response), and both stay finite.
+  CountingPolicy<S> pa, pb;
+  pa.value(0) = pb.value(0) = S(0.4);  // a lateral acceleration: a tilt, so a torque
+  Pipe<S, Tde> a(ours, pa), b(lit, pb);
+  a.arm();
+  b.arm();
+  const auto m = hover_measurement<S>();
+  S max_diff = 0;
+  for (int k = 0; k < 30; ++k) {
+    const auto& oa = a.step(m, goal<S>());
+    const auto ta = oa.rotor_thrust_N;
+    const auto& ob = b.step(m, goal<S>());
+    REQUIRE(ta.allFinite());
+    REQUIRE(ob.rotor_thrust_N.allFinite());
+    max_diff = std::max(max_diff, (ta - ob.rotor_thrust_N).cwiseAbs().maxCoeff());
+  }
+  CHECK(max_diff > S(1e-3));
+}
+
 TEMPLATE_TEST_CASE("PX4 setpoints: the quad-X closed form", "[pipeline][px4]", float, double) {
   using S = TestType;
   const auto plat = default_platform<S>();

@@ -285,12 +285,19 @@ TEST_CASE("The speed ramp: a smooth start to the nominal speed, and the goal mot
 
 TEST_CASE("Every shipped scenario names policies that load as the app loads them",
           "[apps][figure_eight]") {
-  for (const char* name : {"quick.json", "paper.json", "paper_heading.json",
-                           "paper_goal_motion.json", "paper_lambda1.json", "paper_window128.json",
-                           "paper_window128_preview.json", "paper_window128_gravity.json"}) {
+  for (const char* name :
+       {"quick.json", "paper.json", "paper_heading.json", "paper_goal_motion.json",
+        "paper_lambda1.json", "paper_window128.json", "paper_window128_preview.json",
+        "paper_window128_gravity.json", "paper_window128_preview_ramp.json",
+        "paper_window128_gravity_ramp.json", "model_based.json"}) {
     const ScenarioResult r = load_scenario(kDir + "/" + name);
     INFO(name << ": " << r.error.message());
     REQUIRE(r.ok);
+    if (r.scenario.outer_loop == "model_based") {  // no policies: one empty entry per loop
+      CHECK(r.scenario.policy_paths.size() == r.scenario.inner_loops.size());
+      for (const std::string& path : r.scenario.policy_paths) CHECK(path.empty());
+      continue;
+    }
     for (const std::string& path : r.scenario.policy_paths) {
       INFO(path);
       aeromanip::CompactActorf actor;
@@ -299,6 +306,48 @@ TEST_CASE("Every shipped scenario names policies that load as the app loads them
       CHECK(lr.ok());  // read, shaped 33-128-128-10, goldens reproduced by the evaluator
     }
   }
+}
+
+TEST_CASE("The outer loop: each inner loop's policy, or the model-based one without policies",
+          "[apps][figure_eight]") {
+  const ScenarioResult def = parse_scenario(minimal(), "x/s.json");
+  REQUIRE(def.ok);
+  CHECK(def.scenario.outer_loop == "policy");  // the paper's experiment
+  const std::string mb = R"({"trajectory": {"shape": "gerono", "centre_m": [0, 0, 1.5],
+      "half_width_m": 1.0, "half_height_m": 0.5}, "payload": {"pick_up_fraction": 0.25,
+      "drop_off_fraction": 0.75}, "inner_loops": ["pid", "indi", "tde", "tde-literal"],
+      "outer_loop": "model_based", "conditions": [{"payload_kg": 0.2, "speed_m_s": 0.5}]})";
+  const ScenarioResult r = parse_scenario(mb, "x/s.json");
+  INFO(r.error.message());
+  REQUIRE(r.ok);
+  CHECK(r.scenario.outer_loop == "model_based");
+  REQUIRE(r.scenario.policy_paths.size() == 4);  // one (empty) entry per inner loop
+  for (const std::string& p : r.scenario.policy_paths) CHECK(p.empty());
+  CHECK(r.scenario.model_based_wn_rad_s == 2.0);  // ModelBasedOuterLoop's default
+  const std::string stiff = mb.substr(0, mb.size() - 1) + R"(, "model_based_wn_rad_s": 3.5})";
+  const ScenarioResult rs = parse_scenario(stiff, "x/s.json");
+  REQUIRE(rs.ok);
+  CHECK(rs.scenario.model_based_wn_rad_s == 3.5);
+  for (const char* bad : {"0.1", "20", "\"3\""})
+    CHECK(
+        rejected(mb.substr(0, mb.size() - 1) + ", \"model_based_wn_rad_s\": " + bad + "}").field ==
+        "model_based_wn_rad_s");
+  // The gain of an outer loop that does not fly is refused rather than ignored.
+  CHECK(rejected(minimal().substr(0, minimal().size() - 1) + R"(, "model_based_wn_rad_s": 3})")
+            .field == "model_based_wn_rad_s");
+  // Policies named with the model-based outer loop would not be flown: refused.
+  const std::string with_policies =
+      mb.substr(0, mb.size() - 1) + R"(, "policies": {"tde": "a.amlp"}})";
+  CHECK(rejected(with_policies).field == "policies");
+  // Policies are required with the RL outer loop, and the name must be known.
+  std::string no_policies = mb;
+  no_policies.replace(no_policies.find("model_based"), 11, "policy");
+  CHECK(rejected(no_policies).field == "policies");
+  std::string unknown = mb;
+  unknown.replace(unknown.find("model_based"), 11, "mpc");
+  const ScenarioError e = rejected(unknown);
+  CHECK(e.field == "outer_loop");
+  CHECK(e.expected.find("\"model_based\"") != std::string::npos);
 }
 
 TEST_CASE("Optional fields take their documented defaults", "[apps][figure_eight]") {

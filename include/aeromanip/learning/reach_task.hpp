@@ -127,6 +127,10 @@ struct ReachTaskParams {
   /// and, for turning goals, its centripetal acceleration (omega z x v_G) before every
   /// observation; the reflections at the goal box's walls are not announced.
   GoalMotionParams<Scalar> goal_motion;
+  /// The delay-based estimator as the paper writes it (set_paper_literal_estimator: the raw
+  /// command tau(t - L) fed back, no actuator model). Only for ReachTask<DelayEstimatorController>
+  /// (asserted at construction); false: the project's default form.
+  bool literal_estimator = false;
 
   /// Copies the controller settings above (goal trim, heading frame, yaw range, joint slew, goal
   /// motion) into a flight controller's parameters, whatever its outer policy type (the task's,
@@ -376,6 +380,11 @@ class ReachTask {
     typename Controller::Params cp = Controller::default_params(
         params.plant.platform, params.policy_rate_Hz, params.inner_rate_Hz);
     params.configure(cp);
+    if (params.literal_estimator) {
+      const bool ok = set_paper_literal_estimator(cp);
+      AEROMANIP_ASSERT(ok && "literal_estimator needs the delay-based estimator inner loop");
+      (void)ok;
+    }
     return cp;
   }
 

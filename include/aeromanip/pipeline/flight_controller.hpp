@@ -151,6 +151,14 @@ struct has_dt_nominal<Params, pipeline_void_t<decltype(std::declval<const Params
     : std::true_type {};
 
 template <typename Params, typename = void>
+struct has_actuator_model : std::false_type {};
+template <typename Params>
+struct has_actuator_model<Params,
+                          pipeline_void_t<decltype(std::declval<Params&>().base_actuator_tau_s),
+                                          decltype(std::declval<Params&>().joint_actuator_tau_s)>>
+    : std::true_type {};
+
+template <typename Params, typename = void>
 struct has_validate : std::false_type {};
 template <typename Params>
 struct has_validate<Params, pipeline_void_t<decltype(std::declval<const Params&>().validate())>>
@@ -282,6 +290,24 @@ struct FlightControllerParams {
     }
   }
 };
+
+/// Turn the delay-based estimator of `p` into the paper's law as written: H-hat from the raw
+/// command tau(t - L) (no first-order actuator model on the base or the joints, no achieved
+/// torque of the mixer fed back). Returns false, changing nothing, when p's inner loop has no
+/// actuator model (PID, INDI). docs/inner_loop.md measures both forms.
+template <typename InnerLoop>
+bool set_paper_literal_estimator(FlightControllerParams<InnerLoop>& p) noexcept {
+  if constexpr (detail::has_actuator_model<typename InnerLoop::Params>::value) {
+    using S = typename InnerLoop::Scalar;
+    p.feed_back_achieved_torque = false;
+    p.inner.base_actuator_tau_s = S(0);
+    p.inner.joint_actuator_tau_s = S(0);
+    return true;
+  } else {
+    (void)p;
+    return false;
+  }
+}
 
 /// The composed flight controller of this header's comment: observation, outer policy, action
 /// decoding and Mellinger on policy ticks; the InnerLoop (delay-based estimator, PID, INDI or
