@@ -27,6 +27,13 @@ if(AEROMANIP_BUILD_TESTS)
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke -P
                    ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.cmake)
   set_tests_properties(train_ppo:smoke PROPERTIES LABELS "learning;apps" TIMEOUT 120)
+  # The paper's form of the estimator trains through the same loop (one tiny iteration).
+  add_test(NAME train_ppo:literal_estimator
+           COMMAND train_ppo --inner-loop tde-literal --actor-hidden 8,8 --critic-hidden 8,8
+                   --envs 4 --horizon 4 --minibatch 16 --iterations 1 --eval-every 0
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/literal)
+  set_tests_properties(train_ppo:literal_estimator PROPERTIES LABELS "learning;apps" TIMEOUT 60
+                       PASS_REGULAR_EXPRESSION "estimator as the paper writes it.*1 iterations")
   add_test(NAME apps:help:train_ppo
            COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:train_ppo> -P
                    ${PROJECT_SOURCE_DIR}/examples/help_test.cmake)

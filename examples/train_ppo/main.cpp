@@ -228,6 +228,10 @@ int train(const Options& o) {
     std::fprintf(stderr, "train_ppo: %s\n", why);
     return 2;
   }
+  if (tp.literal_estimator)
+    std::printf(
+        "train_ppo: the estimator as the paper writes it: H-hat from the raw command tau(t - L), "
+        "no actuator model, no mixer feedback (not the project's default form)\n");
   if (o.goal_speed_max > 0)
     std::printf(
         "train_ppo: training goals move at up to %g m/s, turning at up to %g rad/s (not the "
