@@ -40,6 +40,13 @@ void check(const std::string& text) {
   if (s.inner_loops.empty() || s.policy_paths.size() != s.inner_loops.size() ||
       s.conditions.empty())
     fail("accepted scenario is inconsistent", e);
+  // The outer loop: each inner loop's policy file, or the model-based loop and no file at all.
+  const bool model_based = s.outer_loop == "model_based";
+  if (!model_based && s.outer_loop != "policy") fail("accepted an unknown outer loop", e);
+  for (const std::string& p : s.policy_paths)
+    if (p.empty() != model_based) fail("policy files inconsistent with the outer loop", e);
+  if (!(s.model_based_wn_rad_s >= 0.5 && s.model_based_wn_rad_s <= 10.0))
+    fail("accepted a model-based gain out of range", e);
   if (s.trials < 1 || !(s.payload.drop_off_fraction > s.payload.pick_up_fraction))
     fail("accepted scenario breaks a range", e);
   for (const auto& c : s.conditions)
