@@ -34,6 +34,13 @@ if(AEROMANIP_BUILD_TESTS)
                    --out ${CMAKE_CURRENT_BINARY_DIR}/literal)
   set_tests_properties(train_ppo:literal_estimator PROPERTIES LABELS "learning;apps" TIMEOUT 60
                        PASS_REGULAR_EXPRESSION "estimator as the paper writes it.*1 iterations")
+  # More evaluation episodes than the minibatch has columns (the evaluation is sliced).
+  add_test(NAME train_ppo:wide_evaluation
+           COMMAND train_ppo --actor-hidden 8,8 --critic-hidden 8,8 --envs 8 --horizon 4
+                   --minibatch 32 --iterations 1 --eval-every 1 --eval-envs 100
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/wide_eval)
+  set_tests_properties(train_ppo:wide_evaluation PROPERTIES LABELS "learning;apps" TIMEOUT 60
+                       PASS_REGULAR_EXPRESSION "eval it 1: success .* of 100")
   add_test(NAME apps:help:train_ppo
            COMMAND ${CMAKE_COMMAND} -DAPP=$<TARGET_FILE:train_ppo> -P
                    ${PROJECT_SOURCE_DIR}/examples/help_test.cmake)

@@ -76,3 +76,30 @@ TEST_CASE("PPO learns the reach task and broken learners do not", "[learning][pp
   CHECK(flipped < kThreshold);
   CHECK(ratio_one < kThreshold);
 }
+
+TEST_CASE("deterministic_action takes batches wider than the trainer's minibatch",
+          "[learning][ppo]") {
+  PpoConfig c = reach_config(PpoFault::kNone);
+  c.horizon = 4;
+  c.minibatch_size = 16;  // the trainer's buffers are 16 columns wide
+  PpoTrainer<float> tr;
+  REQUIRE(tr.init(c, 4, 2, 8));
+  learning_test::ReachEnv<float> env(8);
+  tr.reset(env, 5);
+  tr.iterate(env);  // statistics and weights away from their initial values
+  BatchMatrix<float> obs = BatchMatrix<float>::Random(4, 100);
+  BatchMatrix<float> wide, slice;
+  tr.deterministic_action(obs, wide);
+  REQUIRE(wide.rows() == 2);
+  REQUIRE(wide.cols() == 100);
+  REQUIRE(wide.allFinite());
+  // The same numbers as slices within the buffers' width (up to GEMM's summation order).
+  for (Eigen::Index k0 = 0; k0 < 100; k0 += 10) {
+    tr.deterministic_action(obs.middleCols(k0, 10), slice);
+    for (Eigen::Index j = 0; j < 10; ++j)
+      for (int i = 0; i < 2; ++i)
+        CHECK(wide(i, k0 + j) == Approx(slice(i, j)).margin(1e-6).epsilon(1e-5));
+  }
+  tr.deterministic_action(obs.leftCols(0), slice);  // an empty batch is an empty answer
+  CHECK(slice.cols() == 0);
+}

@@ -404,15 +404,23 @@ class PpoTrainer {
   /// True while the input statistics are frozen.
   bool input_statistics_frozen() const noexcept { return inputs_frozen_; }
 
-  /// Deterministic action mu (before any clamp) for raw observations (O x n, n <= the max
-  /// batch), with the current statistics (not updated): what the exported evaluator computes.
+  /// Deterministic action mu (before any clamp) for raw observations (O x n, any n >= 0), with
+  /// the current statistics (not updated): what the exported evaluator computes. A batch wider
+  /// than the trainer's buffers (the minibatch) is evaluated in slices of that width, column by
+  /// column the same numbers; mu is resized to A x n (allocates when its size changes).
   template <typename Derived>
   void deterministic_action(const Eigen::MatrixBase<Derived>& obs, Matrix& mu) {
     const Eigen::Index n = obs.cols();
-    AEROMANIP_ASSERT(n <= x_mb_.cols());
-    auto x = x_mb_.leftCols(n);
-    normalize_obs(obs, x);
-    mu = actor_.forward(actor_parameters(), x);
+    const Eigen::Index cap =
+        std::min<Eigen::Index>(x_mb_.cols(), Eigen::Index(actor_.max_batch()));
+    AEROMANIP_ASSERT(cap > 0 && obs.rows() == x_mb_.rows());
+    mu.resize(A_, n);
+    for (Eigen::Index k0 = 0; k0 < n; k0 += cap) {
+      const Eigen::Index m = std::min(cap, n - k0);
+      auto x = x_mb_.leftCols(m);
+      normalize_obs(obs.middleCols(k0, m), x);
+      mu.middleCols(k0, m) = actor_.forward(actor_parameters(), x);
+    }
   }
 
   /// nullptr when `env` fits the initialised trainer (init time): its observation, action and
