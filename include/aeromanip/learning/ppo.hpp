@@ -411,8 +411,7 @@ class PpoTrainer {
   template <typename Derived>
   void deterministic_action(const Eigen::MatrixBase<Derived>& obs, Matrix& mu) {
     const Eigen::Index n = obs.cols();
-    const Eigen::Index cap =
-        std::min<Eigen::Index>(x_mb_.cols(), Eigen::Index(actor_.max_batch()));
+    const Eigen::Index cap = std::min<Eigen::Index>(x_mb_.cols(), Eigen::Index(actor_.max_batch()));
     AEROMANIP_ASSERT(cap > 0 && obs.rows() == x_mb_.rows());
     mu.resize(A_, n);
     for (Eigen::Index k0 = 0; k0 < n; k0 += cap) {
