@@ -1,5 +1,6 @@
 // flight_demo: the composed flight controller flying the coupled multibody plant, with each of
-// the three inner loops under the same outer loop. The vehicle holds a gripper goal, grasps a
+// the three inner loops under the same outer loop, and the estimator in the paper's literal form
+// (raw tau(t - L), no actuator model) as a fourth row. The vehicle holds a gripper goal, grasps a
 // payload in flight, moves to a second goal with it, releases it and returns; the table reports
 // base and end-effector errors per phase.
 //
@@ -50,7 +51,7 @@ struct RunResult {
 template <typename Scalar, typename Inner>
 RunResult fly(const char* name, const std::vector<Phase>& phases, double payload_kg, double grasp_s,
               double release_s, std::uint64_t seed, bool randomize, bool ideal_sensors,
-              const std::string& trace_path) {
+              const std::string& trace_path, bool literal = false) {
   std::FILE* trace = trace_path.empty() ? nullptr : std::fopen(trace_path.c_str(), "w");
   if (trace)
     std::fprintf(trace,
@@ -72,7 +73,8 @@ RunResult fly(const char* name, const std::vector<Phase>& phases, double payload
   op.arm = platform.arm;
   op.action = default_action_params(platform.arm);
   Outer outer(op);
-  const typename Pipe::Params params = Pipe::default_params(platform);
+  typename Pipe::Params params = Pipe::default_params(platform);
+  if (literal) set_paper_literal_estimator(params);  // the estimator as the paper writes it
   Pipe pipe(params, outer);
   pipe.arm();
 
@@ -175,19 +177,21 @@ struct Options {
   std::string trace_prefix;
 };
 
-/// The three inner loops under the same outer loop, on identical plants and seeds.
+/// The three inner loops under the same outer loop, on identical plants and seeds, and the
+/// estimator in the paper's literal form (raw tau(t - L), set_paper_literal_estimator).
 template <typename S>
 std::vector<RunResult> fly_all(const std::vector<Phase>& phases, const Options& o) {
-  const auto run = [&](auto tag, const char* name, const char* file_tag) {
+  const auto run = [&](auto tag, const char* name, const char* file_tag, bool literal = false) {
     using Inner = typename decltype(tag)::type;
     return fly<S, Inner>(name, phases, o.payload_kg, o.grasp_s, o.release_s, o.seed, o.randomize,
-                         o.ideal_sensors, trace_name(o.trace_prefix, file_tag));
+                         o.ideal_sensors, trace_name(o.trace_prefix, file_tag), literal);
   };
   template_type_tag<DelayEstimatorController<S, 3>> tde;
   template_type_tag<IndiController<S, 3>> indi;
   template_type_tag<CascadedPidController<S, 3>> pid;
   return {run(tde, "delay estimator (ours)", "tde"), run(indi, "INDI + joint PID", "indi"),
-          run(pid, "cascaded PID", "pid")};
+          run(pid, "cascaded PID", "pid"),
+          run(tde, "estimator, paper's form", "tde-literal", true)};
 }
 
 }  // namespace
