@@ -65,4 +65,9 @@ if(AEROMANIP_BUILD_TESTS)
                    --model-based-wn 3)
   set_tests_properties(apps:bad:figure_eight:model_based_wn_without_it PROPERTIES LABELS "apps"
                        PASS_REGULAR_EXPRESSION "needs the model-based outer loop")
+  add_test(NAME apps:bad:figure_eight:model_based_wn_nan
+           COMMAND figure_eight --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/model_based.json
+                   --model-based-wn nan)
+  set_tests_properties(apps:bad:figure_eight:model_based_wn_nan PROPERTIES LABELS "apps"
+                       PASS_REGULAR_EXPRESSION "expected a finite number")
 endif()

@@ -885,7 +885,8 @@ int main(int argc, char** argv) {
   app.add_option("--model-based-wn", o.model_based_wn,
                  "override model_based_wn_rad_s: the model-based outer loop's translational "
                  "natural frequency [rad/s] (needs outer_loop model_based)")
-      ->check(CLI::Range(0.5, 10.0));
+      ->check(CLI::Range(0.5, 10.0))
+      ->check(aeromanip_apps::kFiniteNumber);
   app.add_option("--json", o.json, "write the table as JSON to FILE");
   app.add_option("--out", o.out,
                  "write per-trial CSV time series (DIR/trials/), trials.csv and gnuplot plots "

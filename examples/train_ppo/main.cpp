@@ -224,7 +224,7 @@ int train(const Options& o) {
   if (o.reward_pos.size() == 4)
     tp.reward.pos = {Scalar(o.reward_pos[0]), Scalar(o.reward_pos[1]), Scalar(o.reward_pos[2]),
                      Scalar(o.reward_pos[3])};
-  if (const char* why = tp.validate()) {
+  if (const char* why = Task::check(tp)) {
     std::fprintf(stderr, "train_ppo: %s\n", why);
     return 2;
   }

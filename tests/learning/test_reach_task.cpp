@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "aeromanip/control/delay_estimator_controller.hpp"
+#include "aeromanip/control/indi.hpp"
 #include "aeromanip/control/pid.hpp"
 #include "aeromanip/learning/checkpoint.hpp"
 #include "aeromanip/learning/ppo.hpp"
@@ -469,6 +470,14 @@ TEST_CASE("reach task: the paper-literal estimator is the deployed controller's 
     REQUIRE(sa.obs.allFinite());
   }
   CHECK((sa.obs - sb.obs).cwiseAbs().maxCoeff() > 1e-4f);
+  // Baselines have no actuator model to drop: refused at init time, with a message.
+  CHECK(learning::ReachTask<DelayEstimatorController<float, 3>>::check(p) == nullptr);
+  const char* why = learning::ReachTask<CascadedPidController<float, 3>>::check(p);
+  REQUIRE(why != nullptr);
+  CHECK(std::string(why).find("literal_estimator") != std::string::npos);
+  CHECK(learning::ReachTask<IndiController<float, 3>>::check(p) != nullptr);
+  p.literal_estimator = false;
+  CHECK(learning::ReachTask<CascadedPidController<float, 3>>::check(p) == nullptr);
 }
 
 TEST_CASE("reach task: PPO iterates on it, and a checkpoint restores the trainer", "[reach]") {

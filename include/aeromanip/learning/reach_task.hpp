@@ -129,7 +129,7 @@ struct ReachTaskParams {
   GoalMotionParams<Scalar> goal_motion;
   /// The delay-based estimator as the paper writes it (set_paper_literal_estimator: the raw
   /// command tau(t - L) fed back, no actuator model). Only for ReachTask<DelayEstimatorController>
-  /// (asserted at construction); false: the project's default form.
+  /// (ReachTask::check refuses it for the others); false: the project's default form.
   bool literal_estimator = false;
 
   /// Copies the controller settings above (goal trim, heading frame, yaw range, joint slew, goal
@@ -267,12 +267,22 @@ class ReachTask {
     ReachStepInfo<Scalar, N> info;
   };
 
-  /// `params.validate()` must be nullptr (asserted): check it first.
+  /// nullptr when `params` fit this task: params.validate(), and literal_estimator only with an
+  /// inner loop that has the estimator's actuator model; otherwise what is wrong (init time).
+  static const char* check(const ReachTaskParams<Scalar>& params) {
+    if (const char* m = params.validate()) return m;
+    if (params.literal_estimator &&
+        !aeromanip::detail::has_actuator_model<typename InnerLoop::Params>::value)
+      return "reach task: literal_estimator needs the delay-based estimator inner loop";
+    return nullptr;
+  }
+
+  /// `check(params)` must be nullptr (asserted): call it first.
   ReachTask(const ReachTaskParams<Scalar>& params, int num_envs)
       : p_(params),
         cp_(make_controller_params(params)),
         pool_(new sim::BatchStepper(params.threads)) {
-    AEROMANIP_ASSERT(params.validate() == nullptr);
+    AEROMANIP_ASSERT(check(params) == nullptr);
     AEROMANIP_ASSERT(cp_.validate() == nullptr);
     AEROMANIP_ASSERT(num_envs >= 1);
     slots_.reserve(std::size_t(num_envs));
@@ -380,11 +390,7 @@ class ReachTask {
     typename Controller::Params cp = Controller::default_params(
         params.plant.platform, params.policy_rate_Hz, params.inner_rate_Hz);
     params.configure(cp);
-    if (params.literal_estimator) {
-      const bool ok = set_paper_literal_estimator(cp);
-      AEROMANIP_ASSERT(ok && "literal_estimator needs the delay-based estimator inner loop");
-      (void)ok;
-    }
+    if (params.literal_estimator) set_paper_literal_estimator(cp);  // check() refuses the rest
     return cp;
   }
 
